@@ -1,0 +1,207 @@
+"""ImuLog: the one in-memory form of a recording, and its quality report.
+
+Everything downstream of :mod:`inskit.io` sees only an :class:`ImuLog`; no code after the
+readers knows which file format or device the samples came from.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterator
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["Channel", "Gap", "ImuLog", "QualityReport", "SourceInfo"]
+
+AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class Gap:
+    """A real interruption of the sample stream (samples lost, not merely delivered late).
+
+    Attributes
+    ----------
+    index : int
+        Index of the first sample after the gap.
+    t_s : float
+        Sample-clock time of that sample [s].
+    duration_s : float
+        Time missing from the stream [s].
+    missing_samples : int
+        Number of samples the gap swallowed at the nominal rate.
+    """
+
+    index: int
+    t_s: float
+    duration_s: float
+    missing_samples: int
+
+
+@dataclass(frozen=True)
+class QualityReport:
+    """What a reader found in the time stamps and values of a recording.
+
+    Attributes
+    ----------
+    samples : int
+        Number of samples kept.
+    duration_s : float
+        Span of the sample clock [s].
+    sample_rate_hz : float
+        Rate used for the analysis [Hz].
+    rate_source : str
+        Where the rate came from: ``"header"``, ``"option"``, ``"timestamps"``, ``"device"``.
+    timestamp_kind : str
+        ``"none"`` (rate only), ``"sample-clock"`` (stamps from the sensor's own clock) or
+        ``"host-arrival"`` (stamps of arrival at a host, with latency and bursts).
+    gaps : tuple of Gap
+        Real gaps (samples lost), in order.
+    jitter_s : float
+        RMS deviation of the time stamps from the uniform sample clock [s] (0 with no stamps).
+    max_latency_s : float
+        Largest lateness of a stamp behind the sample clock [s] (host-arrival stamps).
+    non_monotonic : int
+        Number of stamps earlier than their predecessor.
+    duplicated : int
+        Number of stamps equal to their predecessor.
+    non_finite : int
+        Number of samples with a NaN or infinite value in any channel.
+    saturated : dict
+        Channel name -> number of samples at or beyond the sensor's full scale.
+    temp_span_c : float or None
+        Max minus min temperature [deg C] when a temperature channel exists.
+    policy : str
+        What was done about the time base, in words (e.g. "uniform at 100 Hz from the Fs header").
+    packet_loss : int or None
+        Messages lost in transport (MAVLink sequence numbers), when known.
+    warnings : tuple of str
+        Problems that let the analysis go on but that a user should know about.
+    """
+
+    samples: int
+    duration_s: float
+    sample_rate_hz: float
+    rate_source: str
+    timestamp_kind: str
+    gaps: tuple[Gap, ...] = ()
+    jitter_s: float = 0.0
+    max_latency_s: float = 0.0
+    non_monotonic: int = 0
+    duplicated: int = 0
+    non_finite: int = 0
+    saturated: dict = field(default_factory=dict)
+    temp_span_c: float | None = None
+    policy: str = ""
+    packet_loss: int | None = None
+    warnings: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class SourceInfo:
+    """Where a log came from.
+
+    Attributes
+    ----------
+    path : str
+        File path or connection string ("" for in-memory data).
+    format : str
+        Reader name: ``"csv"``, ``"tomisuarez2-raw-csv"``, ``"tlog"``, ``"dataflash"``,
+        ``"mpu6050-i2c"``, ``"array"``...
+    sensor : str
+        Sensor name or preset (``"mpu6050"``), or ``"unknown"``.
+    details : dict
+        Reader-specific facts (message type, instance, full-scale ranges, ...), JSON-serializable.
+    """
+
+    path: str = ""
+    format: str = "array"
+    sensor: str = "unknown"
+    details: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One scalar channel of an :class:`ImuLog` (e.g. ``gyro_x``) in SI units."""
+
+    name: str
+    kind: str  # "gyro" or "accel"
+    unit: str  # "rad/s" or "m/s^2"
+    values: np.ndarray
+
+
+@dataclass(frozen=True)
+class ImuLog:
+    """A recording of IMU samples on a uniform sample clock, in SI units.
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (n,)
+        Sample-clock time of each sample [s], increasing. Uniform at ``1/sample_rate_hz``
+        inside each segment; it jumps across a real gap.
+    sample_rate_hz : float
+        Nominal sample rate [Hz].
+    gyro_rad_s : ndarray, shape (n, 3), or None
+        Angular rate about the sensor's x, y, z axes [rad/s].
+    accel_m_s2 : ndarray, shape (n, 3), or None
+        Specific force along x, y, z [m/s^2].
+    temp_c : ndarray, shape (n,), or None
+        Sensor temperature [deg C].
+    segments : tuple of (start, stop)
+        Index ranges ``[start, stop)`` of gap-free, uniformly sampled stretches. Allan sums are
+        accumulated per segment and combined; no sample is ever interpolated.
+    source : SourceInfo
+    quality : QualityReport
+    host_t_s : ndarray, shape (n,), or None
+        Raw arrival or file time stamps [s] where they differ from ``t_s`` (kept for checks).
+    """
+
+    t_s: np.ndarray
+    sample_rate_hz: float
+    gyro_rad_s: np.ndarray | None = None
+    accel_m_s2: np.ndarray | None = None
+    temp_c: np.ndarray | None = None
+    segments: tuple[tuple[int, int], ...] = ()
+    source: SourceInfo = field(default_factory=SourceInfo)
+    quality: QualityReport | None = None
+    host_t_s: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n = int(np.shape(self.t_s)[0]) if np.ndim(self.t_s) == 1 else -1
+        if n < 0:
+            raise InputError("ImuLog.t_s must be a 1-D array")
+        if not (self.sample_rate_hz > 0 and np.isfinite(self.sample_rate_hz)):
+            raise InputError(f"ImuLog.sample_rate_hz must be positive, got {self.sample_rate_hz}")
+        if self.gyro_rad_s is None and self.accel_m_s2 is None:
+            raise InputError("an ImuLog needs gyro or accelerometer samples; found neither")
+        for name in ("gyro_rad_s", "accel_m_s2"):
+            a = getattr(self, name)
+            if a is not None and np.shape(a) != (n, 3):
+                raise InputError(f"ImuLog.{name} must have shape ({n}, 3), got {np.shape(a)}")
+        for name in ("temp_c", "host_t_s"):
+            a = getattr(self, name)
+            if a is not None and np.shape(a) != (n,):
+                raise InputError(f"ImuLog.{name} must have shape ({n},), got {np.shape(a)}")
+        if not self.segments:
+            object.__setattr__(self, "segments", ((0, n),))
+
+    @property
+    def samples(self) -> int:
+        """Number of samples."""
+        return int(self.t_s.shape[0])
+
+    @property
+    def duration_s(self) -> float:
+        """Span of the sample clock plus one sample period [s]."""
+        return float(self.samples / self.sample_rate_hz) if self.samples else 0.0
+
+    def channels(self) -> Iterator[Channel]:
+        """Yield the present channels in the order gyro x, y, z, accel x, y, z."""
+        if self.gyro_rad_s is not None:
+            for i, ax in enumerate(AXES):
+                yield Channel(f"gyro_{ax}", "gyro", "rad/s", self.gyro_rad_s[:, i])
+        if self.accel_m_s2 is not None:
+            for i, ax in enumerate(AXES):
+                yield Channel(f"accel_{ax}", "accel", "m/s^2", self.accel_m_s2[:, i])
