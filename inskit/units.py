@@ -73,3 +73,28 @@ def rrw_to_deg_per_h_sqrt_h(k_rad_s2_per_sqrt_hz):
 def ramp_to_deg_per_h2(r_rad_s2):
     """Rate ramp from rad/s^2 to deg/h^2."""
     return r_rad_s2 * DEG_PER_RAD * S_PER_H * S_PER_H
+
+
+# --- quoted units for reports -------------------------------------------------------------------
+# The units people quote for each noise term, per sensor kind, as (unit string, factor from SI).
+# Gyro: IEEE Std 952 customary units. Accel: velocity random walk in m/s/sqrt(h) and ug/sqrt(Hz),
+# bias instability in ug, acceleration random walk in ug/sqrt(s).
+MICRO_G_PER_M_S2 = 1e6 / STANDARD_GRAVITY_M_S2
+
+QUOTED_UNITS = {
+    "gyro": {
+        "quantization": [("deg", DEG_PER_RAD), ("arcsec", DEG_PER_RAD * 3600.0)],
+        "white": [("deg/sqrt(h)", DEG_PER_RAD * SQRT_S_PER_SQRT_H), ("deg/s/sqrt(Hz)", DEG_PER_RAD)],
+        "bias_instability": [("deg/h", DEG_PER_RAD * S_PER_H), ("deg/s", DEG_PER_RAD)],
+        "random_walk": [("deg/h/sqrt(h)", DEG_PER_RAD * S_PER_H * SQRT_S_PER_SQRT_H),
+                        ("deg/s/sqrt(s)", DEG_PER_RAD)],
+        "ramp": [("deg/h^2", DEG_PER_RAD * S_PER_H * S_PER_H), ("deg/s^2", DEG_PER_RAD)],
+    },
+    "accel": {
+        "quantization": [("m/s", 1.0)],
+        "white": [("m/s/sqrt(h)", SQRT_S_PER_SQRT_H), ("ug/sqrt(Hz)", MICRO_G_PER_M_S2)],
+        "bias_instability": [("ug", MICRO_G_PER_M_S2), ("mg", MICRO_G_PER_M_S2 / 1000.0)],
+        "random_walk": [("ug/sqrt(s)", MICRO_G_PER_M_S2), ("m/s/h/sqrt(h)", S_PER_H * SQRT_S_PER_SQRT_H)],
+        "ramp": [("ug/s", MICRO_G_PER_M_S2)],
+    },
+}

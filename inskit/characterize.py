@@ -1,0 +1,176 @@
+"""The characterization pipeline: ImuLog -> Allan curves -> noise terms -> error models.
+
+This is the library behind ``inskit characterize``; each step is a plain function call on a frozen
+dataclass, so a user can run the same pipeline from Python and stop at any stage.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import logging
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from . import __version__
+from .allan.deviation import AllanCurve, allan_deviation
+from .allan.noise import FitResult, NoiseTerms, SlopeRegion, find_regions, fit_terms, graphical_terms, guidance
+from .errors import ConfigError
+from .log import ImuLog, QualityReport, SourceInfo
+from .model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
+
+__all__ = ["ChannelResult", "Characterization", "characterize"]
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ChannelResult:
+    """Everything inskit learned about one channel (e.g. ``gyro_x``).
+
+    Attributes
+    ----------
+    name : str
+        ``gyro_x`` ... ``accel_z``.
+    kind : str
+        ``"gyro"`` or ``"accel"``.
+    unit : str
+        Rate unit of the channel (``rad/s`` or ``m/s^2``).
+    curve : AllanCurve
+        Single-channel Allan deviation with intervals.
+    regions : tuple of SlopeRegion
+        Regions of constant slope found on the log-log curve.
+    graphical : NoiseTerms
+        Terms read off as IEEE Std 952 Annex C and the reference paper do.
+    fit : FitResult
+        Weighted least-squares fit of the whole curve.
+    model : ErrorModel
+        The model chosen for filters.
+    check : ModelCheck
+        How well the model's closed-form ADEV follows the measured curve.
+    guidance : tuple of str
+        Advice (e.g. how long to record to resolve bias instability).
+    """
+
+    name: str
+    kind: str
+    unit: str
+    curve: AllanCurve
+    regions: tuple[SlopeRegion, ...]
+    graphical: NoiseTerms
+    fit: FitResult
+    model: ErrorModel
+    check: ModelCheck
+    guidance: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Characterization:
+    """The result of :func:`characterize`: per-channel results plus where the data came from."""
+
+    source: SourceInfo
+    quality: QualityReport | None
+    sample_rate_hz: float
+    duration_s: float
+    samples: int
+    channels: tuple[ChannelResult, ...]
+    options: dict = field(default_factory=dict)
+    inskit_version: str = __version__
+    created: str = ""
+
+    def channel(self, name: str) -> ChannelResult:
+        """The result of one channel by name (``gyro_x`` ...)."""
+        for ch in self.channels:
+            if ch.name == name:
+                return ch
+        raise KeyError(f"no channel {name!r}; have {[c.name for c in self.channels]}")
+
+
+def characterize(
+    log: ImuLog,
+    *,
+    sensors: Sequence[str] = ("gyro", "accel"),
+    overlapping: bool = True,
+    tau_s: Sequence[float] | None = None,
+    grid: str = "log",
+    points_per_decade: int = 10,
+    min_clusters: int = 9,
+    confidence: float = 0.6826894921370859,
+    progress: Callable[[int, int], None] | None = None,
+) -> Characterization:
+    """Characterize every channel of a static IMU log with Allan variance.
+
+    Parameters
+    ----------
+    log : ImuLog
+        A static recording (SI units).
+    sensors : sequence of {"gyro", "accel"}
+        Which sensors to analyse (those present in the log).
+    overlapping : bool
+        Fully overlapping estimator (default) or the reference paper's non-overlapping one.
+    tau_s : sequence of float, optional
+        Averaging times [s]; default a log-spaced grid up to the last tau with ``min_clusters``
+        clusters (the paper's eq. 8).
+    grid, points_per_decade, min_clusters, confidence
+        Passed to :func:`inskit.allan_deviation`.
+    progress : callable(done, total), optional
+        Called as Allan taus complete (summed over sensors).
+
+    Returns
+    -------
+    Characterization
+    """
+    bad = set(sensors) - {"gyro", "accel"}
+    if bad:
+        raise ConfigError(f"unknown sensor(s) {sorted(bad)}; choose from gyro, accel")
+    blocks = []
+    if "gyro" in sensors and log.gyro_rad_s is not None:
+        blocks.append(("gyro", "rad/s", log.gyro_rad_s))
+    if "accel" in sensors and log.accel_m_s2 is not None:
+        blocks.append(("accel", "m/s^2", log.accel_m_s2))
+    if not blocks:
+        raise ConfigError(f"the log has none of the asked sensors {list(sensors)}")
+
+    done_before = [0]
+
+    def block_progress(done: int, total: int) -> None:
+        if progress is not None:
+            progress(done_before[0] + done, total * len(blocks))
+
+    results: list[ChannelResult] = []
+    for kind, unit, data in blocks:
+        curves = allan_deviation(
+            data, log.sample_rate_hz, tau_s, overlapping=overlapping, segments=log.segments,
+            grid=grid, points_per_decade=points_per_decade, min_clusters=min_clusters,
+            confidence=confidence, progress=block_progress,
+        )
+        done_before[0] += len(curves.tau_s)
+        for i, axis in enumerate("xyz"):
+            curve = curves.channel(i)
+            regions = find_regions(curve)
+            graphical = graphical_terms(curve, kind, regions)
+            fit = fit_terms(curve, kind)
+            model = model_from_terms(graphical, fit, curve, kind)
+            check = check_model(model, curve)
+            advice = guidance(curve, regions, graphical, fit)
+            results.append(ChannelResult(
+                name=f"{kind}_{axis}", kind=kind, unit=unit, curve=curve, regions=regions,
+                graphical=graphical, fit=fit, model=model, check=check, guidance=advice,
+            ))
+    return Characterization(
+        source=log.source,
+        quality=log.quality,
+        sample_rate_hz=float(log.sample_rate_hz),
+        duration_s=float(log.duration_s),
+        samples=int(log.samples),
+        channels=tuple(results),
+        options={
+            "estimator": "overlapping" if overlapping else "non-overlapping (paper eq. 6)",
+            "grid": "user" if tau_s is not None else grid,
+            "points_per_decade": int(points_per_decade),
+            "min_clusters": int(min_clusters),
+            "confidence": float(confidence),
+        },
+        created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    )

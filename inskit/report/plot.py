@@ -1,0 +1,99 @@
+"""Matplotlib figures: the Allan deviation of each axis with its intervals, fitted terms and
+read-off points, gyro and accelerometer in separate panels (after the reference paper's Fig. 1)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..units import DEG_PER_RAD
+
+__all__ = ["plot_characterization"]
+
+_COLORS = {"x": "tab:red", "y": "tab:green", "z": "tab:blue"}
+_AVAR_COEF = {  # AVAR contribution of each term per unit coefficient^2 (IEEE 952 Annex C)
+    "quantization": lambda t: 3.0 / t**2,
+    "white": lambda t: 1.0 / t,
+    "bias_instability": lambda t: np.full_like(t, 2.0 * math.log(2.0) / math.pi),
+    "random_walk": lambda t: t / 3.0,
+    "ramp": lambda t: t**2 / 2.0,
+}
+
+
+def _fit_adev(terms, tau):
+    avar = np.zeros_like(tau)
+    for t in terms:
+        if t.value is not None:
+            avar += t.value**2 * _AVAR_COEF[t.name](tau)
+    return np.sqrt(avar)
+
+
+def plot_characterization(char, path, *, title: str | None = None) -> Path:
+    """Draw the Allan deviation of every characterized channel and save it (PNG, SVG, PDF).
+
+    Gyro channels are drawn in deg/s, accelerometer channels in m/s^2. For each axis: the measured
+    ADEV with its confidence interval, the weighted fit of the whole curve (solid), the filter
+    model (dotted), and the graphical read-off points (N at tau = 1 s, B at the minimum, K at 3 s).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    if path.suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise InputError(f"plot {path}: unknown suffix {path.suffix!r}; use .png, .svg or .pdf")
+    kinds = [k for k in ("gyro", "accel") if any(c.kind == k for c in char.channels)]
+    fig, axes = plt.subplots(1, len(kinds), figsize=(6.4 * len(kinds), 5.2), squeeze=False)
+    for ax, kind in zip(axes[0], kinds):
+        scale = DEG_PER_RAD if kind == "gyro" else 1.0
+        unit = "deg/s" if kind == "gyro" else "m/s$^2$"
+        for ch in (c for c in char.channels if c.kind == kind):
+            c = ch.curve
+            color = _COLORS[ch.name[-1]]
+            tau = c.tau_s
+            y = c.adev * scale
+            yerr = np.vstack([y - c.adev_low * scale, c.adev_high * scale - y])
+            ax.errorbar(tau, y, yerr=yerr, fmt="o", ms=2.5, lw=0.8, capsize=1.5, color=color,
+                        alpha=0.8, label=f"{ch.name[-1]} measured")
+            dense = np.logspace(np.log10(tau[0]), np.log10(tau[-1]), 200)
+            ax.loglog(dense, _fit_adev(ch.fit.terms, dense) * scale, "-", color=color, lw=1.2,
+                      label=f"{ch.name[-1]} fit")
+            ax.loglog(dense, ch.model.adev(dense) * scale, ":", color=color, lw=1.2,
+                      label=f"{ch.name[-1]} filter model")
+            g = ch.graphical
+            if g.white.value is not None:
+                ax.loglog(dense, g.white.value / np.sqrt(dense) * scale, "--", color=color, lw=0.6,
+                          alpha=0.6)
+                ax.plot([1.0], [g.white.value * scale], "s", mfc="none", mec=color, ms=8)
+            if g.bias_instability.value is not None and g.bias_instability.tau_s:
+                ax.plot([g.bias_instability.tau_s],
+                        [g.bias_instability.value * math.sqrt(2 * math.log(2) / math.pi) * scale],
+                        "v", mfc="none", mec=color, ms=9)
+            if g.random_walk.value is not None:
+                ax.plot([3.0], [g.random_walk.value * scale], "^", mfc="none", mec=color, ms=9)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.grid(True, which="both", lw=0.3, alpha=0.6)
+        ax.set_xlabel("averaging time tau [s]")
+        ax.set_ylabel(f"Allan deviation [{unit}]")
+        ax.set_title(f"{'gyroscope' if kind == 'gyro' else 'accelerometer'}"
+                     f" ({int(round(100 * char.channels[0].curve.confidence))} % intervals)")
+        handles, labels = ax.get_legend_handles_labels()
+        from matplotlib.lines import Line2D
+
+        handles += [Line2D([], [], marker="s", ls="", mfc="none", mec="k"),
+                    Line2D([], [], marker="v", ls="", mfc="none", mec="k"),
+                    Line2D([], [], marker="^", ls="", mfc="none", mec="k")]
+        labels += ["N read at tau = 1 s", "minimum (B x 0.664)", "K read at tau = 3 s"]
+        ax.legend(handles, labels, fontsize=7, ncol=2, loc="best")
+    src = char.source.path or "in-memory log"
+    fig.suptitle(title or f"Allan deviation: {Path(src).name} ({char.duration_s / 60:.1f} min at "
+                 f"{char.sample_rate_hz:.4g} Hz)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path

@@ -1,0 +1,204 @@
+"""The characterization report file (schema ``inskit.characterization/1``), JSON or YAML.
+
+Every number in the report sits in an object that names its unit (or carries the unit in its key,
+as ``tau_s`` does). The later commands (``export-ekf-config``, ``simulate``, ``validate``) read it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ..errors import FormatError, InputError, MissingFileError
+from ..units import QUOTED_UNITS
+
+__all__ = ["SCHEMA", "characterization_to_dict", "read_report", "write_report"]
+
+SCHEMA = "inskit.characterization/1"
+
+
+def _num(x: Any) -> float | int | None:
+    if x is None:
+        return None
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _q(value: Any, unit: str) -> dict:
+    return {"value": _num(value), "unit": unit}
+
+
+def _array(a) -> list:
+    return [_num(v) for v in np.asarray(a).ravel()]
+
+
+def _term(term, kind: str) -> dict:
+    if term.value is None:
+        return {"value": None, "unit": term.unit, "reason": term.reason}
+    out = {
+        "value": _num(term.value),
+        "unit": term.unit,
+        "sigma": _num(term.sigma),
+        "tau_s": _num(term.tau_s),
+        "quoted": [
+            {"value": _num(term.value * f), "sigma": _num(None if term.sigma is None else term.sigma * f),
+             "unit": u}
+            for u, f in QUOTED_UNITS[kind][term.name]
+        ],
+    }
+    if term.reason:
+        out["note"] = term.reason
+    return out
+
+
+def _terms(terms, kind: str) -> dict:
+    return {t.name: _term(t, kind) for t in terms}
+
+
+def _quality(q) -> dict | None:
+    if q is None:
+        return None
+    return {
+        "samples": int(q.samples),
+        "duration_s": _num(q.duration_s),
+        "sample_rate_hz": _num(q.sample_rate_hz),
+        "rate_source": q.rate_source,
+        "timestamp_kind": q.timestamp_kind,
+        "policy": q.policy,
+        "gaps": {
+            "count": len(q.gaps),
+            "largest_s": _num(max((g.duration_s for g in q.gaps), default=0.0)),
+            "missing_samples": int(sum(g.missing_samples for g in q.gaps)),
+            "list": [
+                {"index": int(g.index), "t_s": _num(g.t_s), "duration_s": _num(g.duration_s),
+                 "missing_samples": int(g.missing_samples)}
+                for g in q.gaps[:100]
+            ],
+        },
+        "jitter_s": _num(q.jitter_s),
+        "max_latency_s": _num(q.max_latency_s),
+        "non_monotonic": int(q.non_monotonic),
+        "duplicated": int(q.duplicated),
+        "non_finite": int(q.non_finite),
+        "saturated": {k: int(v) for k, v in q.saturated.items()},
+        "temp_span_c": _num(q.temp_span_c),
+        "packet_loss": None if q.packet_loss is None else int(q.packet_loss),
+        "warnings": list(q.warnings),
+    }
+
+
+def _model(model) -> dict:
+    rate = model.rate_unit
+    return {
+        "basis": model.basis,
+        "white_density": _q(model.white_density, f"{rate}/sqrt(Hz)"),
+        "gauss_markov": [
+            {"sigma": _q(gm.sigma, rate), "correlation_time_s": _num(gm.correlation_time_s)}
+            for gm in model.gauss_markov
+        ],
+        "random_walk_density": _q(model.random_walk_density, f"{rate}/s/sqrt(Hz)"),
+        "quantization": _q(model.quantization, "rad" if model.kind == "gyro" else "m/s"),
+    }
+
+
+def characterization_to_dict(char) -> dict:
+    """The report as plain JSON/YAML-ready data (schema ``inskit.characterization/1``)."""
+    channels = {}
+    for ch in char.channels:
+        c = ch.curve
+        channels[ch.name] = {
+            "kind": ch.kind,
+            "unit": ch.unit,
+            "allan": {
+                "estimator": "overlapping" if c.overlapping else "non-overlapping",
+                "confidence": _num(c.confidence),
+                "unit": ch.unit,
+                "tau_s": _array(c.tau_s),
+                "adev": _array(c.adev),
+                "adev_low": _array(c.adev_low),
+                "adev_high": _array(c.adev_high),
+                "edf": _array(c.edf),
+                "alpha": _array(c.alpha),
+                "clusters": _array(c.n_clusters),
+            },
+            "regions": [
+                {"nominal_slope": _num(r.nominal_slope), "slope": _num(r.slope),
+                 "slope_sigma": _num(r.slope_sigma), "tau_from_s": _num(r.tau_from_s),
+                 "tau_to_s": _num(r.tau_to_s), "points": int(r.n_points)}
+                for r in ch.regions
+            ],
+            "graphical": _terms(ch.graphical, ch.kind),
+            "fit": {
+                "terms": _terms(ch.fit.terms, ch.kind),
+                "chi2": _num(ch.fit.chi2),
+                "dof": int(ch.fit.dof),
+                "reduced_chi2": _num(ch.fit.reduced_chi2),
+                "tau_from_s": _num(ch.fit.tau_from_s),
+                "tau_to_s": _num(ch.fit.tau_to_s),
+                "dropped": [{"term": t, "reason": r} for t, r in ch.fit.dropped],
+            },
+            "model": _model(ch.model),
+            "model_check": {
+                "worst_ratio": _num(ch.check.worst_ratio),
+                "tau_at_worst_s": _num(ch.check.tau_at_worst_s),
+                "fraction_within_interval": _num(ch.check.fraction_within),
+                "within_intervals": bool(ch.check.within),
+            },
+            "guidance": list(ch.guidance),
+        }
+    src = char.source
+    return {
+        "schema": SCHEMA,
+        "inskit_version": char.inskit_version,
+        "created": char.created,
+        "source": {
+            "path": src.path,
+            "format": src.format,
+            "sensor": src.sensor,
+            "details": src.details,
+            "sample_rate_hz": _num(char.sample_rate_hz),
+            "duration_s": _num(char.duration_s),
+            "samples": int(char.samples),
+            "quality": _quality(char.quality),
+        },
+        "options": char.options,
+        "channels": channels,
+    }
+
+
+def write_report(char, path) -> Path:
+    """Write the report as JSON (``.json``) or YAML (``.yaml``/``.yml``), chosen by suffix."""
+    path = Path(path)
+    data = characterization_to_dict(char)
+    suffix = path.suffix.lower()
+    if suffix == ".json":
+        text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+    elif suffix in (".yaml", ".yml"):
+        text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+    else:
+        raise InputError(f"report {path}: unknown suffix {path.suffix!r}; use .json, .yaml or .yml")
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def read_report(path) -> dict:
+    """Read a report written by :func:`write_report` and check its schema."""
+    path = Path(path)
+    if not path.is_file():
+        raise MissingFileError(f"report {path}: no such file")
+    try:
+        text = path.read_text(encoding="utf-8")
+        data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
+    except (ValueError, yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise FormatError(f"report {path}: not valid JSON/YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict) or data.get("schema") != SCHEMA:
+        found = data.get("schema") if isinstance(data, dict) else type(data).__name__
+        raise FormatError(f"report {path}: schema {found!r}, expected {SCHEMA!r}")
+    return data

@@ -1,0 +1,95 @@
+"""The human-readable tables that ``inskit characterize`` prints."""
+
+from __future__ import annotations
+
+from ..units import DEG_PER_RAD, QUOTED_UNITS
+
+__all__ = ["format_paper_table", "format_quality", "format_terms_table"]
+
+_SHOWN = ("white", "bias_instability", "random_walk")
+_LABEL = {"white": "N", "bias_instability": "B", "random_walk": "K", "quantization": "Q", "ramp": "R"}
+
+
+def _fmt(v: float | None) -> str:
+    return "-" if v is None else f"{v:.4g}"
+
+
+def _cell(term, kind: str, which: int) -> str:
+    """One term in a quoted unit (which=0) or in SI (which=-1), with its 1-sigma uncertainty."""
+    if term.value is None:
+        return "absent"
+    if which < 0:
+        unit, f = term.unit, 1.0
+    else:
+        unit, f = QUOTED_UNITS[kind][term.name][which]
+    s = f"{term.value * f:.4g}"
+    if term.sigma is not None:
+        s += f" +- {term.sigma * f:.2g}"
+    return f"{s} {unit}"
+
+
+def format_terms_table(char) -> str:
+    """Per-axis noise terms, graphical and fit, in quoted units and SI."""
+    lines = []
+    for ch in char.channels:
+        lines.append(f"{ch.name}  ({ch.unit}; Allan curve {ch.curve.tau_s[0]:.3g}-{ch.curve.tau_s[-1]:.3g} s)")
+        for label, terms in (("graphical", ch.graphical), ("fit", ch.fit.terms)):
+            for t in terms:
+                if t.name not in _SHOWN and t.value is None:
+                    continue
+                at = f" at tau {t.tau_s:.3g} s" if (t.value is not None and t.tau_s) else ""
+                quoted = _cell(t, ch.kind, 0)
+                si = _cell(t, ch.kind, -1) if t.value is not None else (t.reason or "")
+                lines.append(f"  {label:<9} {_LABEL[t.name]} {quoted:<34} {si}{at}")
+        m, chk = ch.model, ch.check
+        gm = ", ".join(f"sigma {g.sigma:.3g} {m.rate_unit} tau_c {g.correlation_time_s:.3g} s"
+                       for g in m.gauss_markov) or "none"
+        lines.append(f"  model     white {m.white_density:.3g} {m.rate_unit}/sqrt(Hz); GM {gm}; "
+                     f"RW {m.random_walk_density:.3g} {m.rate_unit}/s/sqrt(Hz)")
+        lines.append(f"            worst model/measured ratio {chk.worst_ratio:.3g} at tau "
+                     f"{chk.tau_at_worst_s:.3g} s; inside the intervals at {100 * chk.fraction_within:.0f} % of taus")
+        for g in ch.guidance:
+            lines.append(f"  note: {g}")
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def format_paper_table(char) -> str:
+    """The reference paper's result table: slope and end of the -1/2 region, N at tau0 = 1 s,
+    B = min/0.664 with tau1, and whether K and Q were found (gyro in deg/s, accel in m/s^2)."""
+    rows = []
+    for ch in char.channels:
+        f = DEG_PER_RAD if ch.kind == "gyro" else 1.0
+        rate = "deg/s" if ch.kind == "gyro" else "m/s^2"
+        n_unit = "deg/sqrt(s)" if ch.kind == "gyro" else "m/s/sqrt(s)"
+        white = [r for r in ch.regions if r.nominal_slope == -0.5]
+        slope = f"{white[0].slope:.4f}" if white else "-"
+        ends = f"{white[0].tau_to_s:.3g} s" if white else "-"
+        g = ch.graphical
+        n = "-" if g.white.value is None else f"{g.white.value * f:.4g} {n_unit}"
+        b = "-" if g.bias_instability.value is None else f"{g.bias_instability.value * f:.4g} {rate}"
+        t1 = "-" if g.bias_instability.tau_s is None or g.bias_instability.value is None \
+            else f"{g.bias_instability.tau_s:.3g} s"
+        k = "not determined" if g.random_walk.value is None else f"{g.random_walk.value * f:.4g} {rate}/sqrt(s)"
+        q = "negligible" if g.quantization.value is None else f"{g.quantization.value * f:.4g}"
+        rows.append((ch.name, slope, ends, n, b, t1, k, q))
+    head = ("axis", "slope of -1/2 region", "region ends at", "N (tau0 = 1 s)", "B", "tau1", "K", "Q")
+    widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(len(head))]
+    out = ["  ".join(h.ljust(w) for h, w in zip(head, widths)),
+           "  ".join("-" * w for w in widths)]
+    out += ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in rows]
+    return "\n".join(out) + "\n"
+
+
+def format_quality(char) -> str:
+    """A few lines on the source and what the reader did about its time stamps."""
+    q = char.quality
+    src = char.source
+    lines = [f"source: {src.path or '(in memory)'} [{src.format}, {src.sensor}]  "
+             f"{char.samples} samples, {char.duration_s:.1f} s at {char.sample_rate_hz:.6g} Hz"]
+    if q is not None:
+        if q.policy:
+            lines.append(f"time base: {q.policy}")
+        for w in q.warnings:
+            lines.append(f"warning: {w}")
+    return "\n".join(lines) + "\n"
