@@ -14,3 +14,46 @@ Conventions (the same everywhere in the package):
 from __future__ import annotations
 
 __version__ = "0.1.0"
+
+# The public API, imported lazily (PEP 562) so that `import inskit` stays fast and a user who only
+# reads CSV never pays for pymavlink or matplotlib.
+_EXPORTS = {
+    "AllanCurve": ".allan.deviation",
+    "Characterization": ".characterize",
+    "ChannelResult": ".characterize",
+    "ErrorModel": ".model.errormodel",
+    "FitResult": ".allan.noise",
+    "GaussMarkov": ".model.errormodel",
+    "ImuLog": ".log",
+    "InskitError": ".errors",
+    "NoiseTerms": ".allan.noise",
+    "QualityReport": ".log",
+    "allan_deviation": ".allan.deviation",
+    "characterize": ".characterize",
+    "check_model": ".model.errormodel",
+    "find_regions": ".allan.noise",
+    "fit_terms": ".allan.noise",
+    "graphical_terms": ".allan.noise",
+    "load": ".io",
+    "model_from_terms": ".model.errormodel",
+    "plot_characterization": ".report.plot",
+    "read_report": ".report.reportfile",
+    "tau_grid": ".allan.deviation",
+    "write_report": ".report.reportfile",
+}
+
+__all__ = sorted([*_EXPORTS, "__version__"])
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        import importlib
+
+        value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'inskit' has no attribute {name!r}")
+
+
+def __dir__():
+    return __all__
