@@ -1,0 +1,260 @@
+"""Equivalent degrees of freedom, chi-squared intervals and power-law noise identification.
+
+The edf follows the general algorithm of Greenhall & Riley, "Uncertainty of stability variances
+based on finite differences", Proc. 35th PTTI (2003), for the *unmodified* Allan variance (d = 2,
+F = m) in its overlapped (S = m) and non-overlapped (S = 1) forms; it is what Stable32 uses. The
+noise identification is the lag-1 autocorrelation method of Riley & Greenhall, "Power law noise
+identification using the lag 1 autocorrelation", Proc. 18th EFTF (2004), with the B1 ratio
+(Barnes 1969, Howe et al. 2000) as the fallback when too few cluster averages remain.
+
+Rate data are treated as fractional frequency: alpha = 2 white angle (quantization), 1 flicker
+angle, 0 white rate, -1 flicker rate (bias instability), -2 rate random walk.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from scipy import stats
+
+__all__ = [
+    "ALPHAS",
+    "chi2_interval",
+    "edf_greenhall",
+    "noise_alpha_acf",
+    "noise_alpha_b1",
+]
+
+#: The power-law exponents the edf algorithm is used with here (fractional-frequency convention).
+ALPHAS = (2, 1, 0, -1, -2)
+
+_D = 2  # Allan variance: second difference of phase
+_J_MAX = 100  # Greenhall & Riley: exact sums up to this many terms, tables beyond
+
+# Greenhall & Riley (2003) Table 2, column d = 2 (unmodified variances, alpha <= 0 and alpha = 1):
+# 1/edf ~ (1/r) (a0 - a1/r) for large r.
+_TABLE2_D2 = {2: (35.0 / 18.0, 1.0), 1: (790.0, 410.0), 0: (2.0 / 3.0, 1.0 / 3.0),
+              -1: (0.852, 0.375), -2: (1.079, 0.368)}
+# Table 3, d = 2 (alpha = 1, unmodified): s_z(0) ~ b0 + b1 ln m.
+_TABLE3_D2 = (15.23, 12.0)
+
+
+def _sw(t: np.ndarray, alpha: int) -> np.ndarray:
+    """Greenhall & Riley eq. (7): the generalized autocovariance of the power-law phase noise."""
+    t = np.asarray(t, dtype=np.float64)
+    a = np.abs(t)
+    if alpha == 2:
+        return -a
+    if alpha == 0:
+        return a**3
+    if alpha == -2:
+        return a**5
+    # the log terms vanish at t = 0 (limit t^k ln|t| -> 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lg = np.where(a > 0, np.log(np.where(a > 0, a, 1.0)), 0.0)
+    if alpha == 1:
+        return t * t * lg
+    if alpha == -1:
+        return t**4 * lg
+    if alpha == -3:
+        return t**6 * lg
+    if alpha == -4:
+        return a**7
+    raise ValueError(f"alpha {alpha} not in 2..-4")
+
+
+def _sx(t: np.ndarray, f: float, alpha: int) -> np.ndarray:
+    """Eq. (8): the filter of the F-point phase average applied to s_w (F = inf: its limit)."""
+    if math.isinf(f):
+        return _sw(t, alpha + 2)
+    h = 1.0 / f
+    return f * f * (2.0 * _sw(t, alpha) - _sw(t - h, alpha) - _sw(t + h, alpha))
+
+
+def _sz(t: np.ndarray, f: float, alpha: int) -> np.ndarray:
+    """Eq. (9) for d = 2: the second difference (binomial weights 1, -4, 6, -4, 1) of s_x."""
+    return (6.0 * _sx(t, f, alpha) - 4.0 * (_sx(t - 1.0, f, alpha) + _sx(t + 1.0, f, alpha))
+            + _sx(t - 2.0, f, alpha) + _sx(t + 2.0, f, alpha))
+
+
+def _basic_sum(j_terms: int, m_terms: float, s: float, f: float, alpha: int) -> float:
+    """Eq. (10), vectorized over the lags j = 1..J-1."""
+    sz0 = float(_sz(np.array(0.0), f, alpha))
+    total = sz0 * sz0
+    total += (1.0 - j_terms / m_terms) * float(_sz(np.array(j_terms / s), f, alpha)) ** 2
+    if j_terms > 1:
+        j = np.arange(1, int(j_terms), dtype=np.float64)
+        total += float(np.sum(2.0 * (1.0 - j / m_terms) * _sz(j / s, f, alpha) ** 2))
+    return total
+
+
+def _inv_edf_exact(j_terms: int, m_terms: float, s: float, f: float, alpha: int) -> float:
+    """Eq. (13): 1/edf = BasicSum / (s_z(0)^2 M)."""
+    sz0 = float(_sz(np.array(0.0), f, alpha))
+    return _basic_sum(j_terms, m_terms, s, f, alpha) / (sz0 * sz0 * m_terms)
+
+
+@lru_cache(maxsize=4096)
+def edf_greenhall(alpha: int, m: int, n_phase: int, overlapping: bool = True) -> float:
+    """Equivalent degrees of freedom of the (overlapping) Allan variance.
+
+    Parameters
+    ----------
+    alpha : int
+        Power-law exponent of the noise, fractional-frequency convention (2, 1, 0, -1, -2).
+    m : int
+        Averaging factor (tau = m tau0).
+    n_phase : int
+        Number of phase points, i.e. rate samples + 1 (the REFERENCE 4 table uses 1001 for 1000
+        rate samples).
+    overlapping : bool
+        True for the fully overlapped estimator (stride 1), False for the classic one (stride m).
+
+    Returns
+    -------
+    float
+        The edf; 0.0 when the data hold no second difference at this ``m``.
+
+    Notes
+    -----
+    Greenhall & Riley (2003), cases 2 (alpha <= 0), 3 (alpha = 1) and 4 (alpha = 2) for
+    unmodified variances: exact sums (eq. 10-13) while J <= 100, their Tables 2-3 beyond. Case 4
+    with ceil(r) <= d, which the paper gives as a short finite sum, is evaluated with the exact
+    eq. (13) sum, to which it is equal for white phase noise.
+    """
+    alpha = int(alpha)
+    if alpha not in ALPHAS:
+        raise ValueError(f"alpha must be one of {ALPHAS}, got {alpha}")
+    m = int(m)
+    f = float(m)
+    s = float(m) if overlapping else 1.0
+    length = 1 + m * _D  # L = m/F + m d with F = m: phase points spanned by one term
+    if n_phase < length:
+        return 0.0
+    m_terms = 1.0 + math.floor(s * (n_phase - length) / m)
+    j_terms = int(min(m_terms, (_D + 1) * s))
+    r = m_terms / s
+    if alpha <= 0:
+        if j_terms <= _J_MAX:
+            f_eff = f if m * (_D + 1) <= _J_MAX else math.inf
+            inv = _inv_edf_exact(j_terms, m_terms, s, f_eff, alpha)
+        elif r > _D + 1:
+            a0, a1 = _TABLE2_D2[alpha]
+            inv = (a0 - a1 / r) / r
+        else:
+            inv = _inv_edf_exact(_J_MAX, _J_MAX, _J_MAX / r, math.inf, alpha)
+    elif alpha == 1:
+        b0, b1 = _TABLE3_D2
+        if j_terms <= _J_MAX:
+            inv = _inv_edf_exact(j_terms, m_terms, s, f, alpha)
+        elif r > _D + 1:
+            a0, a1 = _TABLE2_D2[1]
+            inv = (a0 - a1 / r) / ((b0 + b1 * math.log(m)) ** 2 * r)
+        else:
+            mp = _J_MAX / r
+            inv = (_basic_sum(_J_MAX, _J_MAX, mp, mp, 1)
+                   / ((b0 + b1 * math.log(m)) ** 2 * _J_MAX))
+    else:  # alpha == 2
+        if math.ceil(r) <= _D:
+            inv = _inv_edf_exact(j_terms, m_terms, s, f, alpha)
+        else:
+            a0 = math.comb(4 * _D, 2 * _D) / math.comb(2 * _D, _D) ** 2
+            inv = (a0 - (_D / 2.0) / r) / m_terms
+    return 1.0 / inv
+
+
+def chi2_interval(dev: np.ndarray, edf: np.ndarray, confidence: float
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Two-sided chi-squared interval of a deviation (NIST SP 1065 eq. 45).
+
+    ``low = dev sqrt(edf / chi2.ppf(1 - (1-c)/2, edf))``,
+    ``high = dev sqrt(edf / chi2.ppf((1-c)/2, edf))``. Where edf is 0 (no data) both are NaN.
+    """
+    dev = np.asarray(dev, dtype=np.float64)
+    edf = np.asarray(edf, dtype=np.float64)
+    tail = (1.0 - confidence) / 2.0
+    ok = edf > 0
+    e = np.where(ok, edf, 1.0)
+    low = dev * np.sqrt(e / stats.chi2.ppf(1.0 - tail, e))
+    high = dev * np.sqrt(e / stats.chi2.ppf(tail, e))
+    return np.where(ok, low, np.nan), np.where(ok, high, np.nan)
+
+
+def _detrend_linear(y: np.ndarray) -> np.ndarray:
+    t = np.arange(y.size, dtype=np.float64)
+    t -= t.mean()
+    yc = y - y.mean()
+    den = float(np.dot(t, t))
+    return yc - (float(np.dot(t, yc)) / den) * t if den > 0 else yc
+
+
+def _lag1_acf(x: np.ndarray) -> float:
+    """Riley & Greenhall (2004) eq. (2)."""
+    z = x - x.mean()
+    den = float(np.dot(z, z))
+    return float(np.dot(z[:-1], z[1:])) / den if den > 0 else 0.0
+
+
+def noise_alpha_acf(cluster_avg: np.ndarray, dmax: int = 2) -> int:
+    """Noise exponent alpha from the lag-1 autocorrelation of cluster averages of rate data.
+
+    Parameters
+    ----------
+    cluster_avg : ndarray
+        Non-overlapping averages of the rate over clusters of m samples (>= 30 of them).
+    dmax : int
+        Largest number of differencings (2 for the Allan variance).
+
+    Returns
+    -------
+    int
+        alpha, clipped to 2..-2. Riley & Greenhall (2004): linear detrend, then difference until
+        rho = r1 / (1 + r1) < 0.25; alpha = -round(2 rho) - 2 d for frequency data.
+    """
+    x = _detrend_linear(np.asarray(cluster_avg, dtype=np.float64))
+    d = 0
+    while True:
+        r1 = _lag1_acf(x)
+        rho = r1 / (1.0 + r1) if r1 > -1.0 else -1.0
+        if rho < 0.25 or d >= dmax:
+            alpha = -int(np.round(2.0 * rho)) - 2 * d
+            return int(min(2, max(-2, alpha)))
+        x = np.diff(x)
+        d += 1
+
+
+def _b1_theory(n: int, mu: int) -> float:
+    """Expected B1 ratio (Barnes; Howe et al. 2000 Table 3) for n points and exponent mu."""
+    if mu == 0:
+        return n * math.log(n) / (2.0 * (n - 1.0) * math.log(2.0))
+    return n * (1.0 - float(n) ** mu) / (2.0 * (n - 1.0) * (1.0 - 2.0**mu))
+
+
+def noise_alpha_b1(cluster_avg: np.ndarray, previous_alpha: int | None = None) -> int:
+    """Noise exponent alpha from the B1 ratio (sample variance / Allan variance) of cluster averages.
+
+    Used where fewer than 30 cluster averages remain (the lag-1 ACF needs more). B1 cannot tell
+    white (alpha 2) from flicker (alpha 1) angle noise; that case keeps ``previous_alpha`` when it
+    is one of the two, else takes 1, the smaller edf (the wider, conservative interval).
+    """
+    y = np.asarray(cluster_avg, dtype=np.float64)
+    n = y.size
+    avar = 0.5 * float(np.mean(np.diff(y) ** 2))
+    if n < 3 or avar <= 0:
+        return 0 if previous_alpha is None else int(previous_alpha)
+    ratio = float(np.var(y, ddof=1)) / avar
+    # candidates ordered by mu = -2 (alpha 2/1), -1 (0), 0 (-1), 1 (-2); B1 grows with mu
+    mus = (-2, -1, 0, 1)
+    alphas = (None, 0, -1, -2)
+    theory = [_b1_theory(n, mu) for mu in mus]
+    pick = len(mus) - 1
+    for i in range(len(mus) - 1):
+        if ratio < math.sqrt(theory[i] * theory[i + 1]):
+            pick = i
+            break
+    alpha = alphas[pick]
+    if alpha is None:
+        alpha = int(previous_alpha) if previous_alpha in (1, 2) else 1
+    return alpha
