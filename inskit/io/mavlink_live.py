@@ -1,0 +1,413 @@
+"""Record a live MAVLink connection (UDP, TCP or serial) to a standard telemetry log (.tlog).
+
+The .tlog layout is the one pymavlink's ``mavfile.logfile`` writes and every ground station reads:
+each MAVLink frame exactly as received, prefixed with an 8-byte big-endian time stamp in
+microseconds since the UNIX epoch (pymavlink ``mavutil.mavfile.recv_msg``; the two low bits, which
+pymavlink reads back as a link id, are cleared as it does).
+
+The vehicle is asked for its IMU messages (RAW_IMU 27, SCALED_IMU 26, HIGHRES_IMU 105: MAVLink
+``common.xml``, REFERENCE.md section 8) with MAV_CMD_SET_MESSAGE_INTERVAL (511), falling back to
+the older REQUEST_DATA_STREAM (MAV_DATA_STREAM_RAW_SENSORS) when no COMMAND_ACK accepts it.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import struct
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from ..errors import ConfigError, DeviceError, DeviceTimeoutError, InskitError
+
+__all__ = ["IMU_MESSAGE_TYPES", "RecordSummary", "record_mavlink"]
+
+_log = logging.getLogger(__name__)
+
+#: Message types counted in :attr:`RecordSummary.imu_messages` (MAVLink common.xml ids).
+IMU_MESSAGE_TYPES = ("RAW_IMU", "SCALED_IMU", "SCALED_IMU2", "SCALED_IMU3", "HIGHRES_IMU")
+# Asked for with SET_MESSAGE_INTERVAL, in this order: (name, MAVLink message id).
+_REQUESTED_IMU = (("RAW_IMU", 27), ("SCALED_IMU", 26), ("HIGHRES_IMU", 105))
+
+_ACK_WAIT_S = 0.5  # per attempt; the MAVLink command protocol retries an unanswered command
+_ACK_ATTEMPTS = 2
+_FLUSH_PERIOD_S = 0.5  # the brief asks for at least once a second
+_PROGRESS_PERIOD_S = 1.0
+_GCS_HEARTBEAT_PERIOD_S = 1.0
+_DATA_STREAM_RETRY_S = 1.0  # REQUEST_DATA_STREAM has no ACK: repeat it while no IMU data comes
+_DATA_STREAM_ATTEMPTS = 3
+_SELECT_MAX_S = 0.05
+_RADIO_SOURCE = (ord("3"), ord("D"))  # SiK radio status frames carry their own sequence
+
+
+@dataclass(frozen=True)
+class RecordSummary:
+    """What a recording wrote and received.
+
+    Attributes
+    ----------
+    out_path : str
+        The .tlog written.
+    frames : int
+        MAVLink frames written to it.
+    imu_messages : dict of str to int
+        Count of each IMU message type received (only the types seen).
+    lost : int
+        Frames missing according to the sequence numbers, per (system, component), uint8 wrap.
+    corrupted : int
+        Pieces of the byte stream that failed to parse (bad CRC, bad prefix); not written.
+    duration_s : float
+        Wall-clock time from the vehicle's first heartbeat to the end of the recording [s].
+    interrupted : bool
+        True when Ctrl-C / SIGTERM (KeyboardInterrupt) ended the recording.
+    stream_request : str
+        How the IMU stream was asked for and what the vehicle answered.
+    """
+
+    out_path: str
+    frames: int
+    imu_messages: dict[str, int] = field(default_factory=dict)
+    lost: int = 0
+    corrupted: int = 0
+    duration_s: float = 0.0
+    interrupted: bool = False
+    stream_request: str = ""
+
+
+class _TlogWriter:
+    """Appends timestamped frames; keeps the file on a frame boundary whatever interrupts it.
+
+    Frames go into an in-memory bytearray (one C-level ``extend`` per frame, so a
+    KeyboardInterrupt never lands inside a record) and reach the unbuffered file in
+    :meth:`flush`. ``_state`` pairs that buffer with the file offset of its first byte and is
+    replaced in one assignment, so on close the real file offset tells how much of the buffer a
+    write interrupted before its bookkeeping had already stored.
+    """
+
+    def __init__(self, path: str) -> None:
+        try:
+            self._f = open(path, "wb", buffering=0)  # noqa: SIM115 (closed in close())
+        except OSError as exc:
+            raise DeviceError(f"cannot write the tlog {path}: {exc.strerror or exc}") from None
+        self.path = path
+        self._state: tuple[int, bytearray] = (0, bytearray())
+
+    def add(self, buf: bytes | bytearray, t_unix_s: float) -> None:
+        self._state[1].extend(struct.pack(">Q", int(t_unix_s * 1.0e6) & ~3) + bytes(buf))
+
+    def flush(self) -> None:
+        start, pending = self._state
+        while pending:
+            n = self._f.write(pending) or 0
+            start, pending = start + n, pending[n:]
+            self._state = (start, pending)
+
+    def close(self) -> None:
+        if self._f.closed:
+            return
+        try:
+            start, pending = self._state
+            done = self._f.tell() - start
+            if done > 0:
+                self._state = (start + done, pending[done:])
+            self.flush()
+        finally:
+            self._f.close()
+
+
+def _frame_header(buf: bytes | bytearray) -> tuple[int, int, int] | None:
+    """(seq, system, component) read from the frame's own header (MAVLink v1 or v2 layout)."""
+    if len(buf) >= 7 and buf[0] == 0xFD:
+        return buf[4], buf[5], buf[6]
+    if len(buf) >= 6 and buf[0] == 0xFE:
+        return buf[2], buf[3], buf[4]
+    return None
+
+
+def _is_serial(connect: str) -> bool:
+    prefixes = ("tcp:", "tcpin:", "udp:", "udpin:", "udpout:", "udpbcast:", "uds:", "unix:",
+                "mcast:", "ws:", "wss:", "wsserver:")
+    return not connect.startswith(prefixes) and ":" not in connect
+
+
+def _open(connect: str, baud: int) -> Any:
+    """Open the connection with pymavlink; every failure becomes one DeviceError line."""
+    from pymavlink import mavutil
+
+    if _is_serial(connect):
+        device = connect.split(",")[0]
+        if not os.path.exists(device):
+            raise DeviceError(f"serial port {device} does not exist (check the cable and the "
+                              f"device name, e.g. /dev/ttyUSB0 or /dev/ttyACM0)")
+        if os.path.isfile(device):
+            raise ConfigError(f"{device} is a file, not a connection; read logs with "
+                              f"'inskit characterize', record from udpin:/tcp:/a serial port")
+        try:
+            import serial  # noqa: F401  (pymavlink imports it inside mavserial)
+        except ImportError:
+            raise DeviceError(f"recording from serial port {device} needs pyserial: "
+                              f"pip install pyserial") from None
+    try:
+        # retries=0: one connection attempt (pymavlink prints and sleeps between retries).
+        conn = mavutil.mavlink_connection(connect, baud=baud, retries=0, autoreconnect=False)
+    except InskitError:
+        raise
+    except ValueError as exc:
+        raise ConfigError(f"bad connection string {connect!r}: {exc} (use udpin:HOST:PORT, "
+                          f"tcp:HOST:PORT, tcpin:HOST:PORT or a serial device)") from None
+    except Exception as exc:  # serial.SerialException, socket errors, bad host names
+        reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+        raise DeviceError(f"cannot open MAVLink connection {connect}: {reason}") from None
+
+    def _closed(*_args: Any) -> None:
+        raise _LinkClosed
+
+    # pymavlink's TCP classes print and go on reading an EOF socket forever; stop instead.
+    conn.handle_eof = _closed
+    conn.handle_disconnect = _closed
+    return conn
+
+
+class _LinkClosed(Exception):
+    pass
+
+
+class _Recorder:
+    """The receive loop's state: counters, the stream-request state machine, timers."""
+
+    def __init__(self, conn: Any, writer: _TlogWriter, imu_rate_hz: float) -> None:
+        self.conn = conn
+        self.writer = writer
+        self.imu_rate_hz = imu_rate_hz
+        self.frames = 0
+        self.corrupted = 0
+        self.lost = 0
+        self.imu: dict[str, int] = {}
+        self.last_seq: dict[tuple[int, int], int] = {}
+        self.target: tuple[int, int] | None = None
+        # stream request state
+        self.phase = "wait_heartbeat"  # -> "interval" -> "done" | "data_stream" -> "done"
+        self.todo = list(_REQUESTED_IMU)
+        self.attempt = 0
+        self.sent_at = 0.0
+        self.answers: list[tuple[str, str]] = []
+        self.any_ack = False
+        self.ds_sent = 0
+        self.interval_us = int(round(1.0e6 / imu_rate_hz))
+
+    # -- receiving ------------------------------------------------------------------------
+    def on_message(self, msg: Any, now_unix_s: float) -> None:
+        mtype = msg.get_type()
+        if mtype == "BAD_DATA":
+            self.corrupted += 1
+            return
+        buf = msg.get_msgbuf()
+        self.writer.add(buf, now_unix_s)
+        self.frames += 1
+        hdr = _frame_header(buf)
+        if hdr is not None and hdr[1:] != _RADIO_SOURCE:
+            seq, key = hdr[0], hdr[1:]
+            if key in self.last_seq:
+                self.lost += (seq - self.last_seq[key] - 1) % 256
+            self.last_seq[key] = seq
+        if mtype in IMU_MESSAGE_TYPES:
+            self.imu[mtype] = self.imu.get(mtype, 0) + 1
+        elif mtype == "HEARTBEAT" and self.target is None:
+            if self.conn.probably_vehicle_heartbeat(msg):
+                self.target = (msg.get_srcSystem(), msg.get_srcComponent())
+        elif mtype == "COMMAND_ACK" and self.phase == "interval" and self._from_target(msg):
+            from pymavlink import mavutil
+
+            if msg.command == mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+                self.any_ack = True
+                result = mavutil.mavlink.enums["MAV_RESULT"].get(msg.result)
+                self.answers.append((self.todo.pop(0)[0],
+                                     result.name if result else f"result {msg.result}"))
+                self.attempt = 0
+
+    def _from_target(self, msg: Any) -> bool:
+        return self.target == (msg.get_srcSystem(), msg.get_srcComponent())
+
+    # -- asking for the IMU stream ----------------------------------------------------------
+    def step_request(self, now: float) -> None:
+        """Advance the stream request: one SET_MESSAGE_INTERVAL at a time, then fallback."""
+        from pymavlink import mavutil
+
+        mav = mavutil.mavlink
+        if self.phase == "interval":
+            if self.attempt and now - self.sent_at < _ACK_WAIT_S:
+                return
+            if self.todo and self.attempt >= _ACK_ATTEMPTS:
+                if not self.any_ack:  # the vehicle does not speak the command at all
+                    self.phase = "data_stream"
+                else:
+                    self.answers.append((self.todo.pop(0)[0], "no COMMAND_ACK"))
+                    self.attempt = 0
+            if self.phase == "interval" and self.todo:
+                self.conn.mav.command_long_send(
+                    self.target[0], self.target[1], mav.MAV_CMD_SET_MESSAGE_INTERVAL,
+                    self.attempt, self.todo[0][1], self.interval_us, 0, 0, 0, 0, 0)
+                self.attempt += 1
+                self.sent_at = now
+            elif self.phase == "interval":
+                accepted = [n for n, r in self.answers if r == "MAV_RESULT_ACCEPTED"]
+                self.phase = "done" if accepted else "data_stream"
+        if self.phase == "data_stream":
+            if self.imu or self.ds_sent >= _DATA_STREAM_ATTEMPTS:
+                self.phase = "done"
+            elif not self.ds_sent or now - self.sent_at >= _DATA_STREAM_RETRY_S:
+                self.conn.mav.request_data_stream_send(
+                    self.target[0], self.target[1], mav.MAV_DATA_STREAM_RAW_SENSORS,
+                    max(1, min(65535, int(round(self.imu_rate_hz)))), 1)
+                self.ds_sent += 1
+                self.sent_at = now
+
+    def describe_request(self) -> str:
+        if self.target is None:
+            return "no answer: no vehicle heartbeat, nothing requested"
+        to = f"to {self.target[0]}/{self.target[1]}"
+        answers = "; ".join(f"{n}: {r}" for n, r in self.answers) or "no COMMAND_ACK"
+        asked = (f"MAV_CMD_SET_MESSAGE_INTERVAL {self.interval_us} us "
+                 f"({self.imu_rate_hz:g} Hz) {to}: {answers}")
+        if self.ds_sent == 0:
+            return asked
+        text = (f"REQUEST_DATA_STREAM fallback: MAV_DATA_STREAM_RAW_SENSORS at "
+                f"{max(1, int(round(self.imu_rate_hz)))} Hz {to}, sent {self.ds_sent}x "
+                f"(after {asked})")
+        return text if self.imu else "no answer: no IMU message received; " + text
+
+
+def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int = 57600,
+                   duration_s: float | None = None, imu_rate_hz: float = 200.0,
+                   heartbeat_timeout_s: float = 10.0,
+                   progress: Callable[[dict[str, Any]], None] | None = None) -> RecordSummary:
+    """Record every MAVLink frame of a live connection to a .tlog, asking for the IMU stream.
+
+    Parameters
+    ----------
+    connect : str
+        pymavlink connection string: ``udpin:0.0.0.0:14550``, ``tcp:HOST:PORT``,
+        ``tcpin:HOST:PORT`` or a serial device such as ``/dev/ttyUSB0``.
+    out_path : str or path
+        The .tlog to write (overwritten). Each frame is stored exactly as received, after an
+        8-byte big-endian UNIX time stamp in microseconds (pymavlink's tlog format). The file is
+        written incrementally and flushed at least every 0.5 s.
+    baud : int
+        Serial baud rate [bit/s]; ignored for network connections.
+    duration_s : float or None
+        Recording time after the first vehicle heartbeat [s]; None records until Ctrl-C/SIGTERM.
+    imu_rate_hz : float
+        Rate asked for RAW_IMU, SCALED_IMU and HIGHRES_IMU [Hz]: MAV_CMD_SET_MESSAGE_INTERVAL
+        with interval 1e6 / imu_rate_hz us, or REQUEST_DATA_STREAM (RAW_SENSORS) at that rate,
+        rounded to whole Hz, when no COMMAND_ACK accepts the command within about a second.
+    heartbeat_timeout_s : float
+        How long to wait for the vehicle's first HEARTBEAT [s].
+    progress : callable, optional
+        Called about once a second with a dict: ``elapsed_s``, ``frames``, ``rate_hz`` (frames/s
+        in the last interval), ``imu_rate_hz`` (IMU messages/s in the last interval), ``lost``,
+        ``corrupted``.
+
+    Returns
+    -------
+    RecordSummary
+        Also returned, with ``interrupted=True``, after a KeyboardInterrupt (Ctrl-C, or SIGTERM
+        turned into one by the caller); the file then holds every frame received before it.
+
+    Raises
+    ------
+    DeviceTimeoutError
+        No vehicle heartbeat within ``heartbeat_timeout_s``.
+    DeviceError
+        The connection cannot be opened (missing serial port, refused TCP connection...).
+    ConfigError
+        A rate, duration or timeout that is not a positive number, or a bad connection string.
+    """
+    for name, value in (("imu_rate_hz", imu_rate_hz), ("heartbeat_timeout_s", heartbeat_timeout_s),
+                        ("duration_s", 1.0 if duration_s is None else duration_s)):
+        if not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
+            raise ConfigError(f"{name} must be a positive number of "
+                              f"{'Hz' if name.endswith('hz') else 'seconds'}, got {value!r}")
+    from pymavlink import mavutil
+
+    out = os.fspath(out_path)
+    try:
+        conn = _open(connect, baud)
+    except KeyboardInterrupt:
+        return RecordSummary(out_path=out, frames=0, interrupted=True,
+                             stream_request="no answer: interrupted before any request")
+    interrupted = no_heartbeat = False
+    rec: _Recorder | None = None
+    writer: _TlogWriter | None = None
+    t_heartbeat: float | None = None
+    t_end = time.monotonic()
+    try:
+        writer = _TlogWriter(out)
+        rec = _Recorder(conn, writer, float(imu_rate_hz))
+        t_open = time.monotonic()
+        t_flush = t_progress = t_gcs_hb = t_open - 10.0
+        last_frames = last_imu = 0
+        while True:
+            now = time.monotonic()
+            if now - t_gcs_hb >= _GCS_HEARTBEAT_PERIOD_S:
+                # Some autopilots (PX4) only stream to a link that shows a GCS heartbeat.
+                conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS,
+                                        mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                t_gcs_hb = now
+            if rec.target is None:
+                if now - t_open >= heartbeat_timeout_s:
+                    raise DeviceTimeoutError(
+                        f"no MAVLink heartbeat on {connect} within {heartbeat_timeout_s:g} s "
+                        f"(is the vehicle sending to this address/port, at this baud rate?)")
+            else:
+                if t_heartbeat is None:
+                    t_heartbeat = now
+                    rec.phase = "interval"
+                rec.step_request(now)
+                if duration_s is not None and now - t_heartbeat >= duration_s:
+                    break
+            if now - t_flush >= _FLUSH_PERIOD_S:
+                writer.flush()
+                t_flush = now
+            if progress is not None and now - t_progress >= _PROGRESS_PERIOD_S:
+                dt = now - t_progress if t_progress > t_open else now - t_open
+                n_imu = sum(rec.imu.values())
+                progress({"elapsed_s": now - t_open, "frames": rec.frames,
+                          "rate_hz": (rec.frames - last_frames) / max(dt, 1e-9),
+                          "imu_rate_hz": (n_imu - last_imu) / max(dt, 1e-9),
+                          "lost": rec.lost, "corrupted": rec.corrupted})
+                last_frames, last_imu, t_progress = rec.frames, n_imu, now
+            try:
+                msg = conn.recv_msg()
+            except _LinkClosed:
+                _log.warning("MAVLink connection %s closed by the other side; stopping", connect)
+                break
+            except OSError as exc:  # serial unplugged, socket reset
+                _log.warning("MAVLink connection %s failed (%s); stopping", connect, exc)
+                break
+            if msg is None:
+                conn.select(_SELECT_MAX_S)
+                continue
+            rec.on_message(msg, time.time())
+    except KeyboardInterrupt:
+        interrupted = True
+    except DeviceTimeoutError:
+        no_heartbeat = True
+        raise
+    finally:
+        t_end = time.monotonic()
+        try:
+            if writer is not None:
+                writer.close()
+                if no_heartbeat and rec is not None and rec.frames == 0:
+                    os.remove(out)  # do not leave an empty log behind a failed connection
+        finally:
+            conn.close()
+    if rec is None or writer is None:  # interrupted before the file existed
+        return RecordSummary(out_path=out, frames=0, interrupted=interrupted,
+                             stream_request="no answer: interrupted before any request")
+    return RecordSummary(
+        out_path=out, frames=rec.frames, imu_messages=dict(rec.imu), lost=rec.lost,
+        corrupted=rec.corrupted,
+        duration_s=0.0 if t_heartbeat is None else max(0.0, t_end - t_heartbeat),
+        interrupted=interrupted, stream_request=rec.describe_request())
