@@ -1,0 +1,503 @@
+"""Noise terms from an Allan-deviation curve: slope regions, IEEE 952 read-off, weighted fit.
+
+Two methods, both on single-channel :class:`~inskit.allan.deviation.AllanCurve` objects:
+
+* **graphical** (IEEE Std 952-1997 Annex C; the reference paper's eqs. 9-11): find regions of
+  constant log-log slope (nominal -1, -1/2, 0, +1/2, +1), put the nominal line through each
+  region's points and read it at the standard tau (Q at sqrt(3) s, N at 1 s, K at 3 s, R at
+  sqrt(2) s); B is the curve's interior minimum divided by sqrt(2 ln2 / pi) = 0.6642824703.
+* **fit**: weighted non-negative least squares of the whole curve in Allan *variance* with the five
+  IEEE 952 terms, AVAR = 3Q^2/tau^2 + N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2.
+
+Units: values are in the channel's SI units (see :data:`TERM_UNITS`); taus in seconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import nnls
+from scipy.stats import norm
+
+from ..errors import ConfigError, InputError
+
+__all__ = [
+    "BI_FACTOR", "FitResult", "NoiseTerms", "SlopeRegion", "TERM_NAMES", "TERM_UNITS", "TermEstimate",
+    "find_regions", "fit_terms", "graphical_terms", "guidance",
+]
+
+TERM_NAMES = ("quantization", "white", "bias_instability", "random_walk", "ramp")
+TERM_UNITS = {
+    "gyro": {"quantization": "rad", "white": "rad/s/sqrt(Hz)", "bias_instability": "rad/s",
+             "random_walk": "rad/s^2/sqrt(Hz)", "ramp": "rad/s^2"},
+    "accel": {"quantization": "m/s", "white": "m/s^2/sqrt(Hz)", "bias_instability": "m/s^2",
+              "random_walk": "m/s^3/sqrt(Hz)", "ramp": "m/s^3"},
+}
+#: sqrt(2 ln2 / pi): ADEV of the bias-instability plateau per unit B (IEEE 952 C.3).
+BI_FACTOR = math.sqrt(2.0 * math.log(2.0) / math.pi)
+
+# nominal slope of each term, the tau [s] its line is read at (IEEE 952 Annex C), and the
+# regressor of its squared coefficient in AVAR
+_SLOPE = {"quantization": -1.0, "white": -0.5, "bias_instability": 0.0, "random_walk": 0.5, "ramp": 1.0}
+_READ_TAU_S = {"quantization": math.sqrt(3.0), "white": 1.0, "random_walk": 3.0, "ramp": math.sqrt(2.0)}
+_BASIS = {
+    "quantization": lambda t: 3.0 / t**2,
+    "white": lambda t: 1.0 / t,
+    "bias_instability": lambda t: np.full_like(t, BI_FACTOR**2),
+    "random_walk": lambda t: t / 3.0,
+    "ramp": lambda t: t**2 / 2.0,
+}
+_NOMINALS = (-1.0, -0.5, 0.0, 0.5, 1.0)
+#: half-width [decades of tau] of the window of the local slope used to label points
+_WINDOW_DECADES = 0.2
+#: a slope known worse than this (1 sigma) cannot tell nominal slopes 1/2 apart at 2 sigma
+_MAX_SLOPE_SIGMA = 0.125
+#: points whose local slope is known worse than this stay unlabelled
+_MAX_LOCAL_SIGMA = 0.25
+#: fewest points a region must hold
+_MIN_REGION_POINTS = 3
+#: nine clusters keep the paper's eq. 7 error under 25 % (its eq. 8)
+_MIN_CLUSTERS = 9
+
+
+@dataclass(frozen=True)
+class SlopeRegion:
+    """A run of adjacent taus whose log-log slope is near one nominal value.
+
+    ``slope`` and ``slope_sigma`` are the weighted least-squares slope of log ADEV on log tau over
+    the region and its 1-sigma (from the intervals; optimistic, as adjacent overlapping points are
+    correlated). ``tau_from_s``/``tau_to_s`` are the first and last tau [s] of the region.
+    """
+
+    nominal_slope: float
+    slope: float
+    slope_sigma: float
+    tau_from_s: float
+    tau_to_s: float
+    n_points: int
+
+
+@dataclass(frozen=True)
+class TermEstimate:
+    """One noise coefficient. ``value`` None means absent, and ``reason`` says why.
+
+    ``tau_s`` is the tau [s] it was read at (graphical), None for a fitted value; ``sigma`` is its
+    1-sigma uncertainty in ``unit``.
+    """
+
+    name: str
+    value: float | None
+    unit: str
+    sigma: float | None
+    tau_s: float | None
+    reason: str | None
+
+
+@dataclass(frozen=True)
+class NoiseTerms:
+    """The five IEEE 952 terms of one channel, by one ``method`` ("graphical" or "fit")."""
+
+    method: str
+    quantization: TermEstimate
+    white: TermEstimate
+    bias_instability: TermEstimate
+    random_walk: TermEstimate
+    ramp: TermEstimate
+
+    def __iter__(self):
+        return iter(tuple(getattr(self, n) for n in TERM_NAMES))
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The weighted fit of the whole curve; ``dropped`` lists (term, reason) of the terms left out."""
+
+    terms: NoiseTerms
+    chi2: float
+    dof: int
+    reduced_chi2: float
+    tau_from_s: float
+    tau_to_s: float
+    dropped: tuple[tuple[str, str], ...]
+
+
+def _units(kind: str) -> dict:
+    try:
+        return TERM_UNITS[kind]
+    except KeyError:
+        raise ConfigError(f"unknown sensor kind {kind!r}; choose from 'gyro', 'accel'") from None
+
+
+def _points(curve):
+    """tau, ln adev, 1-sigma of ln adev, and the index into the curve, of the usable points."""
+    tau = np.asarray(curve.tau_s, dtype=float)
+    adev = np.asarray(curve.adev, dtype=float)
+    if adev.ndim != 1:
+        raise InputError("noise identification takes a single-channel curve; use curve.channel(i)")
+    low = np.asarray(curve.adev_low, dtype=float)
+    high = np.asarray(curve.adev_high, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # half-width of the log interval, scaled to 1 sigma for any confidence level
+        z = norm.ppf(0.5 + 0.5 * float(curve.confidence))
+        s_log = (np.log(high) - np.log(low)) / (2.0 * z)
+        fallback = 1.0 / np.sqrt(2.0 * np.asarray(curve.edf, dtype=float))
+    s_log = np.where(np.isfinite(s_log) & (s_log > 0), s_log, fallback)
+    ok = np.isfinite(tau) & (tau > 0) & np.isfinite(adev) & (adev > 0) & np.isfinite(s_log) & (s_log > 0)
+    idx = np.flatnonzero(ok)
+    return tau[idx], np.log(adev[idx]), s_log[idx], idx
+
+
+def _octave_inflation(tau) -> float:
+    """sqrt(points per octave of tau), at least 1.
+
+    Overlapping ADEV points closer than a factor 2 in tau share most of their data, so they are
+    far from independent; counting all the points within an octave as one independent measurement
+    is the honest inflation used for the sigmas of the read-offs and of the fit. (Seeded Monte
+    Carlo of white noise at 10 points per decade: the scatter of N is 1.8 x the uninflated sigma,
+    sqrt(3.0) = 1.73; benchmarks/bench_noise_sigma.py.)
+    """
+    tau = np.asarray(tau, dtype=float)
+    if len(tau) < 2:
+        return 1.0
+    octaves = math.log2(tau[-1] / tau[0])
+    return max(1.0, math.sqrt(len(tau) / max(octaves, 1.0)))
+
+
+def _wls_line(x, y, s):
+    """Weighted straight line y = a + b x; returns (b, sigma_b)."""
+    w = 1.0 / s**2
+    sw, sx, sy = w.sum(), (w * x).sum(), (w * y).sum()
+    sxx, sxy = (w * x * x).sum(), (w * x * y).sum()
+    det = sw * sxx - sx * sx
+    if det <= 0:
+        return float("nan"), float("nan")
+    return float((sw * sxy - sx * sy) / det), float(math.sqrt(sw / det))
+
+
+def _local_slopes(x, y, s):
+    """Weighted slope over a +-0.2-decade window round each point (at least 3 points)."""
+    half = _WINDOW_DECADES * math.log(10.0)
+    out = np.full(len(x), np.nan)
+    err = np.full(len(x), np.nan)
+    for i in range(len(x)):
+        sel = np.flatnonzero(np.abs(x - x[i]) <= half + 1e-12)
+        if len(sel) < 3:
+            sel = np.sort(np.argsort(np.abs(x - x[i]))[:3])
+        if len(sel) >= 3:
+            out[i], err[i] = _wls_line(x[sel], y[sel], s[sel])
+    return out, err
+
+
+def find_regions(curve) -> tuple[SlopeRegion, ...]:
+    """Regions of the curve whose log-log slope is near -1, -1/2, 0, +1/2 or +1.
+
+    Each point is labelled with the nominal slope nearest its local slope (weighted fit over
+    +-0.2 decade of tau) when that is within 1/4 of it and known to 1/4 (1 sigma; noisy long-tau
+    points stay unlabelled); runs of at least
+    three adjacent points with the same label form a region, whose slope is then fitted (weighted least squares of ln ADEV on
+    ln tau, weights from the confidence intervals) and the region kept if that slope is within 1/4
+    of the nominal and known to 1/8 (so that slopes 1/2 apart are told apart at 2 sigma). IEEE Std 952-1997 Annex C; the reference
+    paper reports e.g. "-0.4974 for tau up to 0.228 s".
+
+    Parameters
+    ----------
+    curve : AllanCurve
+        A single-channel curve (1-D arrays).
+
+    Returns
+    -------
+    tuple of SlopeRegion
+        In order of increasing tau.
+    """
+    tau, y, s, _ = _points(curve)
+    if len(tau) < _MIN_REGION_POINTS:
+        return ()
+    x = np.log(tau)
+    local, local_sigma = _local_slopes(x, y, s)
+    labels = []
+    for v, e in zip(local, local_sigma):
+        if not (np.isfinite(v) and e <= _MAX_LOCAL_SIGMA):
+            labels.append(None)
+            continue
+        nom = min(_NOMINALS, key=lambda n: abs(v - n))
+        labels.append(nom if abs(v - nom) <= 0.25 else None)
+    regions = []
+    i = 0
+    while i < len(labels):
+        j = i
+        while j + 1 < len(labels) and labels[j + 1] == labels[i]:
+            j += 1
+        if labels[i] is not None and j - i + 1 >= _MIN_REGION_POINTS:
+            sl = slice(i, j + 1)
+            b, sb = _wls_line(x[sl], y[sl], s[sl])
+            if abs(b - labels[i]) > 0.25 or not sb <= _MAX_SLOPE_SIGMA:
+                i = j + 1
+                continue
+            regions.append(SlopeRegion(
+                nominal_slope=float(labels[i]), slope=b, slope_sigma=sb, tau_from_s=float(tau[i]),
+                tau_to_s=float(tau[j]), n_points=j - i + 1))
+        i = j + 1
+    return tuple(regions)
+
+
+def _absent(name: str, unit: str, reason: str, tau_s=None) -> TermEstimate:
+    return TermEstimate(name=name, value=None, unit=unit, sigma=None, tau_s=tau_s, reason=reason)
+
+
+def _range_text(tau) -> str:
+    return f"{tau[0]:.3g}-{tau[-1]:.3g} s"
+
+
+def _bias_minimum(tau, y, s):
+    """Index of the interior minimum, or (None, reason)."""
+    i = int(np.argmin(y))
+    if i == len(y) - 1:
+        return None, "no minimum within the analysed range; record longer"
+    # the slope over the last half decade: noisy single points near the end must not fake a minimum
+    tail = np.flatnonzero(np.log(tau) >= np.log(tau[-1]) - 0.5 * math.log(10.0))
+    if len(tail) >= 3:
+        end_slope = _wls_line(np.log(tau[tail]), y[tail], s[tail])[0]
+        if end_slope < -0.25:
+            return None, ("no minimum within the analysed range (the curve is still falling at "
+                          f"{tau[-1]:.3g} s); record longer")
+    if i == 0:
+        return None, (f"the curve rises from the shortest tau ({tau[0]:.3g} s): its minimum lies below "
+                      "the analysed range")
+    return i, None
+
+
+def graphical_terms(curve, kind: str, regions=None) -> NoiseTerms:
+    """IEEE 952 graphical read-off of the five terms.
+
+    N is the value at tau = 1 s of the slope -1/2 line put (weighted, slope fixed) through the
+    points of the -1/2 region (paper eq. 9); K the +1/2 line at 3 s (eq. 11); Q the -1 line at
+    sqrt(3) s; R the +1 line at sqrt(2) s; B = ADEV_min / sqrt(2 ln2/pi) at the interior minimum
+    tau1 (eq. 10). Where several regions share a slope, the one with most points is used. A term
+    with no region (or no interior minimum) is absent, with the reason. Sigma of a line read-off is
+    from the intervals of its points, inflated by sqrt(points per octave) for their correlation
+    (``_octave_inflation``); sigma of B is the 1-sigma interval of the minimum's point.
+
+    Parameters
+    ----------
+    curve : AllanCurve
+        Single-channel curve, ADEV in rad/s (gyro) or m/s^2 (accel).
+    kind : {"gyro", "accel"}
+    regions : tuple of SlopeRegion, optional
+        From :func:`find_regions` (computed if not given).
+    """
+    units = _units(kind)
+    if regions is None:
+        regions = find_regions(curve)
+    tau, y, s, _ = _points(curve)
+    if len(tau) == 0:
+        raise InputError("the Allan curve has no finite positive points to analyse")
+    span = _range_text(tau)
+    out = {}
+    for name, nominal in _SLOPE.items():
+        if name == "bias_instability":
+            continue
+        cands = [r for r in regions if r.nominal_slope == nominal]
+        words = {"quantization": "-1", "white": "-1/2", "random_walk": "+1/2", "ramp": "+1"}[name]
+        if not cands:
+            out[name] = _absent(name, units[name], f"no {words} region in {span}")
+            continue
+        reg = max(cands, key=lambda r: r.n_points)
+        sel = (tau >= reg.tau_from_s * (1 - 1e-9)) & (tau <= reg.tau_to_s * (1 + 1e-9))
+        w = 1.0 / s[sel] ** 2
+        # ln ADEV = c + nominal ln tau; c is the weighted mean of (y - nominal ln tau)
+        c = float(np.sum(w * (y[sel] - nominal * np.log(tau[sel]))) / w.sum())
+        sig_c = float(1.0 / math.sqrt(w.sum())) * _octave_inflation(tau[sel])
+        t_read = _READ_TAU_S[name]
+        value = math.exp(c + nominal * math.log(t_read))
+        out[name] = TermEstimate(name=name, value=value, unit=units[name], sigma=value * sig_c,
+                                 tau_s=t_read, reason=None)
+    i, reason = _bias_minimum(tau, y, s)
+    if i is None:
+        out["bias_instability"] = _absent("bias_instability", units["bias_instability"], reason)
+    else:
+        b = math.exp(y[i]) / BI_FACTOR
+        out["bias_instability"] = TermEstimate(
+            name="bias_instability", value=b, unit=units["bias_instability"], sigma=b * float(s[i]),
+            tau_s=float(tau[i]), reason=None)
+    return NoiseTerms(method="graphical", **out)
+
+
+def _wnnls(design, v, sigma_v):
+    coef, _ = nnls(design / sigma_v[:, None], v / sigma_v)
+    return coef
+
+
+def fit_terms(curve, kind: str) -> FitResult:
+    """Weighted least-squares fit of the whole curve with the five IEEE 952 terms.
+
+    The model AVAR(tau) = 3Q^2/tau^2 + N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2 is linear in
+    the squared coefficients, which are constrained non-negative (``scipy.optimize.nnls`` on the
+    weighted design). The variance of each AVAR estimate is taken as 2 AVAR^2/edf (chi-squared with
+    edf degrees of freedom; edf from the interval of each point); to avoid the bias of weighting
+    by the noisy measured values, the weights are recomputed from the model value and the fit
+    repeated (8 passes).
+
+    Rule for dropping terms: a term whose coefficient sits at the zero bound is dropped ("at the
+    zero bound"); then, while any kept term's squared coefficient is below twice its 1-sigma, the
+    least significant is dropped ("not significant at 2 sigma") and the fit redone.
+
+    Uncertainty: 1-sigma of each squared coefficient from the covariance (A^T W A)^-1 of the kept
+    terms, multiplied by sqrt(reduced chi2) when that exceeds 1 (Birge ratio), and propagated to
+    the coefficient as sigma/(2 sqrt(c)). The overlapping ADEV points are strongly correlated across
+    tau while the least squares treats them as independent, which alone would make the sigmas
+    optimistic (by about 1.8 at 10 points per decade, seeded Monte Carlo); they are therefore
+    inflated by sqrt(points per octave of tau) (see ``_octave_inflation``), and the 2-sigma rule
+    uses the inflated sigmas. chi2 and dof are those of the independent-point least squares, kept
+    as a goodness-of-fit indication only: with correlated points, reduced chi2 of a right model is
+    typically below 1.
+
+    Parameters
+    ----------
+    curve : AllanCurve
+        Single-channel curve, ADEV in rad/s (gyro) or m/s^2 (accel).
+    kind : {"gyro", "accel"}
+    """
+    units = _units(kind)
+    tau, y, s, _ = _points(curve)
+    if len(tau) < 2:
+        raise InputError("the Allan curve has fewer than two usable points; nothing to fit")
+    v = np.exp(2.0 * y)
+    # relative std of AVAR = 2 * relative std of ADEV = sqrt(2/edf)
+    rel_v = 2.0 * s
+    full = np.column_stack([_BASIS[n](tau) for n in TERM_NAMES])
+    active = list(range(len(TERM_NAMES)))
+    dropped: list[tuple[str, str]] = []
+
+    def solve(cols):
+        model = v.copy()
+        coef = np.zeros(len(cols))
+        for _ in range(8):
+            sigma_v = rel_v * np.maximum(model, 1e-300)
+            coef = _wnnls(full[:, cols], v, sigma_v)
+            new = full[:, cols] @ coef
+            model = np.where(new > 0, new, v)
+        sigma_v = rel_v * np.maximum(model, 1e-300)
+        return coef, sigma_v
+
+    while True:
+        coef, sigma_v = solve(active)
+        zero = [a for a, c in zip(active, coef) if c <= 0]
+        if zero:
+            for a in zero:
+                dropped.append((TERM_NAMES[a], "coefficient at the zero bound (not supported by the data)"))
+            active = [a for a in active if a not in zero]
+            if not active:
+                break
+            continue
+        aw = full[:, active] / sigma_v[:, None]
+        resid = (v - full[:, active] @ coef) / sigma_v
+        chi2 = float(resid @ resid)
+        dof = len(tau) - len(active)
+        try:
+            cov = np.linalg.inv(aw.T @ aw)
+        except np.linalg.LinAlgError:
+            cov = np.linalg.pinv(aw.T @ aw)
+        infl = math.sqrt(chi2 / dof) if dof > 0 and chi2 > dof else 1.0
+        sig = np.sqrt(np.clip(np.diag(cov), 0, None)) * infl * _octave_inflation(tau)
+        signif = coef / np.where(sig > 0, sig, np.inf)
+        k = int(np.argmin(signif))
+        if signif[k] < 2.0 and len(active) > 1:
+            dropped.append((TERM_NAMES[active[k]],
+                            f"not significant at 2 sigma (coefficient^2 = {signif[k]:.2g} sigma)"))
+            active.pop(k)
+            continue
+        break
+
+    values = dict.fromkeys(TERM_NAMES)
+    if active:
+        for a, c, sg in zip(active, coef, sig):
+            val = math.sqrt(c)
+            values[TERM_NAMES[a]] = (val, float(sg / (2.0 * val)))
+    else:
+        chi2, dof = float(np.sum((v / sigma_v) ** 2)), len(tau)
+    reasons = dict(dropped)
+    terms = {}
+    for n in TERM_NAMES:
+        if values[n] is None:
+            terms[n] = _absent(n, units[n], "dropped from the fit: " + reasons.get(n, "not fitted"))
+        else:
+            terms[n] = TermEstimate(name=n, value=values[n][0], unit=units[n], sigma=values[n][1],
+                                    tau_s=None, reason=None)
+    red = chi2 / dof if dof > 0 else float("nan")
+    return FitResult(terms=NoiseTerms(method="fit", **terms), chi2=chi2, dof=int(dof), reduced_chi2=red,
+                     tau_from_s=float(tau[0]), tau_to_s=float(tau[-1]), dropped=tuple(dropped))
+
+
+def _duration_text(t_s: float) -> str:
+    if t_s >= 2 * 3600:
+        return f"{t_s / 3600:.1f} h"
+    if t_s >= 120:
+        return f"{t_s / 60:.0f} min"
+    return f"{t_s:.0f} s"
+
+
+def guidance(curve, regions, graphical: NoiseTerms, fit: FitResult) -> tuple[str, ...]:
+    """Plain-language advice on what the curve can and cannot tell, and how long to record.
+
+    The record-length rule follows the paper's nine-cluster bound (eq. 8: nine clusters keep the
+    eq. 7 error under 25 %): a feature at tau needs a record of at least 9 tau; a minimum at tau1 is
+    only resolved when the curve is seen rising beyond it, to about 2 tau1, hence at least
+    9 x 2 x tau1; a +1/2 region must be followed over half a decade (a factor 3.16 in tau) beyond
+    where it could start, hence at least 9 x 3.16 x tau.
+    """
+    tau = np.asarray(curve.tau_s, dtype=float)
+    ncl = np.asarray(curve.n_clusters)
+    ok = np.isfinite(np.asarray(curve.adev, dtype=float))
+    if not ok.any():
+        return ("the Allan curve has no usable points; record longer",)
+    tau_max = float(tau[ok][-1])
+    out = []
+
+    def clusters_at(t):
+        return int(ncl[int(np.argmin(np.abs(np.log(tau / t))))])
+
+    bi = graphical.bias_instability
+    if bi.value is None:
+        if "falling" in (bi.reason or "") or "no minimum" in (bi.reason or ""):
+            need = 9 * 2 * tau_max
+            out.append(f"The ADEV is still falling at the longest analysed tau ({tau_max:.3g} s): the "
+                       f"bias-instability minimum lies beyond it. Record at least {_duration_text(need)} "
+                       f"(9 clusters x 2 x {tau_max:.3g} s) to reach and resolve it.")
+        elif bi.reason:
+            out.append(f"Bias instability: {bi.reason}.")
+    else:
+        n1 = clusters_at(bi.tau_s)
+        if n1 < _MIN_CLUSTERS:
+            need = 9 * 2 * bi.tau_s
+            out.append(f"The minimum (tau1 = {bi.tau_s:.3g} s) lies where only {n1} clusters remain "
+                       f"(fewer than 9: the paper's 25 % error bound, eq. 8, is not met); B is uncertain. "
+                       f"Record at least {_duration_text(need)} (9 x 2 x tau1).")
+    rw = [r for r in regions if r.nominal_slope == 0.5]
+    if rw:
+        reg = max(rw, key=lambda r: r.n_points)
+        n_end = clusters_at(reg.tau_to_s)
+        if n_end < _MIN_CLUSTERS:
+            need = 9 * reg.tau_to_s
+            out.append(f"The +1/2 (random-walk) region reaches {reg.tau_to_s:.3g} s where only {n_end} "
+                       f"clusters remain (fewer than 9); K is uncertain. Record at least "
+                       f"{_duration_text(need)} (9 x {reg.tau_to_s:.3g} s).")
+    else:
+        need = 9 * math.sqrt(10.0) * tau_max
+        out.append(f"No +1/2 (random-walk) region up to {tau_max:.3g} s, so K is not determined; if it "
+                   f"exists it starts beyond that. To see half a decade of it record at least "
+                   f"{_duration_text(need)} (9 x 3.16 x {tau_max:.3g} s).")
+    if np.isfinite(fit.reduced_chi2) and fit.reduced_chi2 > 4.0:
+        out.append(f"The five-term fit leaves reduced chi2 = {fit.reduced_chi2:.3g}: the curve holds "
+                   "something the IEEE 952 terms do not describe (correlated/Gauss-Markov noise, "
+                   "temperature drift, a sinusoid); compare the graphical and fitted values with care.")
+    for name in ("white", "bias_instability"):
+        g, f = getattr(graphical, name), getattr(fit.terms, name)
+        if g.value is not None and f.value is not None and g.sigma and f.sigma:
+            if abs(g.value - f.value) > 2.0 * math.hypot(g.sigma, f.sigma) and \
+                    abs(g.value / f.value - 1.0) > 0.2:
+                out.append(f"{name}: the graphical value ({g.value:.4g}) and the fit ({f.value:.4g}) "
+                           "differ by more than 20 % and 2 sigma; the graphical read-off includes the "
+                           "neighbouring terms at its tau, the fit separates them.")
+    return tuple(out)

@@ -1,0 +1,261 @@
+"""The error model a filter uses, built from the noise terms: white + Gauss-Markov + random walk.
+
+Per channel the rate error is e(t) = N w0(t) + sum_i b_i(t) + r(t), with unit white noises w_j
+(E[w(t) w(s)] = delta(t - s)), first-order Gauss-Markov biases b_i' = -b_i/T_i + sigma_i sqrt(2/T_i) w_i
+(stationary std sigma_i, REFERENCE 3), and a random walk r' = K w_r. Quantization (white *angle*
+noise, Q) has no finite state-space form; it is kept as a number and in :meth:`ErrorModel.adev`.
+
+Bias instability to Gauss-Markov (the choice, REFERENCE 3 option 1, peak matching as IEEE 952 C.6):
+the GM whose ADEV peak sits at the measured minimum tau1 with the height of the bias part of the
+curve there (the measured AVAR minus the white, random-walk and quantization terms at tau1). The
+peak constants are not hard-coded: :func:`gm_peak_constants` finds u* = tau_peak/T and
+ADEV_peak/sigma from the closed form (1.8926 and 0.6174, matching REFERENCE 3). One GM peaks and falls
+again (slope -1/2) while flicker stays flat; if the single GM does not follow the curve within its
+intervals (:func:`check_model`), a bank of GMs one half decade apart in T is fitted instead
+(non-negative least squares on the bias part of the AVAR; the closed form is linear in sigma_i^2).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import control
+import numpy as np
+from scipy.optimize import minimize_scalar, nnls
+from scipy.stats import norm
+
+from ..errors import ConfigError, InputError
+
+__all__ = ["ErrorModel", "GaussMarkov", "ModelCheck", "avar_gauss_markov", "check_model",
+           "gm_peak_constants", "model_from_terms"]
+
+
+@dataclass(frozen=True)
+class GaussMarkov:
+    """First-order Gauss-Markov bias: stationary std ``sigma`` (rate unit), correlation time [s]."""
+
+    sigma: float
+    correlation_time_s: float
+
+
+def avar_gauss_markov(tau_s, sigma: float, correlation_time_s: float) -> np.ndarray:
+    """Allan variance of a first-order GM, (sigma^2 T/tau^2)[2 tau - T (3 - 4e^-u + e^-2u)], u = tau/T.
+
+    REFERENCE 3 (IEEE 952 C.6). For u < 1e-2 the bracket is replaced by its series
+    2u^3/3 - u^4/2 + 7u^5/30 (times T) to avoid cancellation (relative error < 1e-6).
+    """
+    tau = np.asarray(tau_s, dtype=float)
+    t = float(correlation_time_s)
+    u = tau / t
+    small = u < 1e-2
+    us = np.where(small, u, 1.0)
+    ul = np.where(small, 1.0, u)
+    br_small = 2 * us**3 / 3 - us**4 / 2 + 7 * us**5 / 30
+    br_large = 2 * ul - (3 - 4 * np.exp(-ul) + np.exp(-2 * ul))
+    br = np.where(small, br_small, br_large)
+    return sigma**2 * br / u**2
+
+
+@lru_cache(maxsize=1)
+def gm_peak_constants() -> tuple[float, float]:
+    """(u*, ADEV_peak / sigma) of a first-order GM, from the closed form (REFERENCE 3: 1.8926, 0.6174)."""
+    res = minimize_scalar(lambda lu: -avar_gauss_markov(math.exp(lu), 1.0, 1.0),
+                          bracket=(-1.0, 0.5, 2.0), tol=1e-12)
+    u = math.exp(res.x)
+    return u, math.sqrt(-res.fun)
+
+
+@dataclass(frozen=True)
+class ErrorModel:
+    """The per-channel error model for a filter (units: ``rate_unit`` is rad/s or m/s^2).
+
+    Attributes
+    ----------
+    white_density : float
+        N [rate unit/sqrt(Hz)] (ADEV N/sqrt(tau)).
+    gauss_markov : tuple of GaussMarkov
+    random_walk_density : float
+        K [rate unit/s/sqrt(Hz)] (ADEV K sqrt(tau/3)); 0 if absent.
+    quantization : float
+        Q [angle or velocity unit] (ADEV sqrt(3) Q / tau); 0 if none. Not in :meth:`state_space`.
+    basis : str
+        How the numbers were derived, in words.
+    """
+
+    kind: str
+    rate_unit: str
+    white_density: float
+    gauss_markov: tuple[GaussMarkov, ...]
+    random_walk_density: float
+    quantization: float
+    basis: str
+
+    def avar(self, tau_s) -> np.ndarray:
+        """Closed-form Allan variance: the sum of the terms' variances (REFERENCE 2 table, 3)."""
+        tau = np.asarray(tau_s, dtype=float)
+        if np.any(~(tau > 0)):
+            raise InputError("tau_s must be positive")
+        v = self.white_density**2 / tau + self.random_walk_density**2 * tau / 3.0
+        v = v + 3.0 * self.quantization**2 / tau**2
+        for gm in self.gauss_markov:
+            v = v + avar_gauss_markov(tau, gm.sigma, gm.correlation_time_s)
+        return v
+
+    def adev(self, tau_s) -> np.ndarray:
+        """Closed-form Allan deviation [rate unit] at ``tau_s`` [s]."""
+        return np.sqrt(self.avar(tau_s))
+
+    def state_space(self) -> control.StateSpace:
+        """Shaping filter: inputs are unit white noises, the output is the rate error.
+
+        Inputs, in order: w0 (white, D = N), one per GM (B = sigma sqrt(2/T)), then w_r if K > 0.
+        States: the GM biases, then the random walk. Quantization is left out (white angle noise
+        is not a proper finite-dimensional rate process).
+        """
+        gms = self.gauss_markov
+        nx = len(gms) + (1 if self.random_walk_density > 0 else 0)
+        nu = 1 + nx
+        a = np.zeros((nx, nx))
+        b = np.zeros((nx, nu))
+        c = np.ones((1, nx))
+        d = np.zeros((1, nu))
+        d[0, 0] = self.white_density
+        for i, gm in enumerate(gms):
+            a[i, i] = -1.0 / gm.correlation_time_s
+            b[i, 1 + i] = gm.sigma * math.sqrt(2.0 / gm.correlation_time_s)
+        if self.random_walk_density > 0:
+            b[nx - 1, nu - 1] = self.random_walk_density
+        return control.ss(a, b, c, d)
+
+
+@dataclass(frozen=True)
+class ModelCheck:
+    """How well a model's closed-form ADEV follows a measured curve.
+
+    ``worst_ratio`` is max over the analysed taus of max(model/measured, measured/model), at
+    ``tau_at_worst_s``; ``fraction_within`` the fraction of taus where the model lies inside
+    [adev_low, adev_high]; ``within`` is True when that fraction is at least 1/2 (a true model lies
+    inside 1-sigma intervals at about 68 % of the taus) and the model is nowhere more than 3 sigma
+    (of ln ADEV, from the interval) from the measured point.
+    """
+
+    worst_ratio: float
+    tau_at_worst_s: float
+    fraction_within: float
+    within: bool
+
+
+def _usable(curve):
+    tau = np.asarray(curve.tau_s, dtype=float)
+    adev = np.asarray(curve.adev, dtype=float)
+    if adev.ndim != 1:
+        raise InputError("the model takes a single-channel curve; use curve.channel(i)")
+    low, high = np.asarray(curve.adev_low, float), np.asarray(curve.adev_high, float)
+    ok = np.isfinite(adev) & (adev > 0) & (tau > 0) & np.isfinite(low) & np.isfinite(high) & (high > low)
+    if not ok.any():
+        raise InputError("the Allan curve has no usable points (finite, positive, with intervals)")
+    z = norm.ppf(0.5 + 0.5 * float(curve.confidence))
+    s_log = (np.log(high[ok]) - np.log(np.maximum(low[ok], 1e-300))) / (2 * z)
+    return tau[ok], adev[ok], low[ok], high[ok], s_log
+
+
+def check_model(model: ErrorModel, curve) -> ModelCheck:
+    """Compare ``model.adev`` with a single-channel measured curve over its usable taus."""
+    tau, adev, low, high, s_log = _usable(curve)
+    mod = model.adev(tau)
+    ratio = np.maximum(mod / adev, adev / mod)
+    k = int(np.argmax(ratio))
+    inside = (mod >= low) & (mod <= high)
+    frac = float(np.mean(inside))
+    zmax = float(np.max(np.abs(np.log(mod / adev)) / s_log))
+    return ModelCheck(worst_ratio=float(ratio[k]), tau_at_worst_s=float(tau[k]), fraction_within=frac,
+                      within=bool(frac >= 0.5 and zmax <= 3.0))
+
+
+def _pick(fit_term, graphical_term):
+    """The fitted value when the fit kept the term, else the graphical one, else None."""
+    if fit_term.value is not None:
+        return fit_term.value, "fit"
+    if graphical_term.value is not None:
+        return graphical_term.value, "graphical"
+    return None, None
+
+
+def _gm_bank(tau, bias_avar, s_log):
+    """Non-negative fit of GMs at T one half decade apart covering the analysed taus."""
+    u_star, _ = gm_peak_constants()
+    lo, hi = math.log10(tau[0] / u_star), math.log10(tau[-1] / u_star)
+    ts = 10 ** np.arange(math.floor(lo * 2) / 2, hi + 0.5, 0.5)
+    design = np.column_stack([avar_gauss_markov(tau, 1.0, t) for t in ts])
+    sig = 2 * s_log * np.maximum(bias_avar, 1e-300)
+    coef, _ = nnls(design / sig[:, None], bias_avar / sig)
+    return tuple(GaussMarkov(sigma=float(math.sqrt(c)), correlation_time_s=float(t))
+                 for c, t in zip(coef, ts) if c > 0)
+
+
+def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
+    """The filter error model of one channel from its graphical and fitted terms.
+
+    White density N and random-walk density K (0 if absent) come from the fit when it kept them
+    (the fit separates overlapping terms), else from the graphical read-off; so does Q. Bias
+    instability becomes a Gauss-Markov by peak matching at the measured minimum tau1 (module
+    docstring); if that single GM fails :func:`check_model`, a half-decade GM bank is fitted and
+    kept when it follows the curve better.
+
+    Parameters
+    ----------
+    graphical : NoiseTerms
+    fit : FitResult
+    curve : AllanCurve
+        Single channel, ADEV in rad/s (gyro) or m/s^2 (accel).
+    kind : {"gyro", "accel"}
+    """
+    if kind not in ("gyro", "accel"):
+        raise ConfigError(f"unknown sensor kind {kind!r}; choose from 'gyro', 'accel'")
+    rate_unit = "rad/s" if kind == "gyro" else "m/s^2"
+    tau, adev, _, _, s_log = _usable(curve)
+    n, n_src = _pick(fit.terms.white, graphical.white)
+    k, k_src = _pick(fit.terms.random_walk, graphical.random_walk)
+    q, q_src = _pick(fit.terms.quantization, graphical.quantization)
+    n, k, q = n or 0.0, k or 0.0, q or 0.0
+    words = [f"white N from the {n_src}" if n_src else "no white term",
+             f"random walk K from the {k_src}" if k_src else "no random walk (K = 0)"]
+    if q_src:
+        words.append(f"quantization Q from the {q_src} (not in the state space)")
+    base = ErrorModel(kind=kind, rate_unit=rate_unit, white_density=float(n), gauss_markov=(),
+                      random_walk_density=float(k), quantization=float(q), basis="")
+    gms: tuple[GaussMarkov, ...] = ()
+    bi = graphical.bias_instability
+    if bi.value is not None:
+        u_star, peak_ratio = gm_peak_constants()
+        i = int(np.argmin(np.abs(np.log(tau / bi.tau_s))))
+        bias_part = adev[i] ** 2 - base.avar(tau[i])
+        if bias_part <= 0 and fit.terms.bias_instability.value is not None:
+            bias_part = (0.6642824703 * fit.terms.bias_instability.value) ** 2
+        if bias_part > 0:
+            gms = (GaussMarkov(sigma=float(math.sqrt(bias_part) / peak_ratio),
+                               correlation_time_s=float(bi.tau_s / u_star)),)
+            words.append(f"one Gauss-Markov peak-matched to the bias part of the minimum at tau1 = "
+                         f"{bi.tau_s:.3g} s (T = tau1/{u_star:.4f}, sigma = peak/{peak_ratio:.4f})")
+    elif fit.terms.bias_instability.value is not None:
+        words.append("bias instability fitted but no interior minimum: GM bank on the bias part")
+    model = ErrorModel(kind=kind, rate_unit=rate_unit, white_density=float(n), gauss_markov=gms,
+                       random_walk_density=float(k), quantization=float(q), basis="; ".join(words))
+    need_bank = (bi.value is not None or fit.terms.bias_instability.value is not None)
+    if need_bank and not check_model(model, curve).within:
+        bias_avar = adev**2 - base.avar(tau)
+        keep = bias_avar > 0
+        if keep.sum() >= 2:
+            bank = _gm_bank(tau[keep], bias_avar[keep], s_log[keep])
+            trial = ErrorModel(kind=kind, rate_unit=rate_unit, white_density=float(n), gauss_markov=bank,
+                               random_walk_density=float(k), quantization=float(q),
+                               basis="; ".join(w for w in words if "Gauss-Markov" not in w
+                                               and "GM bank" not in w) +
+                               f"; {len(bank)} Gauss-Markov terms (T half a decade apart) fitted by "
+                               "non-negative least squares to the bias part of the AVAR, as one GM "
+                               "did not follow the curve within its intervals")
+            if check_model(trial, curve).worst_ratio < check_model(model, curve).worst_ratio:
+                model = trial
+    return model

@@ -1,0 +1,120 @@
+"""Seeded synthetic rate noise for the tests, with the closed-form ADEV each should have.
+
+All generators return rate samples (the channel's unit per s, e.g. rad/s) at ``fs_hz``. Densities
+are the two-sided ones of IEEE Std 952-1997 Annex C (white rate of density N has ADEV N/sqrt(tau)),
+see REFERENCE.md section 2.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import lfilter
+from scipy.special import sici
+
+
+def white(n: int, fs_hz: float, density: float, rng: np.random.Generator) -> np.ndarray:
+    """White rate noise of density N: per-sample std N sqrt(fs) (REFERENCE 6: N = sigma sqrt(dt))."""
+    return density * math.sqrt(fs_hz) * rng.standard_normal(n)
+
+
+def random_walk(n: int, fs_hz: float, k: float, rng: np.random.Generator) -> np.ndarray:
+    """Rate random walk: b_k = b_{k-1} + K sqrt(dt) w_k (Kalibr discretization, REFERENCE 5)."""
+    return np.cumsum(k / math.sqrt(fs_hz) * rng.standard_normal(n))
+
+
+def gauss_markov(n: int, fs_hz: float, sigma: float, tc_s: float, rng: np.random.Generator) -> np.ndarray:
+    """Stationary first-order Gauss-Markov, exact AR(1): b' = e^-dt/T b + sigma sqrt(1-e^-2dt/T) w."""
+    phi = math.exp(-1.0 / (fs_hz * tc_s))
+    w = sigma * math.sqrt(1.0 - phi * phi) * rng.standard_normal(n)
+    w[0] = sigma * rng.standard_normal()  # start in the stationary distribution
+    return lfilter([1.0], [1.0, -phi], w)
+
+
+def flicker(n: int, fs_hz: float, b: float, rng: np.random.Generator) -> np.ndarray:
+    """Flicker (bias-instability) rate noise by FFT shaping: two-sided S(f) = B^2/(2 pi f), 0 < f <= fs/2.
+
+    The DFT of a stationary sequence has E|X_k|^2 = n fs S(f_k); numpy's irfft divides by n.
+    """
+    f = np.fft.rfftfreq(n, 1.0 / fs_hz)
+    s = np.zeros_like(f)
+    s[1:] = b * b / (2.0 * math.pi * f[1:])
+    amp = np.sqrt(n * fs_hz * s)
+    z = (rng.standard_normal(len(f)) + 1j * rng.standard_normal(len(f))) / math.sqrt(2.0)
+    if n % 2 == 0:
+        z[-1] = rng.standard_normal()  # the Nyquist bin is real
+    return np.fft.irfft(amp * z, n)
+
+
+def quantization(n: int, fs_hz: float, q: float, rng: np.random.Generator) -> np.ndarray:
+    """Rate from white angle noise of std Q: AVAR = 3 Q^2 / tau^2 (REFERENCE 2, discrete consequence)."""
+    theta = q * rng.standard_normal(n + 1)
+    return np.diff(theta) * fs_hz
+
+
+def ramp(n: int, fs_hz: float, r: float) -> np.ndarray:
+    """Rate ramp R t; adjacent cluster means differ by R tau exactly, so AVAR = R^2 tau^2 / 2."""
+    return r * np.arange(n) / fs_hz
+
+
+# closed forms (REFERENCE.md sections 2 and 3)
+def adev_white(tau, n):
+    return n / np.sqrt(tau)
+
+
+def adev_random_walk(tau, k):
+    return k * np.sqrt(np.asarray(tau) / 3.0)
+
+
+def adev_quantization(tau, q):
+    return math.sqrt(3.0) * q / np.asarray(tau)
+
+
+def adev_ramp(tau, r):
+    return r * np.asarray(tau) / math.sqrt(2.0)
+
+
+def avar_gauss_markov(tau, sigma, tc_s):
+    """(sigma^2 T / tau^2) [2 tau - T (3 - 4 e^-tau/T + e^-2tau/T)] (REFERENCE 3)."""
+    tau = np.asarray(tau, dtype=float)
+    return sigma**2 * tc_s / tau**2 * (2 * tau - tc_s * (3 - 4 * np.exp(-tau / tc_s) + np.exp(-2 * tau / tc_s)))
+
+
+def avar_flicker(tau, b, f0_hz):
+    """IEEE 952 C.3 with cutoff f0: (2B^2/pi)[ln2 - sin^3x/(2x^2)(sin x + 4x cos x) + Ci(2x) - Ci(4x)]."""
+    x = math.pi * f0_hz * np.asarray(tau, dtype=float)
+    ci2 = sici(2 * x)[1]
+    ci4 = sici(4 * x)[1]
+    return 2 * b * b / math.pi * (math.log(2) - np.sin(x) ** 3 / (2 * x * x) * (np.sin(x) + 4 * x * np.cos(x))
+                                  + ci2 - ci4)
+
+
+def curve(rate: np.ndarray, fs_hz: float, alpha: int | None = None, points_per_decade: int = 10):
+    """The AllanCurve of ``rate`` from inskit's estimator (alpha fixes the edf noise type)."""
+    from inskit.allan.deviation import allan_deviation
+
+    try:
+        return allan_deviation(rate, fs_hz, points_per_decade=points_per_decade, alpha=alpha)
+    except NotImplementedError:  # interim, until the estimator lands: allantools + SP 1065 edf
+        return _allantools_curve(rate, fs_hz, 0 if alpha is None else alpha, points_per_decade)
+
+
+def _allantools_curve(rate, fs_hz, alpha, ppd):
+    import allantools
+    from scipy.stats import chi2
+
+    from inskit.allan.deviation import AllanCurve
+
+    n = len(rate)
+    m = np.unique(np.round(np.logspace(0, math.log10(n / 9), int(ppd * math.log10(n / 9)) + 1)).astype(int))
+    taus, ad, _, _ = allantools.oadev(np.asarray(rate, float), rate=fs_hz, data_type="freq",
+                                      taus=m / fs_hz)
+    m = np.round(taus * fs_hz).astype(int)
+    edf = np.array([allantools.edf_simple(n + 1, int(mm), alpha) for mm in m])
+    lo = ad * np.sqrt(edf / chi2.ppf(0.5 + 0.6826894921370859 / 2, edf))
+    hi = ad * np.sqrt(edf / chi2.ppf(0.5 - 0.6826894921370859 / 2, edf))
+    ncl = n // m
+    return AllanCurve(tau_s=taus, m=m, adev=ad, adev_low=lo, adev_high=hi, edf=edf,
+                      alpha=np.full(len(m), alpha), n_terms=n - 2 * m + 1, n_clusters=ncl,
+                      percent_error=1 / np.sqrt(2 * (ncl - 1)), sample_rate_hz=fs_hz)
