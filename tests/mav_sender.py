@@ -117,12 +117,15 @@ def main(argv: list[str] | None = None) -> int:
                         record({"event": "gap", "skip": args.gap_size})
                     if kind == "HIGHRES_IMU":
                         wz = 0.01 * math.sin(2 * math.pi * 0.5 * t_s)
-                        send(mav_mod.MAVLink_highres_imu_message(
-                            time_us, 0.01 * i, -0.02, -9.80665, 0.001, -0.002, wz,
-                            0.2, 0.0, 0.4, 1013.25, 0.0, 12.5, 24.0 + 0.001 * i, 0x1FFF, 0))
+                        values = [time_us, 0.01 * i, -0.02, -9.80665, 0.001, -0.002, wz,
+                                  0.2, 0.0, 0.4, 1013.25, 0.0, 12.5, 24.0 + 0.001 * i, 0x1FFF, 0]
+                        cls = mav_mod.MAVLink_highres_imu_message
                     else:
-                        send(mav_mod.MAVLink_scaled_imu_message(
-                            time_us // 1000, 10, -20, -1000, 1, -2, i % 30000, 200, 0, 400, 2400))
+                        values = [time_us // 1000, 10, -20, -1000, 1, -2, i % 30000, 200, 0,
+                                  400, 2400]
+                        cls = mav_mod.MAVLink_scaled_imu_message
+                    # the MAVLink 1 dialect has no extension fields (HIGHRES_IMU id, temperature)
+                    send(cls(*values[:len(cls.fieldnames)]))
                     sent_imu += 1
                 if sent_imu >= args.imu_frames:
                     t_done = now

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 import os
+import socket
 import struct
 import time
 from dataclasses import dataclass, field
@@ -125,10 +126,16 @@ def _frame_header(buf: bytes | bytearray) -> tuple[int, int, int] | None:
     return None
 
 
+_PREFIXES = ("tcp:", "tcpin:", "udp:", "udpin:", "udpout:", "udpbcast:", "uds:", "unix:",
+             "mcast:", "ws:", "wss:", "wsserver:")
+
+
+def _has_prefix(connect: str) -> bool:
+    return connect.startswith(_PREFIXES)
+
+
 def _is_serial(connect: str) -> bool:
-    prefixes = ("tcp:", "tcpin:", "udp:", "udpin:", "udpout:", "udpbcast:", "uds:", "unix:",
-                "mcast:", "ws:", "wss:", "wsserver:")
-    return not connect.startswith(prefixes) and ":" not in connect
+    return not _has_prefix(connect) and ":" not in connect
 
 
 def _open(connect: str, baud: int) -> Any:
@@ -159,6 +166,14 @@ def _open(connect: str, baud: int) -> Any:
     except Exception as exc:  # serial.SerialException, socket errors, bad host names
         reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
         raise DeviceError(f"cannot open MAVLink connection {connect}: {reason}") from None
+
+    if connect.startswith(("udpin:", "udp:")) or (":" in connect and not _has_prefix(connect)):
+        # A bigger receive buffer rides out scheduling stalls at 100s of frames/s; the kernel
+        # caps it at net.core.rmem_max, which is fine.
+        try:
+            conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+        except (AttributeError, OSError):
+            pass
 
     def _closed(*_args: Any) -> None:
         raise _LinkClosed
