@@ -1,0 +1,269 @@
+"""Record an MPU6050 into the canonical CSV, incrementally, for hours.
+
+Sample times come from the chip's sample clock: sample ``i`` of the stream is at
+``t_s = (i + samples lost before it) / sample_rate_hz``, so a FIFO overflow shows as a jump of
+``t_s``. Host time is used only to estimate the size of a gap and to check the chip's clock
+(``RecordSummary.host_rate_hz``).
+
+Ending a recording:
+
+* ``duration_s`` reached: exactly ``round(duration_s * rate)`` sample slots (samples + gaps).
+* Ctrl-C (KeyboardInterrupt; the CLI turns SIGTERM into one): the file is closed with every
+  sample read so far and the summary says ``interrupted=True``.
+* A persistent bus error (DeviceError after the retries): the file is closed with every sample
+  read so far and :class:`RecordingError` (a DeviceError) is raised; its ``summary`` attribute
+  holds the :class:`RecordSummary` (with ``error`` set). Raising, rather than returning, makes the
+  CLI exit with status 2 and one line, and no caller can mistake a truncated log for a full one.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..errors import DeviceError
+from .csvwriter import CANONICAL_COLUMNS, CanonicalCsvWriter
+from .mpu6050 import FIFO_SIZE_BYTES, SAMPLE_BYTES, Mpu6050
+
+__all__ = ["RecordSummary", "RecordingError", "open_i2c_bus", "record_mpu6050"]
+
+log = logging.getLogger(__name__)
+
+#: longest poll period [s]: keeps flushes (every 0.5 s) within 1 s and progress lively
+_MAX_POLL_S = 0.2
+#: poll when the FIFO is at most this full, leaving margin for host hiccups
+_FIFO_FILL_FRACTION = 0.25
+
+
+@dataclass(frozen=True)
+class RecordSummary:
+    """What a recording produced.
+
+    Attributes
+    ----------
+    out_path : str
+        The canonical CSV written.
+    samples : int
+        Rows written.
+    gaps : tuple of (int, int)
+        ``(sample_index, missing_samples)``: index of the first row after the gap, and the
+        samples lost there (estimated from host time, exact within one sample).
+    overflows : int
+        FIFO overflows (each gives a gap).
+    retries : int
+        Bus transfers retried after a transient OSError (and FIFO resyncs after a failed read).
+    duration_s : float
+        Sample-clock span [s]: (samples + missing samples) / sample_rate_hz.
+    interrupted : bool
+        True if stopped by KeyboardInterrupt (Ctrl-C, or SIGTERM through the CLI).
+    host_rate_hz : float or None
+        The chip's sample rate measured with the host clock over the gap-free segments [Hz]
+        (None if too short to tell); compare with ``sample_rate_hz`` (``clock_ratio``).
+    sample_rate_hz : float
+        Configured rate [Hz].
+    clock_ratio : float or None
+        host_rate_hz / sample_rate_hz: 1.01 means the chip's clock runs 1 % fast.
+    resyncs : int
+        FIFO resynchronizations after a failed FIFO read (each gives a gap).
+    error : str or None
+        The persistent error that ended the recording, if any.
+    """
+
+    out_path: str
+    samples: int
+    gaps: tuple[tuple[int, int], ...]
+    overflows: int
+    retries: int
+    duration_s: float
+    interrupted: bool
+    host_rate_hz: float | None
+    sample_rate_hz: float
+    clock_ratio: float | None = None
+    resyncs: int = 0
+    error: str | None = None
+
+    @property
+    def missing_samples(self) -> int:
+        """Total samples lost in gaps."""
+        return sum(m for _, m in self.gaps)
+
+
+class RecordingError(DeviceError):
+    """The bus failed persistently during a recording; ``summary`` describes what was saved."""
+
+    def __init__(self, message: str, summary: RecordSummary) -> None:
+        super().__init__(message)
+        self.summary = summary
+
+
+def open_i2c_bus(bus_number: int):
+    """Open ``/dev/i2c-<bus_number>`` with smbus2.
+
+    Raises
+    ------
+    DeviceError
+        The device node is missing or not accessible (one line saying what to do).
+    """
+    try:
+        import smbus2
+    except ImportError as exc:  # pragma: no cover - smbus2 is a dependency
+        raise DeviceError("smbus2 is not installed: pip install smbus2") from exc
+    node = f"/dev/i2c-{bus_number}"
+    try:
+        return smbus2.SMBus(bus_number)
+    except FileNotFoundError as exc:
+        raise DeviceError(
+            f"I2C bus {bus_number} not found: {node} does not exist (enable I2C, e.g. with "
+            "raspi-config, load i2c-dev, or list buses with i2cdetect -l)"
+        ) from exc
+    except PermissionError as exc:
+        raise DeviceError(
+            f"permission denied on {node}: add the user to the i2c group or run with access to it"
+        ) from exc
+    except OSError as exc:
+        raise DeviceError(f"cannot open I2C bus {node}: {exc.strerror or exc}") from exc
+
+
+def record_mpu6050(
+    bus,
+    out_path,
+    *,
+    address: int = 0x68,
+    sample_rate_hz: float = 50.0,
+    gyro_range_dps: int = 250,
+    accel_range_g: int = 2,
+    dlpf_hz: int | None = 42,
+    duration_s: float | None = None,
+    clock=None,
+    progress: Callable[[int, int | None], None] | None = None,
+    max_retries: int = 3,
+) -> RecordSummary:
+    """Record an MPU6050 through its FIFO into a canonical CSV.
+
+    Parameters
+    ----------
+    bus : int or bus object
+        I2C bus number (opens ``smbus2.SMBus(n)``, closed at the end) or an object with
+        smbus2.SMBus's methods (left open), e.g. :class:`~inskit.io.mpu6050_emulator.EmulatedMpu6050`.
+    out_path : str or os.PathLike
+        CSV to write (columns ``t_s, gyro_*_rad_s, accel_*_m_s2, temp_c``); replaced if it exists.
+    address, sample_rate_hz, gyro_range_dps, accel_range_g, dlpf_hz
+        See :meth:`Mpu6050.configure`; the rate must be achievable exactly [Hz].
+    duration_s : float, optional
+        Length on the sample clock [s]; None records until interrupted.
+    clock : object, optional
+        ``monotonic()`` and ``sleep(s)``; the :mod:`time` module by default.
+    progress : callable, optional
+        Called after each poll as ``progress(samples_written, total_samples_or_None)``.
+    max_retries : int
+        Retries of a failing transfer before the error counts as persistent.
+
+    Returns
+    -------
+    RecordSummary
+
+    Raises
+    ------
+    DeviceError
+        The bus or chip cannot be opened or set up (nothing is written).
+    ConfigError
+        A rate, range or bandwidth the chip cannot honour (nothing is written).
+    RecordingError
+        The bus failed persistently mid-recording; the CSV holds everything read before.
+    """
+    clock = clock if clock is not None else time
+    owns_bus = isinstance(bus, int)
+    if owns_bus:
+        bus = open_i2c_bus(bus)
+    try:
+        mpu = Mpu6050(bus, address, clock=clock, max_retries=max_retries)
+        mpu.configure(sample_rate_hz=sample_rate_hz, gyro_range_dps=gyro_range_dps,
+                      accel_range_g=accel_range_g, dlpf_hz=dlpf_hz)
+        try:
+            return _run(mpu, os.fspath(out_path), duration_s, clock, progress)
+        finally:
+            mpu.close()
+    finally:
+        if owns_bus:
+            bus.close()
+
+
+def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSummary:
+    rate = mpu.sample_rate_hz
+    target = None if duration_s is None else int(round(duration_s * rate))
+    fifo_time_s = (FIFO_SIZE_BYTES // SAMPLE_BYTES) / rate
+    poll_s = min(_MAX_POLL_S, _FIFO_FILL_FRACTION * fifo_time_s)
+    slot = 0  # sample-clock index of the next sample (rows + missing)
+    gaps: list[tuple[int, int]] = []
+    seg_samples = 0
+    seg_start_s = mpu.fifo_reset_host_t_s
+    seg_last_s = seg_start_s
+    rate_samples = 0
+    rate_span_s = 0.0
+    interrupted = False
+    error: DeviceError | None = None
+
+    with CanonicalCsvWriter(out_path, CANONICAL_COLUMNS, clock=clock.monotonic) as writer:
+        next_poll_s = clock.monotonic()
+        try:
+            while target is None or slot < target:
+                next_poll_s += poll_s
+                clock.sleep(max(0.0, next_poll_s - clock.monotonic()))
+                block = mpu.read_samples()
+                if block.gap_samples or block.overflow or mpu.fifo_reset_host_t_s != seg_start_s:
+                    rate_samples += seg_samples
+                    rate_span_s += seg_last_s - seg_start_s
+                    seg_samples, seg_start_s = 0, mpu.fifo_reset_host_t_s
+                    seg_last_s = seg_start_s
+                    if block.gap_samples:
+                        gaps.append((writer.rows, block.gap_samples))
+                        slot += block.gap_samples
+                n = block.samples
+                if target is not None:
+                    n = max(0, min(n, target - slot))
+                if n:
+                    t_s = (slot + np.arange(n)) / rate
+                    writer.write_columns(t_s, block.gyro_rad_s[:n], block.accel_m_s2[:n],
+                                         block.temp_c[:n])
+                    slot += n
+                    seg_samples += block.samples
+                    seg_last_s = block.host_t_s
+                else:
+                    writer.maybe_flush()
+                if progress is not None:
+                    progress(writer.rows, target)
+        except KeyboardInterrupt:
+            interrupted = True
+            log.info("recording interrupted after %d samples", writer.rows)
+        except DeviceError as exc:
+            error = exc
+        rows = writer.rows
+
+    rate_samples += seg_samples
+    rate_span_s += seg_last_s - seg_start_s
+    # a rate measured over under 10 s is dominated by the one-sample phase uncertainty
+    host_rate = rate_samples / rate_span_s if rate_span_s >= 10.0 else None
+    summary = RecordSummary(
+        out_path=out_path,
+        samples=rows,
+        gaps=tuple(gaps),
+        overflows=mpu.overflows,
+        retries=mpu.retries,
+        duration_s=(rows + sum(m for _, m in gaps)) / rate,
+        interrupted=interrupted,
+        host_rate_hz=host_rate,
+        sample_rate_hz=rate,
+        clock_ratio=None if host_rate is None else host_rate / rate,
+        resyncs=mpu.resyncs,
+        error=None if error is None else str(error),
+    )
+    if error is not None:
+        raise RecordingError(
+            f"{error}; recording stopped after {rows} samples, all saved in {out_path}", summary
+        ) from error
+    return summary
