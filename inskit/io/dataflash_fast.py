@@ -1,0 +1,368 @@
+"""Vectorized reader of ArduPilot DataFlash (.bin) logs.
+
+A DataFlash log is a sequence of records ``0xA3 0x95 <type> <payload>``; the length and layout of
+each type come from FMT records (type 0x80, 89 bytes) found earlier in the same log. There is no
+checksum, so a reader finds record boundaries by walking the chain "record at p, next record at
+p + length(type)" and, when the bytes at the expected place are not a valid header, by scanning
+forward one byte at a time for the next ``0xA3 0x95 <known type>``.
+
+This module reproduces exactly the walk of pymavlink's DataFlash indexer (``dfindexer.c``
+``scan_offsets``, used by ``DFReader_binary``), but with numpy:
+
+1. every position holding ``0xA3 0x95`` is a candidate; its length is that of the latest FMT
+   definition of its type at or before it (FMT itself: 89 bytes a priori);
+2. each valid candidate points to the first valid candidate at or after ``p + length``; the
+   chain from the first valid candidate is found by pointer doubling (O(n log n) numpy work);
+3. only FMT records on the chain define lengths, so steps 1-2 repeat until the set of FMT
+   records on the chain no longer changes. Such a fixed point is the sequential walk (by
+   induction over the chain: at every record the lengths in force come from the same FMT
+   records). Should it not settle in a few rounds (pathological corruption), a plain sequential
+   walk is used instead.
+
+Records are then decoded with a numpy structured dtype built from the FMT format string, using
+the LAST FMT definition of the type, as ``DFReader_binary`` does. Values are bitwise those of
+``DFMessage`` attributes: float32 fields widened to float64, integers as int64/uint64, and the
+format-char multipliers (``c``, ``C``, ``e``, ``E``, ``L``) applied by dividing by ``1/mult``
+exactly as pymavlink does.
+
+Differences from pymavlink, on damaged files only: a record whose final FMT length disagrees
+with its format string is reported and skipped for the wanted type (pymavlink prints an error
+and skips it too); a truncated last record is counted, not decoded (pymavlink stops there).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import FormatError
+
+__all__ = ["DataflashFormat", "DataflashIndex", "decode_records", "scan_dataflash"]
+
+HEAD1 = 0xA3
+HEAD2 = 0x95
+FMT_TYPE = 0x80
+FMT_LENGTH = 89  # 3 header bytes + "BBnNZ" = 1 + 1 + 4 + 16 + 64
+_MAX_ROUNDS = 6
+
+# DataFlash format char -> (numpy dtype, multiplier) after pymavlink DFReader.FORMAT_TO_STRUCT
+_FORMAT_CHARS: dict[str, tuple[str | tuple, float | None]] = {
+    "a": (("<i2", (32,)), None),
+    "b": ("i1", None),
+    "B": ("u1", None),
+    "g": ("<f2", None),
+    "h": ("<i2", None),
+    "H": ("<u2", None),
+    "i": ("<i4", None),
+    "I": ("<u4", None),
+    "f": ("<f4", None),
+    "n": ("S4", None),
+    "N": ("S16", None),
+    "Z": ("S64", None),
+    "c": ("<i2", 0.01),
+    "C": ("<u2", 0.01),
+    "e": ("<i4", 0.01),
+    "E": ("<u4", 0.01),
+    "L": ("<i4", 1.0e-7),
+    "d": ("<f8", None),
+    "M": ("i1", None),
+    "q": ("<i8", None),
+    "Q": ("<u8", None),
+}
+
+
+@dataclass(frozen=True)
+class DataflashFormat:
+    """One FMT definition: message type id, name, record length (with header), format, columns."""
+
+    type: int
+    name: str
+    length: int
+    format: str
+    columns: tuple[str, ...]
+
+    def dtype(self) -> np.dtype:
+        """Packed little-endian structured dtype of the payload; FormatError if not decodable."""
+        names, formats = [], []
+        for i, c in enumerate(self.format):
+            if c not in _FORMAT_CHARS:
+                raise FormatError(f"DataFlash message {self.name}: unsupported format char {c!r}")
+            names.append(f"f{i}")
+            formats.append(_FORMAT_CHARS[c][0])
+        dt = np.dtype({"names": names, "formats": formats})
+        if dt.itemsize != self.length - 3:
+            raise FormatError(
+                f"DataFlash message {self.name}: FMT length {self.length} does not match format "
+                f"{self.format!r} ({dt.itemsize + 3} bytes)"
+            )
+        return dt
+
+
+@dataclass(frozen=True)
+class DataflashIndex:
+    """Where the records of a DataFlash log are, and what was skipped on the way.
+
+    Attributes
+    ----------
+    offsets : dict
+        Message type id -> int64 array of record offsets (header included), in file order.
+    formats : dict
+        Message type id -> last :class:`DataflashFormat` defined for it.
+    units, mults : dict
+        UNIT id char -> unit name; MULT id char -> multiplier (rounded to 7 digits, as pymavlink).
+    fmtu : dict
+        Message type id -> (unit ids, multiplier ids) from FMTU records.
+    skipped_runs, skipped_bytes : int
+        Runs and total bytes of the file that are not inside a record (garbage, corruption),
+        trailing bytes excluded.
+    trailing_bytes : int
+        Bytes after the last complete record (block logs pad up to 249 bytes).
+    truncated : int
+        1 when the last record is cut by the end of the file.
+    """
+
+    offsets: dict
+    formats: dict
+    units: dict = field(default_factory=dict)
+    mults: dict = field(default_factory=dict)
+    fmtu: dict = field(default_factory=dict)
+    skipped_runs: int = 0
+    skipped_bytes: int = 0
+    trailing_bytes: int = 0
+    truncated: int = 0
+    size: int = 0
+
+    def type_id(self, name: str) -> int | None:
+        """Type id of the message named ``name``, or None."""
+        for t, f in self.formats.items():
+            if f.name == name:
+                return t
+        return None
+
+
+def _cstr(b: bytes) -> str:
+    b = bytes(b).split(b"\0", 1)[0]
+    return b.decode("utf-8", errors="backslashreplace")
+
+
+def _lengths_for(cand: np.ndarray, ctype: np.ndarray, defs_pos, defs_type, defs_len) -> np.ndarray:
+    """Length in force at each candidate: latest definition of its type at or before it."""
+    out = np.zeros(cand.shape[0], dtype=np.int64)
+    out[ctype == FMT_TYPE] = FMT_LENGTH
+    if len(defs_pos):
+        big = np.int64(1) << 40
+        dkey = defs_type.astype(np.int64) * big + defs_pos
+        order = np.argsort(dkey, kind="stable")
+        dkey, dlen, dtyp = dkey[order], defs_len[order], defs_type[order]
+        ckey = ctype.astype(np.int64) * big + cand
+        j = np.searchsorted(dkey, ckey, side="right") - 1
+        ok = j >= 0
+        jj = np.where(ok, j, 0)
+        ok &= dtyp[jj] == ctype
+        out[ok] = dlen[jj[ok]]
+    return out
+
+
+def _chain(valid_pos: np.ndarray, valid_len: np.ndarray) -> np.ndarray:
+    """Indices (into valid_pos) of the records on the chain from the first one."""
+    m = valid_pos.shape[0]
+    if m == 0:
+        return np.zeros(0, dtype=np.int64)
+    nxt = np.searchsorted(valid_pos, valid_pos + valid_len, side="left").astype(np.int64)
+    jump = np.append(nxt, m)  # sentinel m points to itself
+    path = np.array([0], dtype=np.int64)
+    # path holds the first 2**k chain steps; jump[path] the next 2**k (the chain only moves
+    # forward, so the concatenation stays sorted)
+    while path[-1] != m:
+        path = np.concatenate([path, jump[path]])
+        jump = jump[jump]
+    return path[path < m]
+
+
+def _sequential_chain(b: np.ndarray, cand, ctype, fpos, ftyp, flen) -> np.ndarray:
+    """Plain walk of dfindexer.c, used only when the vectorized fixed point does not settle."""
+    lengths = [0] * 256
+    lengths[FMT_TYPE] = FMT_LENGTH
+    n = b.shape[0]
+    data = b.tobytes()
+    out = []
+    i = 0
+    while i + 3 < n:
+        if data[i] != HEAD1 or data[i + 1] != HEAD2:
+            i += 1
+            continue
+        mtype = data[i + 2]
+        if mtype == FMT_TYPE:
+            if i + 4 >= n or data[i + 4] < 3:
+                i += 1
+                continue
+            lengths[data[i + 3]] = data[i + 4]
+        mlen = lengths[mtype]
+        if mlen == 0:
+            i += 1
+            continue
+        out.append(i)
+        i += mlen
+    return np.searchsorted(cand, np.asarray(out, dtype=np.int64))
+
+
+def scan_dataflash(buf) -> DataflashIndex:
+    """Index the records of a DataFlash log held in memory (bytes, mmap or uint8 array).
+
+    Returns
+    -------
+    DataflashIndex
+        Record offsets per type, the FMT/UNIT/MULT/FMTU tables and the count of skipped bytes.
+    """
+    b = np.frombuffer(buf, dtype=np.uint8)
+    n = b.shape[0]
+    if n < 4:
+        return DataflashIndex(offsets={}, formats={}, size=n, trailing_bytes=n)
+    cand = np.flatnonzero((b[:-3] == HEAD1) & (b[1:-2] == HEAD2)).astype(np.int64)
+    ctype = b[cand + 2].astype(np.int64)
+    is_fmt = ctype == FMT_TYPE
+    fpos = cand[is_fmt]
+    has_len = fpos + 4 < n
+    ftyp = np.where(has_len, b[np.minimum(fpos + 3, n - 1)], 0).astype(np.int64)
+    flen = np.where(has_len, b[np.minimum(fpos + 4, n - 1)], 0).astype(np.int64)
+    fmt_ok = flen >= 3
+    cand_fmt_bad = np.zeros(cand.shape[0], dtype=bool)
+    cand_fmt_bad[np.flatnonzero(is_fmt)[~fmt_ok]] = True
+
+    use = fmt_ok.copy()  # FMT records assumed on the chain in this round
+    chain_idx = None
+    for _ in range(_MAX_ROUNDS):
+        lens = _lengths_for(cand, ctype, fpos[use], ftyp[use], flen[use])
+        valid = (lens > 0) & ~cand_fmt_bad
+        vidx = np.flatnonzero(valid)
+        chain_idx = vidx[_chain(cand[vidx], lens[vidx])]
+        on_chain = np.zeros(cand.shape[0], dtype=bool)
+        on_chain[chain_idx] = True
+        new_use = on_chain[is_fmt]
+        if np.array_equal(new_use, use):
+            break
+        use = new_use
+    else:
+        chain_idx = _sequential_chain(b, cand, ctype, fpos, ftyp, flen)
+        on_chain = np.zeros(cand.shape[0], dtype=bool)
+        on_chain[chain_idx] = True
+        use = on_chain[is_fmt]
+        lens = _lengths_for(cand, ctype, fpos[use], ftyp[use], flen[use])
+
+    pos = cand[chain_idx]
+    typ = ctype[chain_idx]
+    ln = lens[chain_idx]
+    gaps = np.diff(pos) - ln[:-1] if len(pos) > 1 else np.zeros(0, dtype=np.int64)
+    lead = int(pos[0]) if len(pos) else n
+    skipped_runs = int(np.count_nonzero(gaps > 0)) + int(0 < lead < n)
+    skipped_bytes = int(gaps[gaps > 0].sum()) + (lead if lead < n else 0)
+    truncated = int(len(pos) > 0 and pos[-1] + ln[-1] > n)
+    if truncated:
+        pos, typ, ln = pos[:-1], typ[:-1], ln[:-1]
+    trailing = 0 if truncated else (n - int(pos[-1] + ln[-1]) if len(pos) else n)
+
+    order = np.argsort(typ, kind="stable")
+    styp = typ[order]
+    bounds = np.flatnonzero(np.diff(styp)) + 1
+    offsets = {}
+    for grp in np.split(order, bounds):
+        if len(grp):
+            offsets[int(typ[grp[0]])] = pos[grp]
+
+    formats = _formats(b, offsets.get(FMT_TYPE, np.zeros(0, dtype=np.int64)))
+    units, mults, fmtu = _unit_tables(b, offsets, formats)
+    return DataflashIndex(
+        offsets=offsets, formats=formats, units=units, mults=mults, fmtu=fmtu,
+        skipped_runs=skipped_runs, skipped_bytes=skipped_bytes, trailing_bytes=trailing,
+        truncated=truncated, size=n,
+    )
+
+
+def _formats(b: np.ndarray, fmt_offsets: np.ndarray) -> dict:
+    fmt_dt = np.dtype([("type", "u1"), ("length", "u1"), ("name", "S4"), ("format", "S16"),
+                       ("columns", "S64")])
+    formats = {}
+    for p in fmt_offsets:
+        p = int(p)
+        if p + FMT_LENGTH > b.shape[0]:
+            continue
+        r = b[p + 3:p + FMT_LENGTH].view(fmt_dt)[0]
+        cols = _cstr(r["columns"])
+        formats[int(r["type"])] = DataflashFormat(
+            type=int(r["type"]), name=_cstr(r["name"]), length=int(r["length"]),
+            format=_cstr(r["format"]), columns=tuple(cols.split(",")) if cols else (),
+        )
+    return formats
+
+
+def _unit_tables(b, offsets, formats):
+    units, mults, fmtu = {}, {}, {}
+    by_name = {f.name: f for f in formats.values()}
+    for name in ("UNIT", "MULT", "FMTU"):
+        f = by_name.get(name)
+        if f is None or f.type not in offsets:
+            continue
+        try:
+            cols = decode_records(b, offsets[f.type], f)
+        except FormatError:
+            continue
+        if name == "UNIT" and {"Id", "Label"} <= cols.keys():
+            for i, lab in zip(cols["Id"], cols["Label"]):
+                units[chr(int(i))] = _cstr(lab)
+        elif name == "MULT" and {"Id", "Mult"} <= cols.keys():
+            for i, m in zip(cols["Id"], cols["Mult"]):
+                mults[chr(int(i))] = float("%.7g" % float(m))
+        elif name == "FMTU" and {"FmtType", "UnitIds", "MultIds"} <= cols.keys():
+            for t, u, m in zip(cols["FmtType"], cols["UnitIds"], cols["MultIds"]):
+                fmtu[int(t)] = (_cstr(u), _cstr(m))
+    return units, mults, fmtu
+
+
+def decode_records(buf, offsets: np.ndarray, fmt: DataflashFormat) -> dict:
+    """Decode the records of one type at ``offsets`` into column arrays.
+
+    Parameters
+    ----------
+    buf : bytes, mmap or uint8 ndarray
+        The whole log.
+    offsets : ndarray of int
+        Record offsets (header included), as from :func:`scan_dataflash`; records that do not fit
+        in the file are dropped.
+    fmt : DataflashFormat
+
+    Returns
+    -------
+    dict
+        Column name -> ndarray (float64 for float fields, int64/uint64 for integers, bytes for
+        strings, (n, 32) int16 for ``a``), bitwise the values pymavlink's ``DFMessage`` gives.
+    """
+    b = np.frombuffer(buf, dtype=np.uint8) if not isinstance(buf, np.ndarray) else buf
+    dt = fmt.dtype()
+    offsets = np.asarray(offsets, dtype=np.int64)
+    offsets = offsets[offsets + fmt.length <= b.shape[0]]
+    size = dt.itemsize
+    if len(offsets) and np.all(np.diff(offsets) == fmt.length):
+        # contiguous run of records: a strided view, no gather
+        start = int(offsets[0]) + 3
+        raw = np.lib.stride_tricks.as_strided(
+            b[start:], shape=(len(offsets), size), strides=(fmt.length, 1))
+    else:
+        raw = b[(offsets + 3)[:, None] + np.arange(size)]
+    rec = np.ascontiguousarray(raw).view(dt).reshape(-1)
+    out = {}
+    for i, c in enumerate(fmt.format):
+        name = fmt.columns[i] if i < len(fmt.columns) else f"f{i}"
+        v = rec[f"f{i}"]
+        kind, mult = _FORMAT_CHARS[c]
+        if c in "fgd":
+            v = v.astype(np.float64)
+        elif c in "qQ" or c == "a" or kind.startswith("S"):
+            v = v.copy()
+        else:
+            v = v.astype(np.int64)
+        if mult is not None:
+            # pymavlink divides by 1/mult for mult < 1 ("more accurate"); same operation here
+            v = v.astype(np.float64) / (1 / mult)
+        out[name] = v  # pymavlink's colhash: a repeated column name means the last one
+    return out

@@ -1,0 +1,305 @@
+"""IMU streams of an ArduPilot DataFlash log: discovery, unit handling, conversion to SI.
+
+Decoding is either the vectorized :mod:`inskit.io.dataflash_fast` or pymavlink's ``DFReader``;
+both give the same column arrays (bitwise), and everything here works on those columns.
+
+Sources (REFERENCE.md section 8, ArduPilot ``LogStructure.h``):
+
+* ``IMU`` with an instance field ``I``; older logs ``IMU``, ``IMU2``, ``IMU3`` (instances 0-2).
+* ``GYR`` / ``ACC`` with ``I`` (older ``GYR1``.., ``ACC1``..): one raw sample per record, stamped
+  with ``SampleUS``.
+* ``ISBH`` + ``ISBD``: the batch sampler. Each ISBH (``N``, ``type`` 0 accel / 1 gyro,
+  ``instance``, ``mul``, ``smp_cnt``, ``SampleUS``, ``smp_rate``) is followed by ISBD records with
+  the same ``N`` and ``seqno`` 0.., 32 int16 samples per axis each; value = raw / mul.
+
+Units come from FMTU/UNIT/MULT when the log has them; otherwise TimeUS/SampleUS are
+microseconds, gyro rad/s, accel m/s/s, temperature degC.
+"""
+
+from __future__ import annotations
+
+import mmap
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import FormatError
+from ..units import RAD_PER_DEG
+from .dataflash_fast import DataflashFormat, decode_records, scan_dataflash
+
+__all__ = ["dataflash_imu", "dataflash_sources"]
+
+_RANK = {"IMU": 0, "GYR": 1, "ACC": 2, "ISB_GYR": 3, "ISB_ACC": 4}
+_NAME_RE = re.compile(r"(IMU|GYR|ACC)(\d?)")
+_UNIT_FACTORS = {
+    "time": {"s": 1.0},
+    "gyro": {"rad/s": 1.0, "deg/s": RAD_PER_DEG},
+    "accel": {"m/s/s": 1.0, "m/s^2": 1.0, "m/s2": 1.0},
+    "temp": {"degC": 1.0},
+}
+_DEFAULT = {"time": 1e-6, "gyro": 1.0, "accel": 1.0, "temp": 1.0}
+
+
+@dataclass
+class _Log:
+    """The decoded tables of a log, from either decoder."""
+
+    path: str
+    formats: dict  # name -> DataflashFormat
+    fmtu: dict  # type id -> (unit ids, mult ids)
+    units: dict
+    mults: dict
+    skipped_runs: int
+    skipped_bytes: int
+    truncated: int
+    decoder: object
+    cache: dict = field(default_factory=dict)
+
+    def columns(self, name: str) -> dict:
+        if name not in self.cache:
+            self.cache[name] = self.decoder(self.formats[name])
+        return self.cache[name]
+
+
+def _load_fast(path: str, progress=None) -> _Log:
+    with open(path, "rb") as f:
+        try:
+            buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+        except ValueError:  # empty file
+            buf = b""
+    idx = scan_dataflash(buf)
+    if progress is not None:
+        progress(100)
+    formats = {f.name: f for t, f in idx.formats.items() if t in idx.offsets}
+
+    def dec(fmt: DataflashFormat) -> dict:
+        return decode_records(buf, idx.offsets[fmt.type], fmt)
+
+    return _Log(path, formats, idx.fmtu, idx.units, idx.mults, idx.skipped_runs,
+                idx.skipped_bytes, idx.truncated, dec)
+
+
+def _load_pymavlink(path: str, progress=None) -> _Log:
+    from pymavlink import DFReader
+
+    try:
+        r = DFReader.DFReader_binary(path, progress_callback=progress)
+    except Exception as e:  # pymavlink raises bare exceptions on damaged FMT records
+        raise FormatError(f"{path}: pymavlink cannot read this DataFlash log ({e}); try fast=True") from None
+    formats = {}
+    for t, f in r.formats.items():
+        if t < len(r.counts) and r.counts[t] > 0:
+            formats[f.name] = DataflashFormat(t, f.name, f.len, f.format, tuple(f.columns))
+
+    def dec(fmt: DataflashFormat) -> dict:
+        r.rewind()
+        rows = []
+        while True:
+            m = r.recv_match(type=fmt.name)
+            if m is None:
+                break
+            rows.append([getattr(m, c) for c in fmt.columns])
+        out = {}
+        for i, c in enumerate(fmt.columns):
+            col = [row[i] for row in rows]
+            if fmt.format[i] == "a":
+                out[c] = np.array([list(v) for v in col], dtype=np.int16).reshape(-1, 32)
+            elif fmt.format[i] in "fgdcCeEL":
+                out[c] = np.array(col, dtype=np.float64)
+            elif fmt.format[i] in "nNZ":
+                out[c] = np.array([str(v).encode() for v in col], dtype=object)
+            else:
+                out[c] = np.array(col, dtype=np.uint64 if fmt.format[i] == "Q" else np.int64)
+        return out
+
+    fmtu = {}
+    if "FMTU" in formats:
+        for t, u, m in zip(*(dec(formats["FMTU"])[k] for k in ("FmtType", "UnitIds", "MultIds"))):
+            fmtu[int(t)] = (u.decode() if isinstance(u, bytes) else str(u),
+                            m.decode() if isinstance(m, bytes) else str(m))
+    # skipped bytes: the holes between indexed records
+    offs, lens = [], []
+    for t in range(256):
+        if r.counts[t] and t in r.formats:
+            offs.extend(r.offsets[t])
+            lens.extend([r.formats[t].len] * len(r.offsets[t]))
+    order = np.argsort(offs, kind="stable")
+    o, ln = np.asarray(offs, dtype=np.int64)[order], np.asarray(lens, dtype=np.int64)[order]
+    gaps = np.diff(o) - ln[:-1] if o.size > 1 else np.zeros(0, dtype=np.int64)
+    lead = int(o[0]) if o.size else 0
+    truncated = int(o.size > 0 and o[-1] + ln[-1] > r.data_len)
+    r_units = dict(r.unit_lookup)
+    r_mults = dict(r.mult_lookup)
+    return _Log(path, formats, fmtu, r_units, r_mults, int((gaps > 0).sum()) + (lead > 0),
+                int(gaps[gaps > 0].sum()) + lead, truncated, dec)
+
+
+def _factor(log: _Log, fmt: DataflashFormat, col: str, kind: str, warns: list) -> float:
+    """SI factor of a column from FMTU/UNIT/MULT, or the REFERENCE default."""
+    ids = log.fmtu.get(fmt.type)
+    if ids is None or col not in fmt.columns:
+        return _DEFAULT[kind]
+    i = fmt.columns.index(col)
+    uid = ids[0][i] if i < len(ids[0]) else None
+    mid = ids[1][i] if i < len(ids[1]) else None
+    label = log.units.get(uid)
+    if label is None:
+        return _DEFAULT[kind]
+    if label not in _UNIT_FACTORS[kind]:
+        warns.append(f"{fmt.name}.{col}: unit {label!r} not understood; assumed the ArduPilot default")
+        return _DEFAULT[kind]
+    mult = log.mults.get(mid)
+    if not mult:  # '-' (0) = no multiplier
+        mult = 1.0 if kind != "time" else 1e-6
+    return _UNIT_FACTORS[kind][label] * mult
+
+
+@dataclass(frozen=True)
+class _Spec:
+    name: str  # DataFlash message name (or ISBH for the batch sampler)
+    kind: str  # IMU, GYR, ACC, ISB_GYR, ISB_ACC
+    instance: int
+    rows: object  # boolean mask over the records (None = all)
+
+
+def _sources(log: _Log):
+    from .mavlink import ImuSource
+
+    out = []
+    for name, fmt in sorted(log.formats.items()):
+        m = _NAME_RE.fullmatch(name)
+        if m is None:
+            continue
+        base, digit = m.groups()
+        try:
+            cols = log.columns(name)
+        except FormatError:
+            continue
+        tcol = "SampleUS" if base != "IMU" and "SampleUS" in cols else "TimeUS"
+        if tcol not in cols:
+            continue
+        t = cols[tcol].astype(np.float64) * 1e-6
+        if "I" in cols and not digit:
+            groups = [(int(i), cols["I"] == i) for i in np.unique(cols["I"])]
+        else:
+            groups = [(int(digit) - 1 if digit else 0, None)]
+        for inst, mask in groups:
+            tt = t if mask is None else t[mask]
+            out.append((ImuSource(base, inst, 0, 0, int(tt.size), _rate(tt)),
+                        _Spec(name, base, inst, mask)))
+    if "ISBH" in log.formats and "ISBD" in log.formats:
+        try:
+            h = log.columns("ISBH")
+        except FormatError:
+            h = {}
+        if {"type", "instance", "smp_cnt", "smp_rate"} <= h.keys():
+            for typ, kind in ((1, "ISB_GYR"), (0, "ISB_ACC")):
+                for inst in np.unique(h["instance"][h["type"] == typ]):
+                    sel = (h["type"] == typ) & (h["instance"] == inst)
+                    rate = float(np.median(h["smp_rate"][sel]))
+                    out.append((ImuSource(kind, int(inst), 0, 0, int(h["smp_cnt"][sel].sum()), rate),
+                                _Spec("ISBH", kind, int(inst), sel)))
+    out.sort(key=lambda p: (p[0].instance, _RANK[p[0].message]))
+    return out
+
+
+def _rate(t: np.ndarray) -> float:
+    return float((t.size - 1) / (t[-1] - t[0])) if t.size > 1 and t[-1] > t[0] else 0.0
+
+
+def _open(path, fast, progress) -> _Log:
+    log = _load_fast(path, progress) if fast else _load_pymavlink(path, progress)
+    if not log.formats:
+        raise FormatError(f"{path}: no DataFlash records found (not an ArduPilot .bin log?)")
+    return log
+
+
+def dataflash_sources(path: str, fast: bool = True):
+    """ImuSource list of a DataFlash log (system and component are 0)."""
+    return [s for s, _ in _sources(_open(path, fast, None))]
+
+
+def _normalize(message):
+    if message is None:
+        return None, None
+    msg = str(message).upper()
+    m = _NAME_RE.fullmatch(msg)
+    if m and m.group(2):
+        return m.group(1), max(int(m.group(2)) - 1, 0)  # IMU2 / GYR2 / ACC2 = instance 1
+    if msg in ("ISBD", "ISBH", "ISB"):
+        raise FormatError("name the batch-sampler sensor: message='ISB_GYR' or 'ISB_ACC'")
+    return msg, None
+
+
+def dataflash_imu(path, *, message, imu, fast, progress, select, finish):
+    """Read the chosen DataFlash IMU stream into an ImuLog (see ``read_dataflash``)."""
+    log = _open(path, fast, progress)
+    pairs = _sources(log)
+    if not pairs:
+        seen = ", ".join(sorted(log.formats)[:30])
+        raise FormatError(f"{path}: no IMU messages (IMU, GYR, ACC, ISBH/ISBD); the file has: {seen}")
+    message, implied = _normalize(message)
+    if implied is not None:
+        if imu is not None and imu != implied:
+            raise FormatError(f"{path}: message {message}{implied + 1} is instance {implied}, not {imu}")
+        imu = implied
+    src, warns = select(path, [s for s, _ in pairs], _RANK, message, imu)
+    spec = next(sp for s, sp in pairs if s == src)
+    if log.skipped_runs:
+        warns.append(f"{log.skipped_runs} corrupted stretch(es) of the log skipped "
+                     f"({log.skipped_bytes} bytes not inside any record)")
+    if log.truncated:
+        warns.append("the last record is cut off by the end of the file (truncated log)")
+    details = {"message": spec.name if spec.kind != "ISB_GYR" and spec.kind != "ISB_ACC" else "ISBH/ISBD",
+               "instance": spec.instance, "decoder": "inskit-fast" if fast else "pymavlink",
+               "skipped_bytes": log.skipped_bytes}
+    if spec.kind.startswith("ISB"):
+        return _batch(log, spec, path, details, warns, finish)
+    fmt = log.formats[spec.name]
+    cols = log.columns(spec.name)
+    sel = (lambda a: a) if spec.rows is None else (lambda a: a[spec.rows])
+    tcol = "SampleUS" if spec.kind != "IMU" and "SampleUS" in cols else "TimeUS"
+    t_s = sel(cols[tcol]).astype(np.float64) * _factor(log, fmt, tcol, "time", warns)
+    kw = {}
+    for kind, prefix in (("gyro", "Gyr"), ("accel", "Acc")):
+        names = [prefix + ax for ax in "XYZ"]
+        if all(n in cols for n in names):
+            kw[kind] = np.column_stack([sel(cols[n]) * _factor(log, fmt, n, kind, warns) for n in names])
+    if not kw:
+        raise FormatError(f"{path}: {spec.name} has no Gyr/Acc columns (columns: {', '.join(fmt.columns)})")
+    if spec.kind == "IMU" and "T" in cols:
+        kw["temp"] = sel(cols["T"]).astype(np.float64) * _factor(log, fmt, "T", "temp", warns)
+    return finish(path=path, fmt="dataflash", details=details, t_s=t_s, warnings=warns, **kw)
+
+
+def _batch(log, spec, path, details, warns, finish):
+    h = log.columns("ISBH")
+    d = log.columns("ISBD")
+    t_parts, v_parts = [], []
+    incomplete = 0
+    rate = None
+    for k in np.flatnonzero(spec.rows):
+        n_id, cnt = h["N"][k], int(h["smp_cnt"][k])
+        mul, r = float(h["mul"][k]), float(h["smp_rate"][k])
+        blk = np.flatnonzero(d["N"] == n_id)
+        blk = blk[np.argsort(d["seqno"][blk], kind="stable")]
+        if (mul <= 0 or r <= 0 or cnt <= 0 or blk.size * 32 < cnt
+                or not np.array_equal(d["seqno"][blk][: (cnt + 31) // 32], np.arange((cnt + 31) // 32))):
+            incomplete += 1
+            continue
+        blk = blk[: (cnt + 31) // 32]
+        xyz = np.stack([d[a][blk].reshape(-1)[:cnt] for a in ("x", "y", "z")], axis=1)
+        v_parts.append(xyz.astype(np.float64) / mul)
+        t_parts.append(float(h["SampleUS"][k]) * 1e-6 + np.arange(cnt) / r)
+        rate = r if rate is None else rate
+    if incomplete:
+        warns.append(f"{incomplete} incomplete or inconsistent ISBH/ISBD batch(es) skipped")
+    if not v_parts:
+        raise FormatError(f"{path}: no complete {spec.kind} batch for instance {spec.instance}")
+    t_s = np.concatenate(t_parts)
+    vals = np.concatenate(v_parts)
+    key = "gyro" if spec.kind == "ISB_GYR" else "accel"
+    details["batches"] = len(v_parts)
+    return finish(path=path, fmt="dataflash", details=details, t_s=t_s, sample_rate_hz=rate,
+                  rate_source="header", warnings=warns, **{key: vals})

@@ -1,0 +1,425 @@
+"""IMU samples from MAVLink telemetry logs (.tlog) and ArduPilot DataFlash logs (.bin).
+
+Units (REFERENCE.md section 8, MAVLink ``common.xml``, ArduPilot ``LogStructure.h``):
+
+* SCALED_IMU / SCALED_IMU2 / SCALED_IMU3: acceleration in mG, rate in mrad/s, time_boot_ms
+  (uint32, unwrapped here), temperature in cdegC with 0 = "not provided".
+* RAW_IMU: the spec says raw sensor counts, but ArduPilot (``GCS_Common.cpp send_raw_imu``) sends
+  mG and mrad/s. ``raw_imu_units="ardupilot"`` takes the ArduPilot convention (the default when
+  the sending system's HEARTBEAT says MAV_AUTOPILOT_ARDUPILOTMEGA); ``"raw"`` takes counts with
+  LSB scales (default the MPU6050 at power-on, +-250 deg/s and +-2 g). Any other autopilot must
+  choose. time_usec is in microseconds.
+* HIGHRES_IMU: m/s^2, rad/s, degC, time_usec [us].
+* DataFlash IMU, GYR, ACC: rad/s, m/s/s, TimeUS/SampleUS [us] (or what the log's FMTU/UNIT/MULT
+  records say); ISBH/ISBD batch samples are ``raw / mul`` at ``smp_rate`` Hz.
+
+Instances: RAW_IMU and HIGHRES_IMU carry an ``id`` extension; SCALED_IMU2 is instance 1 and
+SCALED_IMU3 instance 2; DataFlash IMU has an ``I`` field, older logs name IMU, IMU2, IMU3 (and
+GYR1.., ACC1..). The message's own time field is the sample clock; tlog host stamps go to
+``host_t_s``; MAVLink sequence numbers give ``packet_loss``; frames that fail to parse are
+skipped and counted in the quality warnings.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+from collections import Counter
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import ConfigError, FormatError, InskitError, MissingFileError
+from ..log import ImuLog, SourceInfo
+from ..units import MPU6050_ACCEL_LSB_PER_G, MPU6050_GYRO_LSB_PER_DPS, RAD_PER_DEG, STANDARD_GRAVITY_M_S2
+
+__all__ = ["ImuSource", "list_imu_sources", "read_dataflash", "read_mavlink_log", "read_tlog"]
+
+_log = logging.getLogger(__name__)
+
+MG_TO_M_S2 = STANDARD_GRAVITY_M_S2 / 1000.0
+MRAD_TO_RAD = 1.0e-3
+CDEGC_TO_DEGC = 0.01
+MAV_AUTOPILOT_ARDUPILOTMEGA = 3
+MAV_AUTOPILOT_INVALID = 8
+_RADIO_SOURCE = (ord("3"), ord("D"))
+TLOG_IMU_MESSAGES = ("HIGHRES_IMU", "SCALED_IMU", "RAW_IMU", "SCALED_IMU2", "SCALED_IMU3")
+_SCALED_INSTANCE = {"SCALED_IMU": 0, "SCALED_IMU2": 1, "SCALED_IMU3": 2}
+
+
+@dataclass(frozen=True)
+class ImuSource:
+    """One IMU stream found in a log.
+
+    Attributes
+    ----------
+    message : str
+        Message type (``RAW_IMU``, ``SCALED_IMU2``, ``HIGHRES_IMU``...; DataFlash ``IMU``, ``GYR``,
+        ``ACC``, ``ISB_GYR``, ``ISB_ACC`` for the batch sampler).
+    instance : int
+        IMU instance (0 = first IMU).
+    system, component : int
+        MAVLink source ids (0 for DataFlash).
+    count : int
+        Messages (DataFlash batches: samples).
+    rate_hz : float
+        Mean rate from the message time stamps [Hz] (batch sampler: the logged sample rate).
+    """
+
+    message: str
+    instance: int
+    system: int
+    component: int
+    count: int
+    rate_hz: float
+
+    def describe(self) -> str:
+        ids = f" sys {self.system} comp {self.component}," if self.message in TLOG_IMU_MESSAGES else ""
+        return f"{self.message} instance {self.instance} ({ids} {self.count} msgs, {self.rate_hz:.4g} Hz)".replace("( ", "(")
+
+
+def _check_path(path) -> str:
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise MissingFileError(f"{path}: no such file")
+    try:
+        with open(path, "rb"):
+            pass
+    except OSError as e:
+        raise MissingFileError(f"{path}: cannot open ({e.strerror})") from None
+    return path
+
+
+def _mean_rate(t_s: np.ndarray) -> float:
+    if t_s.size < 2 or not t_s[-1] > t_s[0]:
+        return 0.0
+    return float((t_s.size - 1) / (t_s[-1] - t_s[0]))
+
+
+def _unwrap_u32(v: np.ndarray) -> np.ndarray:
+    """Undo uint32 wrap-around (time_boot_ms wraps after 49.7 days): a drop of more than half
+    the range is a wrap, not a reboot."""
+    v = np.asarray(v, dtype=np.int64)
+    d = np.diff(v)
+    wraps = np.concatenate(([0], np.cumsum(d < -(1 << 31))))
+    return v + wraps * (1 << 32)
+
+
+def _select(path: str, sources: list[ImuSource], rank: dict, message, imu, system=None,
+            component=None) -> tuple[ImuSource, list[str]]:
+    """Choose one source; FormatError listing what is there when the choice is absent."""
+    have = "; ".join(s.describe() for s in sources)
+    if not sources:
+        raise FormatError(f"{path}: no IMU messages in the file")
+    cand = [s for s in sources
+            if (message is None or s.message == message)
+            and (imu is None or s.instance == imu)
+            and (system is None or s.system == system)
+            and (component is None or s.component == component)]
+    if not cand:
+        want = " ".join(x for x in (message or "IMU", f"instance {imu}" if imu is not None else "",
+                                    f"system {system}" if system is not None else "",
+                                    f"component {component}" if component is not None else "") if x)
+        raise FormatError(f"{path}: no {want} messages; the file has: {have}")
+    cand.sort(key=lambda s: (s.instance, rank.get(s.message, 99), s.system, s.component))
+    chosen = cand[0]
+    warns = []
+    if len(cand) > 1:
+        listed = "; ".join(s.describe() for s in cand)
+        warns.append(f"several IMU sources match ({listed}); using {chosen.describe()}; "
+                     "choose with --message/--imu")
+    return chosen, warns
+
+
+def _finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_rate_hz=None,
+            rate_source="timestamps", host_t_s=None, packet_loss=None, warnings=(),
+            gyro_fs=None, accel_fs=None) -> ImuLog:
+    """Drop non-finite rows (corruption), then hand the arrays to quality.make_log."""
+    from ..quality import make_log
+
+    warnings = list(warnings)
+    cols = [a for a in (gyro, accel) if a is not None]
+    ok = np.isfinite(t_s)
+    for a in cols:
+        ok &= np.all(np.isfinite(a), axis=1)
+    if temp is not None:
+        ok &= np.isfinite(temp)
+    bad = int(ok.size - np.count_nonzero(ok))
+    if bad:
+        warnings.append(f"{bad} message(s) with non-finite values dropped (corrupted?)")
+        t_s = t_s[ok]
+        gyro = gyro[ok] if gyro is not None else None
+        accel = accel[ok] if accel is not None else None
+        temp = temp[ok] if temp is not None else None
+        host_t_s = host_t_s[ok] if host_t_s is not None else None
+    src = SourceInfo(path=path, format=fmt, sensor="unknown", details=details)
+    log = make_log(gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t_s,
+                   sample_rate_hz=sample_rate_hz, rate_source=rate_source,
+                   timestamp_kind="sample-clock", source=src, gyro_full_scale_rad_s=gyro_fs,
+                   accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
+                   extra_warnings=warnings)
+    if host_t_s is not None and log.samples == host_t_s.size:
+        log = replace(log, host_t_s=np.asarray(host_t_s, dtype=np.float64))
+    return log
+
+
+# ----------------------------------------------------------------------------------- tlog
+
+@dataclass
+class _TlogScan:
+    rows: dict          # (message, instance, system, component) -> list of tuples
+    autopilot: dict     # system -> autopilot of its first non-GCS HEARTBEAT
+    loss: Counter       # (system, component) -> messages lost (sequence numbers)
+    bad_data: int
+    counts: Counter     # message type -> count
+    stopped: str = ""   # why parsing stopped early, if it did
+
+
+def _open_tlog(path):
+    from pymavlink import mavutil
+    from pymavlink.dialects.v20 import ardupilotmega as mav2
+
+    mf = mavutil.mavlogfile(path, robust_parsing=True)
+    # The v2.0 parser reads both v1 and v2 frames; installing it here avoids pymavlink's
+    # auto-switch, which sets MAVLINK20 in os.environ for the whole process.
+    mf.mav = mav2.MAVLink(mf, srcSystem=255, srcComponent=0)
+    mf.mav.robust_parsing = True
+    mf.first_byte = False
+    mf.WIRE_PROTOCOL_VERSION = "2.0"
+    return mf
+
+
+def _scan_tlog(path: str, progress=None) -> _TlogScan:
+    scan = _TlogScan(rows={}, autopilot={}, loss=Counter(), bad_data=0, counts=Counter())
+    last_seq: dict = {}
+    try:
+        mf = _open_tlog(path)
+    except Exception as e:  # pymavlink raises bare exceptions on unreadable input
+        raise FormatError(f"{path}: cannot read as a MAVLink telemetry log ({e})") from None
+    size = max(os.path.getsize(path), 1)
+    pct = -1
+    try:
+        while True:
+            try:
+                m = mf.recv_msg()
+            except InskitError:
+                raise
+            except Exception as e:  # a frame pymavlink cannot unpack: stop, keep what we have
+                scan.stopped = f"parsing stopped at byte {mf.f.tell()} ({type(e).__name__}: {e})"
+                break
+            if m is None:
+                break
+            if progress is not None:
+                p = int(100 * mf.f.tell() / size)
+                if p != pct:
+                    pct = p
+                    progress(p)
+            mtype = m.get_type()
+            if mtype == "BAD_DATA":
+                scan.bad_data += 1
+                continue
+            scan.counts[mtype] += 1
+            src = (m.get_srcSystem(), m.get_srcComponent())
+            if src != _RADIO_SOURCE:
+                seq = m.get_seq()
+                if src in last_seq:
+                    scan.loss[src] += (seq - last_seq[src] - 1) % 256
+                else:
+                    scan.loss[src] += 0
+                last_seq[src] = seq
+            if mtype == "HEARTBEAT":
+                if m.autopilot != MAV_AUTOPILOT_INVALID:
+                    scan.autopilot.setdefault(src[0], m.autopilot)
+                continue
+            if mtype not in TLOG_IMU_MESSAGES:
+                continue
+            if mtype in _SCALED_INSTANCE:
+                inst, t = _SCALED_INSTANCE[mtype], m.time_boot_ms
+            else:
+                # RAW_IMU/HIGHRES_IMU: the id extension (0 when the frame is MAVLink 1)
+                inst, t = int(m.id), m.time_usec
+            scan.rows.setdefault((mtype, inst) + src, []).append(
+                (t, m.xacc, m.yacc, m.zacc, m.xgyro, m.ygyro, m.zgyro, m.temperature, m._timestamp))
+    finally:
+        try:
+            mf.close()
+        except Exception:
+            pass
+    return scan
+
+
+def _tlog_sources(scan: _TlogScan) -> list[ImuSource]:
+    out = []
+    for (msg, inst, sysid, comp), rows in scan.rows.items():
+        t = np.array([r[0] for r in rows], dtype=np.int64)
+        t_s = _unwrap_u32(t) * 1e-3 if msg in _SCALED_INSTANCE else t * 1e-6
+        out.append(ImuSource(msg, inst, sysid, comp, len(rows), _mean_rate(t_s)))
+    rank = {m: i for i, m in enumerate(TLOG_IMU_MESSAGES)}
+    out.sort(key=lambda s: (s.instance, rank[s.message], s.system, s.component))
+    return out
+
+
+def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_imu_units=None,
+              raw_gyro_lsb_per_dps=None, raw_accel_lsb_per_g=None, progress=None) -> ImuLog:
+    """Read one IMU stream from a MAVLink telemetry log (.tlog) through pymavlink.
+
+    Parameters
+    ----------
+    path : str or path-like
+    message : str, optional
+        ``RAW_IMU``, ``SCALED_IMU``, ``SCALED_IMU2``, ``SCALED_IMU3`` or ``HIGHRES_IMU``.
+    imu : int, optional
+        IMU instance (RAW_IMU/HIGHRES_IMU ``id``; SCALED_IMU2 = 1, SCALED_IMU3 = 2).
+    system, component : int, optional
+        MAVLink source ids.
+    raw_imu_units : {"ardupilot", "raw"}, optional
+        How to read RAW_IMU (see the module docstring); default "ardupilot" when the sender's
+        HEARTBEAT is ArduPilot, otherwise required.
+    raw_gyro_lsb_per_dps, raw_accel_lsb_per_g : float, optional
+        Scales for ``raw_imu_units="raw"`` [LSB/(deg/s)], [LSB/g]; default MPU6050 +-250 deg/s
+        (131) and +-2 g (16384), datasheet PS-MPU-6000A sections 6.1-6.2.
+    progress : callable, optional
+        Called with the percentage of the file read (int 0-100).
+
+    Returns
+    -------
+    ImuLog
+        Gyro [rad/s], accel [m/s^2], temperature [deg C] when sent, sample-clock ``t_s`` from the
+        message time field, tlog host stamps [s] in ``host_t_s``, ``packet_loss`` of the chosen
+        (system, component).
+
+    Raises
+    ------
+    MissingFileError, FormatError (no IMU messages or the chosen one absent: lists what is
+    there), ConfigError (RAW_IMU from a non-ArduPilot autopilot without ``raw_imu_units``).
+    """
+    path = _check_path(path)
+    if message is not None:
+        message = str(message).upper()
+    scan = _scan_tlog(path, progress)
+    sources = _tlog_sources(scan)
+    if not sources:
+        seen = ", ".join(f"{k} x{v}" for k, v in scan.counts.most_common(8)) or "no valid MAVLink frames"
+        raise FormatError(f"{path}: no IMU messages ({', '.join(TLOG_IMU_MESSAGES)}); the file has: {seen}")
+    rank = {m: i for i, m in enumerate(TLOG_IMU_MESSAGES)}
+    src, warns = _select(path, sources, rank, message, imu, system, component)
+    rows = np.array(scan.rows[(src.message, src.instance, src.system, src.component)], dtype=np.float64)
+    t_raw = np.array([r[0] for r in scan.rows[(src.message, src.instance, src.system, src.component)]],
+                     dtype=np.int64)
+    acc, gyro, temp_raw, host = rows[:, 1:4], rows[:, 4:7], rows[:, 7], rows[:, 8]
+    details = {"message": src.message, "instance": src.instance, "system": src.system,
+               "component": src.component, "bad_frames": scan.bad_data,
+               "packet_loss_all_sources": int(sum(scan.loss.values()))}
+    gyro_fs = accel_fs = None
+    if src.message in _SCALED_INSTANCE:
+        t_s = _unwrap_u32(t_raw) * 1e-3
+    else:
+        t_s = t_raw * 1e-6
+    if src.message == "HIGHRES_IMU":
+        g_si, a_si, temp = gyro, acc, temp_raw.copy()
+    elif src.message == "RAW_IMU":
+        autopilot = scan.autopilot.get(src.system)
+        units = raw_imu_units
+        if units is None:
+            if autopilot != MAV_AUTOPILOT_ARDUPILOTMEGA:
+                raise ConfigError(
+                    f"{path}: RAW_IMU from system {src.system} (autopilot {autopilot}, not ArduPilot): "
+                    "say what its values are with raw_imu_units='ardupilot' (mG, mrad/s) or 'raw' "
+                    "(sensor counts with LSB scales)")
+            units = "ardupilot"
+        if units == "ardupilot":
+            g_si, a_si = gyro * MRAD_TO_RAD, acc * MG_TO_M_S2
+        elif units == "raw":
+            g_lsb = float(raw_gyro_lsb_per_dps or MPU6050_GYRO_LSB_PER_DPS[250])
+            a_lsb = float(raw_accel_lsb_per_g or MPU6050_ACCEL_LSB_PER_G[2])
+            if not (g_lsb > 0 and a_lsb > 0 and math.isfinite(g_lsb) and math.isfinite(a_lsb)):
+                raise ConfigError("raw LSB scales must be positive numbers")
+            g_si = gyro / g_lsb * RAD_PER_DEG
+            a_si = acc / a_lsb * STANDARD_GRAVITY_M_S2
+            gyro_fs, accel_fs = 32768 / g_lsb * RAD_PER_DEG, 32768 / a_lsb * STANDARD_GRAVITY_M_S2
+            details.update(raw_gyro_lsb_per_dps=g_lsb, raw_accel_lsb_per_g=a_lsb)
+        else:
+            raise ConfigError(f"raw_imu_units must be 'ardupilot' or 'raw', got {raw_imu_units!r}")
+        details["raw_imu_units"] = units
+        temp = temp_raw * CDEGC_TO_DEGC
+        temp = _temp_or_none(temp_raw, temp, warns)
+    else:
+        g_si, a_si = gyro * MRAD_TO_RAD, acc * MG_TO_M_S2
+        temp = _temp_or_none(temp_raw, temp_raw * CDEGC_TO_DEGC, warns)
+    if scan.bad_data:
+        warns.append(f"{scan.bad_data} corrupted MAVLink frame(s) skipped (bad CRC or framing)")
+    if scan.stopped:
+        warns.append(scan.stopped)
+    loss = int(scan.loss.get((src.system, src.component), 0))
+    return _finish(path=path, fmt="tlog", details=details, t_s=t_s, gyro=g_si, accel=a_si,
+                   temp=temp, host_t_s=host, packet_loss=loss, warnings=warns,
+                   gyro_fs=gyro_fs, accel_fs=accel_fs)
+
+
+def _temp_or_none(raw, temp, warns):
+    """0 cdegC means "not provided" (common.xml); a partly missing channel is dropped."""
+    zero = raw == 0
+    if zero.all():
+        return None
+    if zero.any():
+        warns.append(f"temperature missing (0) in {int(zero.sum())} message(s); temperature dropped")
+        return None
+    return temp
+
+
+# ------------------------------------------------------------------------------ DataFlash
+
+def read_dataflash(path, *, message=None, imu=None, fast=True, progress=None) -> ImuLog:
+    """Read one IMU stream from an ArduPilot DataFlash log (.bin).
+
+    Parameters
+    ----------
+    path : str or path-like
+    message : str, optional
+        ``IMU`` (also the old names ``IMU2``, ``IMU3``), ``GYR`` / ``ACC`` (high-rate raw samples
+        with SampleUS stamps; gyro-only / accel-only logs), ``ISB_GYR`` / ``ISB_ACC`` (ISBH/ISBD
+        batch sampler).
+    imu : int, optional
+        Instance (0 = first IMU).
+    fast : bool
+        Use the vectorized reader (:mod:`inskit.io.dataflash_fast`, values identical to
+        pymavlink); ``False`` decodes through pymavlink's DFReader.
+    progress : callable, optional
+        Called with a percentage (int 0-100).
+
+    Returns
+    -------
+    ImuLog
+        Gyro [rad/s] and/or accel [m/s^2], temperature [deg C] (IMU), sample-clock ``t_s`` [s].
+    """
+    from .dataflash_imu import dataflash_imu
+
+    return dataflash_imu(_check_path(path), message=message, imu=imu, fast=fast,
+                         progress=progress, select=_select, finish=_finish)
+
+
+def list_imu_sources(path) -> list[ImuSource]:
+    """The IMU streams in a .tlog or DataFlash .bin log, in the order a default choice uses."""
+    path = _check_path(path)
+    if _is_dataflash(path):
+        from .dataflash_imu import dataflash_sources
+
+        return dataflash_sources(path)
+    return _tlog_sources(_scan_tlog(path))
+
+
+def _is_dataflash(path: str) -> bool:
+    with open(path, "rb") as f:
+        head = f.read(3)
+    if head[:2] == b"\xa3\x95":
+        return True
+    return path.lower().endswith((".bin", ".log")) and not path.lower().endswith(".tlog")
+
+
+def read_mavlink_log(path, *, message=None, imu=None, **kwargs) -> ImuLog:
+    """Dispatch on the file's content: DataFlash (.bin, starts ``0xA3 0x95``) or .tlog."""
+    path = _check_path(path)
+    if _is_dataflash(path):
+        return read_dataflash(path, message=message, imu=imu, **kwargs)
+    return read_tlog(path, message=message, imu=imu, **kwargs)
