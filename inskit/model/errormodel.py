@@ -183,14 +183,22 @@ def _pick(fit_term, graphical_term):
     return None, None
 
 
-def _gm_bank(tau, bias_avar, s_log):
-    """Non-negative fit of GMs at T one half decade apart covering the analysed taus."""
+def _gm_bank(tau, avar, s_log, fixed_avar):
+    """Non-negative fit of GMs, T one half decade apart, to the AVAR left by the fixed terms.
+
+    The variance of each AVAR point is that of the whole estimate, 2 AVAR^2/edf (= (2 s_log AVAR)^2),
+    reweighted with the model value as in the noise fit.
+    """
     u_star, _ = gm_peak_constants()
-    lo, hi = math.log10(tau[0] / u_star), math.log10(tau[-1] / u_star)
-    ts = 10 ** np.arange(math.floor(lo * 2) / 2, hi + 0.5, 0.5)
+    lo, hi = math.log10(tau[0] / u_star), math.log10(tau[-1] / u_star) + 0.5
+    ts = 10 ** np.arange(math.floor(lo * 2) / 2, hi + 0.25, 0.5)
     design = np.column_stack([avar_gauss_markov(tau, 1.0, t) for t in ts])
-    sig = 2 * s_log * np.maximum(bias_avar, 1e-300)
-    coef, _ = nnls(design / sig[:, None], bias_avar / sig)
+    model = avar.copy()
+    coef = np.zeros(len(ts))
+    for _ in range(6):
+        sig = 2 * s_log * np.maximum(model, 1e-300)
+        coef, _ = nnls(design / sig[:, None], (avar - fixed_avar) / sig)
+        model = fixed_avar + design @ coef
     return tuple(GaussMarkov(sigma=float(math.sqrt(c)), correlation_time_s=float(t))
                  for c, t in zip(coef, ts) if c > 0)
 
@@ -245,10 +253,8 @@ def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
                        random_walk_density=float(k), quantization=float(q), basis="; ".join(words))
     need_bank = (bi.value is not None or fit.terms.bias_instability.value is not None)
     if need_bank and not check_model(model, curve).within:
-        bias_avar = adev**2 - base.avar(tau)
-        keep = bias_avar > 0
-        if keep.sum() >= 2:
-            bank = _gm_bank(tau[keep], bias_avar[keep], s_log[keep])
+        bank = _gm_bank(tau, adev**2, s_log, base.avar(tau))
+        if bank:
             trial = ErrorModel(kind=kind, rate_unit=rate_unit, white_density=float(n), gauss_markov=bank,
                                random_walk_density=float(k), quantization=float(q),
                                basis="; ".join(w for w in words if "Gauss-Markov" not in w

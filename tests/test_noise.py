@@ -1,0 +1,218 @@
+"""Slope regions, graphical read-off and the weighted fit, on seeded synthetic noise.
+
+Expected numbers come from the IEEE 952 closed forms (REFERENCE.md section 2); tolerances are
+stated next to each check, from the edf of the points used or a seeded Monte Carlo
+(benchmarks/bench_noise_paper.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import synth
+from inskit.allan.deviation import AllanCurve
+from inskit.allan.noise import (BI_FACTOR, TERM_NAMES, find_regions, fit_terms, graphical_terms,
+                                guidance)
+from inskit.errors import ConfigError, InputError
+
+FS = 100.0
+
+
+def _z_log(curve, expected):
+    """|ln(measured/expected)| in units of the 1-sigma log half-width of each interval."""
+    s = (np.log(curve.adev_high) - np.log(curve.adev_low)) / 2.0
+    return np.abs(np.log(curve.adev / expected)) / s
+
+
+@pytest.fixture(scope="module")
+def white_curve():
+    return synth.curve(synth.white(360_000, FS, 0.01, np.random.default_rng(11)), FS, alpha=0)
+
+
+def test_bias_instability_factor_is_exact():
+    # IEEE 952 C.3: sqrt(2 ln2 / pi) = 0.6642824703 (REFERENCE 2)
+    assert BI_FACTOR == pytest.approx(0.6642824703, abs=1e-10)
+
+
+def test_white_closed_form_and_graphical_n(white_curve):
+    c = white_curve
+    # the estimate follows N/sqrt(tau) within 3.5 sigma of each interval (45 correlated points)
+    assert np.all(_z_log(c, synth.adev_white(c.tau_s, 0.01)) < 3.5)
+    regions = find_regions(c)
+    white = [r for r in regions if r.nominal_slope == -0.5]
+    assert len(white) == 1 and white[0].tau_from_s == pytest.approx(c.tau_s[0])
+    # the fitted slope of pure white noise: seeded Monte Carlo spread 0.001; allow 0.01
+    assert white[0].slope == pytest.approx(-0.5, abs=0.01)
+    g = graphical_terms(c, "gyro", regions)
+    # N at tau = 1 s: Monte Carlo std of N is 0.13 % (12 seeds, 1 h at 100 Hz); 4 sigma = 0.5 %
+    assert g.white.value == pytest.approx(0.01, rel=5e-3)
+    assert g.white.tau_s == 1.0 and g.white.unit == "rad/s/sqrt(Hz)"
+    # the reported sigma is of the order of that Monte Carlo spread (1.3e-5), not 10x off
+    assert 3e-6 < g.white.sigma < 4e-5
+    assert g.bias_instability.value is None
+    assert "no minimum within the analysed range" in g.bias_instability.reason
+    assert g.random_walk.value is None and "+1/2" in g.random_walk.reason
+    assert [t.name for t in g] == list(TERM_NAMES)
+
+
+def test_white_fit_keeps_only_white(white_curve):
+    f = fit_terms(white_curve, "gyro")
+    assert f.terms.white.value == pytest.approx(0.01, rel=5e-3)  # as above
+    dropped = {t for t, _ in f.dropped}
+    assert {"random_walk", "ramp"} <= dropped
+    assert f.dof == len(white_curve.tau_s) - sum(t.value is not None for t in f.terms)
+    assert f.tau_from_s == pytest.approx(white_curve.tau_s[0])
+
+
+def test_random_walk_closed_form_and_k_at_3s():
+    k = 1e-4
+    c = synth.curve(synth.random_walk(180_000, FS, k, np.random.default_rng(5)), FS, alpha=-2)
+    # discrete random walk of cluster means: AVAR = K^2 dt (2m^2 + 1)/(6m) -> K^2 tau/3 for m >> 1;
+    # compare from m >= 10 (0.5 % model error) within 3.5 sigma of each interval
+    big = c.m >= 10
+    assert np.all(_z_log(c, synth.adev_random_walk(c.tau_s, k))[big] < 3.5)
+    regions = find_regions(c)
+    assert any(r.nominal_slope == 0.5 for r in regions)
+    g = graphical_terms(c, "gyro", regions)
+    # the +1/2 line read at 3 s; the line leans on the short-tau points (edf > 1000, ~3 %)
+    # plus the discrete-sampling excess at m < 10: allow 10 %
+    assert g.random_walk.value == pytest.approx(k, rel=0.10)
+    assert g.random_walk.tau_s == 3.0 and g.random_walk.unit == "rad/s^2/sqrt(Hz)"
+
+
+def test_gauss_markov_exact_formula():
+    sigma, tc = 0.02, 5.0
+    c = synth.curve(synth.gauss_markov(360_000, FS, sigma, tc, np.random.default_rng(3)), FS)
+    expected = np.sqrt(synth.avar_gauss_markov(c.tau_s, sigma, tc))
+    # exact AR(1) sampling of the continuous process: model error ~ dt/T = 0.2 %; 3.5 sigma
+    assert np.all(_z_log(c, expected)[c.m >= 10] < 3.5)
+
+
+def test_quantization_minus_one_slope_and_q():
+    q = 1e-3
+    c = synth.curve(synth.quantization(200_000, FS, q, np.random.default_rng(8)), FS, alpha=2)
+    # white angle noise: AVAR = 3 Q^2 / tau^2 exactly for every m (REFERENCE 2)
+    assert np.all(_z_log(c, synth.adev_quantization(c.tau_s, q)) < 3.5)
+    regions = find_regions(c)
+    minus1 = [r for r in regions if r.nominal_slope == -1.0]
+    assert minus1 and minus1[0].slope == pytest.approx(-1.0, abs=0.02)
+    g = graphical_terms(c, "gyro", regions)
+    # Q from the -1 line at sqrt(3) s: weighted by edf > 1e4 at short tau, < 1 %; allow 2 %
+    assert g.quantization.value == pytest.approx(q, rel=0.02)
+    assert g.quantization.tau_s == pytest.approx(math.sqrt(3.0))
+    assert g.white.value is None
+
+
+def test_ramp_plus_one_slope_and_r():
+    r = 1e-4
+    c = synth.curve(synth.ramp(50_000, FS, r), FS)
+    # deterministic: adjacent cluster means differ by R tau, AVAR = R^2 tau^2 / 2 exactly
+    np.testing.assert_allclose(c.adev, synth.adev_ramp(c.tau_s, r), rtol=1e-6)
+    regions = find_regions(c)
+    assert len(regions) == 1 and regions[0].nominal_slope == 1.0
+    assert regions[0].slope == pytest.approx(1.0, abs=1e-6)
+    g = graphical_terms(c, "gyro", regions)
+    assert g.ramp.value == pytest.approx(r, rel=1e-6)
+    assert g.ramp.tau_s == pytest.approx(math.sqrt(2.0)) and g.ramp.unit == "rad/s^2"
+
+
+def test_fit_recovers_white_plus_rrw_within_sigma():
+    n_true, k_true = 0.01, 1e-4
+    rng = np.random.default_rng(21)
+    c = synth.curve(synth.white(720_000, FS, n_true, rng) + synth.random_walk(720_000, FS, k_true, rng), FS)
+    f = fit_terms(c, "gyro")
+    w, k = f.terms.white, f.terms.random_walk
+    assert w.value is not None and k.value is not None
+    # the sigmas are inflated for the correlation across tau; seeded Monte Carlo (10 seeds) gives
+    # pulls (value - truth)/sigma with std < 1, so 3 sigma is a safe bound
+    assert abs(w.value - n_true) < 3 * w.sigma
+    assert abs(k.value - k_true) < 3 * k.sigma
+    assert w.sigma < 0.01 * n_true and k.sigma < 0.2 * k_true  # and they mean something
+    assert f.terms.ramp.value is None
+
+
+def _power_curve(slope, n_points=40):
+    tau = np.logspace(-2, 2, n_points)
+    adev = 1e-3 * tau**slope
+    return AllanCurve(
+        tau_s=tau, m=np.arange(1, n_points + 1), adev=adev, adev_low=adev * 0.97, adev_high=adev * 1.03,
+        edf=np.full(n_points, 500.0), alpha=np.zeros(n_points, int), n_terms=np.full(n_points, 10**5),
+        n_clusters=np.full(n_points, 10**4), percent_error=np.full(n_points, 0.01), sample_rate_hz=100.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(min_value=-1.2, max_value=1.2))
+def test_find_regions_on_pure_power_law(slope):
+    regions = find_regions(_power_curve(slope))
+    nearest = min((-1.0, -0.5, 0.0, 0.5, 1.0), key=lambda n: abs(slope - n))
+    assert len(regions) == 1
+    reg = regions[0]
+    # noiseless log-log line: the weighted least-squares slope is the slope, to rounding
+    assert reg.slope == pytest.approx(slope, abs=1e-9)
+    assert abs(reg.nominal_slope - slope) <= 0.25 + 1e-12
+    if abs(abs(slope - nearest) - 0.25) > 1e-9:  # not on a tie between two nominals
+        assert reg.nominal_slope == nearest
+    assert reg.n_points == 40 and reg.tau_from_s == pytest.approx(1e-2) and reg.tau_to_s == pytest.approx(1e2)
+
+
+@given(st.floats(min_value=1.3, max_value=3.0))
+@settings(max_examples=10, deadline=None)
+def test_no_region_for_slopes_beyond_one(slope):
+    assert find_regions(_power_curve(slope)) == ()
+
+
+def test_bad_input():
+    c = _power_curve(-0.5)
+    with pytest.raises(ConfigError):
+        graphical_terms(c, "magnetometer")
+    with pytest.raises(ConfigError):
+        fit_terms(c, "baro")
+    two = AllanCurve(tau_s=c.tau_s, m=c.m, adev=np.column_stack([c.adev, c.adev]),
+                     adev_low=np.column_stack([c.adev_low] * 2), adev_high=np.column_stack([c.adev_high] * 2),
+                     edf=np.column_stack([c.edf] * 2), alpha=np.column_stack([c.alpha] * 2),
+                     n_terms=c.n_terms, n_clusters=c.n_clusters, percent_error=c.percent_error,
+                     sample_rate_hz=100.0)
+    with pytest.raises(InputError):
+        find_regions(two)
+    nan = AllanCurve(**{**c.__dict__, "adev": np.full(40, np.nan)})
+    with pytest.raises(InputError):
+        graphical_terms(nan, "gyro")
+
+
+def test_guidance_minimum_not_reached(white_curve):
+    regions = find_regions(white_curve)
+    g = graphical_terms(white_curve, "gyro", regions)
+    f = fit_terms(white_curve, "gyro")
+    text = " ".join(guidance(white_curve, regions, g, f))
+    tau_max = white_curve.tau_s[-1]
+    # nine clusters beyond twice the last tau (paper eq. 8): 9 * 2 * tau_max, printed in hours
+    assert "still falling" in text
+    assert f"{9 * 2 * tau_max / 3600:.1f} h" in text
+    assert "K is not determined" in text
+
+
+def test_guidance_minimum_with_few_clusters():
+    # white + RRW crossing (sqrt(3) N / K = 173 s) near the end of a 30-min record, analysed down to
+    # 3 clusters: the minimum sits where fewer than 9 clusters remain
+    rng = np.random.default_rng(4)
+    n = 180_000
+    x = synth.white(n, FS, 0.01, rng) + synth.random_walk(n, FS, 1e-4, rng)
+    from inskit.allan.deviation import allan_deviation
+    c = allan_deviation(x, FS, min_clusters=3)
+    regions = find_regions(c)
+    g = graphical_terms(c, "gyro", regions)
+    f = fit_terms(c, "gyro")
+    bi = g.bias_instability
+    assert bi.value is not None
+    ncl = int(c.n_clusters[np.argmin(np.abs(c.tau_s - bi.tau_s))])
+    text = " ".join(guidance(c, regions, g, f))
+    if ncl < 9:
+        assert f"only {ncl} clusters remain" in text
+        assert "9 x 2 x tau1" in text
+    else:  # the seeded minimum fell earlier; the rule must then stay silent about it
+        assert "clusters remain (fewer than 9: the paper" not in text
