@@ -408,3 +408,92 @@ def test_writer_never_duplicates_bytes_of_an_interrupted_flush(tmp_path):
     expect = b"".join(struct.pack(">Q", int((1000.0 + i) * 1e6) & ~3) + f
                       for i, f in enumerate(frames))
     assert path.read_bytes() == expect
+
+
+# ---------------------------------------------------------------------------- request logic
+class _FakeMav:
+    def __init__(self):
+        self.calls: list[tuple] = []
+
+    def command_long_send(self, *a):
+        self.calls.append(("COMMAND_LONG", *a))
+
+    def request_data_stream_send(self, *a):
+        self.calls.append(("REQUEST_DATA_STREAM", *a))
+
+
+class _FakeConn:
+    def __init__(self):
+        self.mav = _FakeMav()
+
+    def probably_vehicle_heartbeat(self, msg):
+        return mavutil.mavfile.probably_vehicle_heartbeat(self, msg)
+
+
+def _frames(*msgs, sysid=1, compid=1):
+    """Encode with pymavlink as vehicle sysid/compid, then decode as a receiver would."""
+    enc = mavutil.mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+    dec = mavutil.mavlink.MAVLink(None)
+    return [dec.parse_char(m.pack(enc)) for m in msgs]
+
+
+def _heartbeat():
+    ml = mavutil.mavlink
+    return ml.MAVLink_heartbeat_message(ml.MAV_TYPE_FIXED_WING, ml.MAV_AUTOPILOT_PX4, 0, 0, 4, 3)
+
+
+def _recorder(tmp_path, rate_hz=100.0):
+    from inskit.io.mavlink_live import _Recorder
+
+    rec = _Recorder(_FakeConn(), _TlogWriter(str(tmp_path / "f.tlog")), rate_hz)
+    (hb,) = _frames(_heartbeat(), sysid=7, compid=3)
+    rec.on_message(hb, 0.0)
+    assert rec.target == (7, 3)
+    rec.phase = "interval"
+    return rec
+
+
+def test_request_logic_no_answer_at_all(tmp_path):
+    # A vehicle that ignores everything: SET_MESSAGE_INTERVAL, one retry, then
+    # REQUEST_DATA_STREAM a few times, and the summary says nobody answered.
+    rec = _recorder(tmp_path)
+    for i in range(100):  # 10 s in 0.1 s steps
+        rec.step_request(i * 0.1)
+    calls = rec.conn.mav.calls
+    ml = mavutil.mavlink
+    assert [c[:6] for c in calls[:2]] == [
+        ("COMMAND_LONG", 7, 3, ml.MAV_CMD_SET_MESSAGE_INTERVAL, 0, 27),
+        ("COMMAND_LONG", 7, 3, ml.MAV_CMD_SET_MESSAGE_INTERVAL, 1, 27)]
+    assert calls[0][6] == 10000  # 1e6 us / 100 Hz
+    assert [c[0] for c in calls[2:]] == ["REQUEST_DATA_STREAM"] * 3
+    assert calls[2] == ("REQUEST_DATA_STREAM", 7, 3, ml.MAV_DATA_STREAM_RAW_SENSORS, 100, 1)
+    assert rec.describe_request().startswith("no answer")
+    rec.writer.close()
+
+
+def test_request_logic_acks_are_matched_in_order(tmp_path):
+    ml = mavutil.mavlink
+    rec = _recorder(tmp_path)
+    rec.step_request(0.0)
+    results = [ml.MAV_RESULT_UNSUPPORTED, ml.MAV_RESULT_ACCEPTED, ml.MAV_RESULT_ACCEPTED]
+    for i, result in enumerate(results):
+        (ack,) = _frames(ml.MAVLink_command_ack_message(ml.MAV_CMD_SET_MESSAGE_INTERVAL, result),
+                         sysid=7, compid=3)
+        rec.on_message(ack, 0.0)
+        rec.on_message(ack, 0.0)  # a duplicate ACK must not be taken for the next command
+        rec.step_request(0.01 * (i + 1))
+    assert [c[5] for c in rec.conn.mav.calls] == [27, 26, 105]
+    assert rec.phase == "done"
+    text = rec.describe_request()
+    assert text.startswith("MAV_CMD_SET_MESSAGE_INTERVAL 10000 us (100 Hz) to 7/3")
+    assert "RAW_IMU: MAV_RESULT_UNSUPPORTED; SCALED_IMU: MAV_RESULT_ACCEPTED; " \
+           "HIGHRES_IMU: MAV_RESULT_ACCEPTED" in text
+    # an ACK from some other component is not the vehicle's answer
+    rec2 = _recorder(tmp_path)
+    rec2.step_request(0.0)
+    (ack,) = _frames(ml.MAVLink_command_ack_message(ml.MAV_CMD_SET_MESSAGE_INTERVAL, 0),
+                     sysid=7, compid=154)
+    rec2.on_message(ack, 0.0)
+    assert rec2.answers == []
+    rec.writer.close()
+    rec2.writer.close()

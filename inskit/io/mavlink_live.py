@@ -234,7 +234,8 @@ class _Recorder:
         elif mtype == "COMMAND_ACK" and self.phase == "interval" and self._from_target(msg):
             from pymavlink import mavutil
 
-            if msg.command == mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+            # attempt == 0: nothing outstanding (e.g. a second ACK for a retried command)
+            if msg.command == mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL and self.attempt:
                 self.any_ack = True
                 result = mavutil.mavlink.enums["MAV_RESULT"].get(msg.result)
                 self.answers.append((self.todo.pop(0)[0],
@@ -269,7 +270,9 @@ class _Recorder:
                 accepted = [n for n, r in self.answers if r == "MAV_RESULT_ACCEPTED"]
                 self.phase = "done" if accepted else "data_stream"
         if self.phase == "data_stream":
-            if self.imu or self.ds_sent >= _DATA_STREAM_ATTEMPTS:
+            # Sent at least once even if IMU data already flows (it sets the rate); repeated
+            # only while none arrives, as the message has no acknowledgement.
+            if self.ds_sent and (self.imu or self.ds_sent >= _DATA_STREAM_ATTEMPTS):
                 self.phase = "done"
             elif not self.ds_sent or now - self.sent_at >= _DATA_STREAM_RETRY_S:
                 self.conn.mav.request_data_stream_send(
