@@ -26,26 +26,37 @@ instead the sample clock is modelled and the log is split where samples were rea
     Stamps taken when a sample reached the host: true sample time ``t0 + j T`` plus a latency
     that is never negative and comes in bursts (FIFO or USB buffering). A long stamp step
     followed by a quick run of samples is a burst, not a gap. The residual
-    ``r_i = stamp_i - j_i T`` is examined through its *lower envelope* (running minimum over a
-    window of ``W`` samples, ``W`` = 2 s of samples, at least 16): a real gap (samples lost) is a
-    persistent upward step of that envelope of at least half a period, between the minimum over
-    the ``W`` samples before and the minimum over the ``W`` samples after; it is placed at the
-    largest stamp step inside the step region and counts ``round(step / T)`` lost samples.
-    ``T`` is estimated from the data, starting from the given nominal rate or the median slope of
-    block minima, then refined by a least-squares line through the block minima of ``r`` (blocks
-    of ``W`` samples, outliers above the line dropped), iterated with the gap search three times.
-    The backlog of a burst must drain within ``W`` samples to be recognised as latency.
-    Slow wander of the host clock against the sample clock (NTP slewing, oscillator drift) is
-    allowed; it is reported as ``wander`` in the policy text.
+    ``r_i = stamp_i - i T`` is examined through its *lower envelope*, the running minimum over
+    a window of ``W`` samples (``W`` = 2 s of samples, at least 16). The envelope step at ``i``
+    is ``min(r[i:i+W]) - min(r[i-W:i])``.
 
-    Stamps earlier than their predecessor are counted in ``non_monotonic``. If the lower
-    envelope shows no persistent *downward* step of half a period, they are delivery-order or
-    stamping noise inside the latency and the analysis goes on with a warning. A downward step
-    together with backward stamps means the host clock was stepped back or logs were joined:
-    the relation between samples and time is in doubt, so it is a
-    :class:`~inskit.errors.TimestampError` naming the count and the first index. A downward step
-    without backward stamps (more samples than the time allows) is only warned about. Equal
-    stamps are counted in ``duplicated`` (coarse host clocks); they are latency noise.
+    * A downward step can only be a backlog draining (latency that came back down) or a host
+      clock stepped back. An upward step is a backlog building up *or* lost samples, and host
+      stamps cannot tell the two apart when it is small. Backlogs build faster than they drain
+      (a stall versus a catch-up), so an upward step is called a **real gap** only if it is at
+      least one period and at least ``DRAIN_FACTOR`` (3) times the largest downward step inside
+      the log; that threshold (the resolution) is printed in the policy text and smaller upward
+      steps of one period or more are counted in a warning as "buffering or a few lost samples".
+      Steps within one window of either end are not judged (persistence cannot be seen).
+    * A gap is placed at the longest stamp step on the plateau of the envelope step (where the
+      backlog after a stall starts: an overflowing FIFO loses its oldest samples, REFERENCE 7);
+      without a stall in the stamps the place is known only to within one window. Its size is
+      ``round((after - before) / T)`` from the floors over two windows either side.
+    * ``T`` starts from the given nominal rate or the median slope of block minima of the
+      stamps, and is refined by a least-squares line through the block minima of
+      ``stamp - j T`` (``j`` counting lost samples; blocks of ``W``; blocks far above the line
+      dropped), iterated with the gap search until it settles (at most four rounds).
+    * Slow wander of the floor about the fitted clock (sensor or host clock drift, NTP slewing,
+      a lasting backlog) is allowed and reported as ``floor wander``.
+    * Stamps earlier than their predecessor are counted in ``non_monotonic``. If the envelope
+      stays in place across them (reordered delivery or stamping in another thread), they are
+      latency noise and the analysis goes on with a warning. If the envelope drops there by
+      at least a period and half the backward step, the host clock was stepped back or logs
+      were joined: the relation between samples and time is in doubt and it is a
+      :class:`~inskit.errors.TimestampError` naming the count and the first index. Equal stamps
+      are counted in ``duplicated`` (coarse host clocks); they are latency noise.
+    * ``max_latency_s`` is the largest lateness above the local floor (running minimum over
+      ``2 W + 1`` samples); ``jitter_s`` is the RMS of that lateness about its mean.
 
 In every case the returned ``ImuLog.t_s`` is the uniform sample clock ``t0 + j T`` (it jumps by
 the missing time across a real gap), real gaps split the log into ``segments`` that are analysed
@@ -248,7 +259,11 @@ def _host_gaps(h, j_base, period, w):
             # guess at where.
             plateau = np.nonzero(s[a:b] >= (top - 0.5) * period)[0] + a
             g = int(plateau[np.argmax(dt[plateau])])
-            gaps.append((g, int(np.rint(top))))
+            # Count from floors over two windows either side of the chosen index: the region's
+            # maximum is biased upward by the noise of a one-window floor.
+            before = float(r[max(0, g - 2 * w) : g].min())
+            after = float(r[g : g + 2 * w].min())
+            gaps.append((g, max(1, int(np.rint((after - before) / period)))))
         elif top >= 1.0:
             possible += 1
     return gaps, possible, resolution, s
@@ -461,7 +476,8 @@ def make_log(
                 back = np.nonzero(dt < 0)[0] + 1
                 # Reordered delivery leaves the lower envelope in place; a clock stepped back
                 # (or joined logs) drops it for good.
-                stepped = back[steps[back] <= -max(resolution, 1.0) * period]
+                drop = h[back - 1] - h[back]
+                stepped = back[steps[back] <= -np.maximum(period, 0.5 * drop)]
                 if stepped.size:
                     i = int(stepped[0])
                     raise TimestampError(
