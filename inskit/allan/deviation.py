@@ -288,15 +288,20 @@ def _sum_sq_d2(theta: np.ndarray, lag: int, b1: np.ndarray, b2: np.ndarray) -> f
 
 
 def _identify(theta: np.ndarray, m: int, previous: int | None) -> int:
-    """Noise alpha at m from the cluster averages of one segment's phase ``theta``."""
+    """Noise alpha at m from the cluster averages of one segment's phase ``theta``.
+
+    Below 30 clusters the lag-1 ACF is not usable; the alpha of the previous (smaller) m is
+    carried on, and the B1 ratio may only lower it (smaller edf, wider interval), so that a
+    noisy B1 on a handful of points never narrows an interval.
+    """
     k = (theta.shape[0] - 1) // m
     if k >= _ACF_MIN_CLUSTERS:
         use = min(k, _ACF_MAX_CLUSTERS)
         first = ((k - use) // 2) * m  # a central stretch: the log's ends may hold warm-up
-        sums = np.diff(theta[first:first + (use + 1) * m:m])
-        return noise_alpha_acf(sums)
+        return noise_alpha_acf(np.diff(theta[first:first + (use + 1) * m:m]))
     if k >= _B1_MIN_CLUSTERS:
-        return noise_alpha_b1(np.diff(theta[:(k + 1) * m:m]), previous)
+        b1 = noise_alpha_b1(np.diff(theta[:(k + 1) * m:m]), previous)
+        return b1 if previous is None else min(previous, b1)
     return 0 if previous is None else previous
 
 
@@ -333,8 +338,8 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
     alpha : int or array of int, optional
         Noise exponent(s) for the edf: one int, one per tau, or shape (taus, c). Default:
         identified per tau and channel from the data: lag-1 ACF of the cluster averages
-        (Riley & Greenhall 2004, at most 32768 of them from the middle of the longest segment),
-        the B1 ratio below 30 clusters, the previous tau's value below 8.
+        (Riley & Greenhall 2004, at most 32768 of them from the middle of the longest segment);
+        below 30 clusters the previous tau's alpha, lowered (never raised) by the B1 ratio.
     progress : callable(done, total), optional
         Called after each (channel, segment, tau) evaluation.
 

@@ -97,7 +97,8 @@ def _inv_edf_exact(j_terms: int, m_terms: float, s: float, f: float, alpha: int)
 
 
 @lru_cache(maxsize=4096)
-def edf_greenhall(alpha: int, m: int, n_phase: int, overlapping: bool = True) -> float:
+def edf_greenhall(alpha: int, m: int, n_phase: int, overlapping: bool = True, *,
+                  sampled_phase: bool = False) -> float:
     """Equivalent degrees of freedom of the (overlapping) Allan variance.
 
     Parameters
@@ -111,6 +112,13 @@ def edf_greenhall(alpha: int, m: int, n_phase: int, overlapping: bool = True) ->
         rate samples).
     overlapping : bool
         True for the fully overlapped estimator (stride 1), False for the classic one (stride m).
+    sampled_phase : bool
+        False (default) follows the paper, Stable32 and ``allantools.edf_greenhall``: for
+        alpha <= 0 and m <= 33 each phase sample is modelled as an average over tau0 (m' = m in
+        case 2.1a). True models exactly sampled phase (m' = inf throughout), which is what
+        integrating white *rate samples* gives: it reproduces the exact Gaussian edf of discrete
+        white rate noise (e.g. 666.2 instead of 782.0 at m = 1, N = 1001; the two agree within
+        3 % from m = 32 on).
 
     Returns
     -------
@@ -138,7 +146,7 @@ def edf_greenhall(alpha: int, m: int, n_phase: int, overlapping: bool = True) ->
     r = m_terms / s
     if alpha <= 0:
         if j_terms <= _J_MAX:
-            f_eff = f if m * (_D + 1) <= _J_MAX else math.inf
+            f_eff = f if (m * (_D + 1) <= _J_MAX and not sampled_phase) else math.inf
             inv = _inv_edf_exact(j_terms, m_terms, s, f_eff, alpha)
         elif r > _D + 1:
             a0, a1 = _TABLE2_D2[alpha]
