@@ -23,7 +23,8 @@ import time
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--connect", required=True, help="udpout:127.0.0.1:PORT or tcpin:127.0.0.1:PORT")
+    ap.add_argument("--connect", required=True,
+                    help="udpout:127.0.0.1:PORT or tcpin:127.0.0.1:PORT")
     ap.add_argument("--record", required=True, help="JSON-lines file of what was sent")
     ap.add_argument("--mavlink", type=int, choices=(1, 2), default=2)
     ap.add_argument("--rate-hz", type=float, default=200.0)
@@ -106,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
                     mav_mod.MAV_STATE_STANDBY, 3))
                 next_hb += 1.0
             if streaming and t_done is None and now >= next_imu:
-                next_imu = now + 1.0 / args.rate_hz if next_imu == 0.0 else next_imu + 1.0 / args.rate_hz
+                period_s = 1.0 / args.rate_hz
+                next_imu = now + period_s if next_imu == 0.0 else next_imu + period_s
                 i = sent_imu // 2
                 t_s = i / args.rate_hz
                 time_us = 1_000_000 + int(round(t_s * 1e6))

@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
-from inskit.errors import ConfigError, DeviceError, DeviceTimeoutError
+from inskit.errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileError
 from inskit.io.mavlink_live import _TlogWriter, record_mavlink
 
 HERE = Path(__file__).resolve().parent
@@ -372,6 +372,17 @@ def test_missing_serial_port_is_a_clean_device_error(tmp_path):
     assert not out.exists()
 
 
+def test_unwritable_output_fails_before_waiting(tmp_path):
+    port = free_port(socket.SOCK_DGRAM)
+    t0 = time.monotonic()
+    with pytest.raises(MissingFileError, match="no_such_dir"):
+        record_mavlink(f"udpin:127.0.0.1:{port}", tmp_path / "no_such_dir" / "x.tlog",
+                       heartbeat_timeout_s=5.0)
+    assert time.monotonic() - t0 < 2.0  # did not sit through the 5 s heartbeat wait
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:  # the port was released
+        s.bind(("127.0.0.1", port))
+
+
 def test_refused_tcp_connection_is_a_device_error(tmp_path):
     port = free_port(socket.SOCK_STREAM)  # nothing listens there
     with pytest.raises(DeviceError, match=f"tcp:127.0.0.1:{port}"):
@@ -379,7 +390,7 @@ def test_refused_tcp_connection_is_a_device_error(tmp_path):
 
 
 @pytest.mark.parametrize("kw", [{"imu_rate_hz": 0.0}, {"duration_s": -1.0},
-                                {"heartbeat_timeout_s": float("nan")}])
+                                {"heartbeat_timeout_s": float("nan")}, {"imu_rate_hz": True}])
 def test_bad_options_are_config_errors(tmp_path, kw):
     with pytest.raises(ConfigError):
         record_mavlink("udpin:127.0.0.1:9", tmp_path / "x.tlog", **kw)

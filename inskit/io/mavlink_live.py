@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from ..errors import ConfigError, DeviceError, DeviceTimeoutError, InskitError
+from ..errors import ConfigError, DeviceError, DeviceTimeoutError, InskitError, MissingFileError
 
 __all__ = ["IMU_MESSAGE_TYPES", "RecordSummary", "record_mavlink"]
 
@@ -90,7 +90,8 @@ class _TlogWriter:
         try:
             self._f = open(path, "wb", buffering=0)  # noqa: SIM115 (closed in close())
         except OSError as exc:
-            raise DeviceError(f"cannot write the tlog {path}: {exc.strerror or exc}") from None
+            raise MissingFileError(f"cannot create the tlog {path}: "
+                                   f"{exc.strerror or exc}") from None
         self.path = path
         self._state: tuple[int, bytearray] = (0, bytearray())
 
@@ -100,7 +101,11 @@ class _TlogWriter:
     def flush(self) -> None:
         start, pending = self._state
         while pending:
-            n = self._f.write(pending) or 0
+            try:
+                n = self._f.write(pending) or 0
+            except OSError as exc:  # disk full, file system gone
+                raise DeviceError(f"cannot write the tlog {self.path}: "
+                                  f"{exc.strerror or exc}") from None
             start, pending = start + n, pending[n:]
             self._state = (start, pending)
 
@@ -209,7 +214,7 @@ class _Recorder:
         self.answers: list[tuple[str, str]] = []
         self.any_ack = False
         self.ds_sent = 0
-        self.interval_us = int(round(1.0e6 / imu_rate_hz))
+        self.interval_us = max(1, int(round(1.0e6 / imu_rate_hz)))  # 0 would mean 'default'
 
     # -- receiving ------------------------------------------------------------------------
     def on_message(self, msg: Any, now_unix_s: float) -> None:
@@ -343,7 +348,8 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
     """
     for name, value in (("imu_rate_hz", imu_rate_hz), ("heartbeat_timeout_s", heartbeat_timeout_s),
                         ("duration_s", 1.0 if duration_s is None else duration_s)):
-        if not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
+        if isinstance(value, bool) or not (isinstance(value, (int, float))
+                                           and 0 < value < float("inf")):
             raise ConfigError(f"{name} must be a positive number of "
                               f"{'Hz' if name.endswith('hz') else 'seconds'}, got {value!r}")
     from pymavlink import mavutil
