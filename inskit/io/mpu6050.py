@@ -187,6 +187,7 @@ class Mpu6050:
         self._reset_host_t_s = 0.0
         self._read_since_reset = 0
         self._failed_fifo_reads = 0
+        self._pending_gap = 0
 
         try:
             who = self._read_byte(WHO_AM_I)
@@ -295,6 +296,7 @@ class Mpu6050:
         self.accel_range_g = accel_range_g
         self.dlpf_cfg = dlpf_cfg
         self.smplrt_div = div
+        self._pending_gap = 0
         self._reset_fifo()
 
     @staticmethod
@@ -358,7 +360,8 @@ class Mpu6050:
         reset) * rate - samples read since then, which is exact within one sample (the phase of
         the chip's sample clock is unknown) plus the chip's clock error over the gap. A FIFO data
         read that fails is not retried, because the failed transfer may have consumed bytes;
-        the FIFO is resynchronized the same way.
+        the FIFO is resynchronized the same way; the samples read before the failure are kept,
+        and the gap after them is reported with the next block.
         """
         rate = self.sample_rate_hz
         count = self._read_fifo_count()
@@ -372,6 +375,8 @@ class Mpu6050:
                 try:
                     chunk = self.bus.read_i2c_block_data(self.address, FIFO_R_W, length)
                 except OSError as exc:
+                    # consecutive failures with no good FIFO read between: a bus that cannot
+                    # do block reads at all would otherwise resync forever
                     self._failed_fifo_reads += 1
                     if self._failed_fifo_reads > self.max_retries:
                         raise DeviceError(
@@ -386,14 +391,14 @@ class Mpu6050:
                     raise DeviceError(
                         f"MPU6050 at 0x{self.address:02x}: asked {length} FIFO bytes, got {len(chunk)}"
                     )
+                self._failed_fifo_reads = 0
                 data.extend(chunk)
                 remaining -= length
-            if not resync:
-                self._failed_fifo_reads = 0
         status = self._read_byte(INT_STATUS)
         overflow = bool(status & INT_FIFO_OFLOW) or count >= FIFO_SIZE_BYTES
         host_t_s = self.clock.monotonic()
-        gap = 0
+        # a gap found by a resync follows this call's samples: it is reported with the next block
+        gap, self._pending_gap = self._pending_gap, 0
         if overflow:
             # the overflow may have hit while this call was reading: keep none of it
             data = bytearray()
@@ -406,10 +411,13 @@ class Mpu6050:
                 self.resyncs += 1
             previous_reset_s, read = self._reset_host_t_s, self._read_since_reset
             self._reset_fifo()
-            produced = round((self._reset_host_t_s - previous_reset_s) * rate)
-            gap = max(0, produced - read)
+            lost = max(0, round((self._reset_host_t_s - previous_reset_s) * rate) - read)
             log.warning("MPU6050 FIFO %s: about %d samples lost",
-                        "overflow" if overflow else "resync", gap)
+                        "overflow" if overflow else "resync", lost)
+            if overflow:  # nothing of this call is kept: the gap comes before the (empty) block
+                gap += lost
+            else:
+                self._pending_gap = lost
         return self._block(bytes(data), gap, overflow, host_t_s)
 
     def _block(self, data: bytes, gap: int, overflow: bool, host_t_s: float) -> FifoBlock:

@@ -75,10 +75,12 @@ class VirtualClock:
 
     def sleep(self, dt: float) -> None:
         """Advance by ``dt`` [s] (plus any stall crossed)."""
-        t_new = self._t + max(0.0, float(dt))
-        while self._stalls and self._stalls[0][0] <= t_new:
-            t_new += self._stalls.pop(0)[1]
-        self._t = t_new
+        target = self._t + max(0.0, float(dt))
+        extra = 0.0
+        # a stall due during an earlier stall happens at the next sleep: stalls never merge
+        while self._stalls and self._stalls[0][0] <= target and not extra:
+            extra = self._stalls.pop(0)[1]
+        self._t = target + extra
 
     advance = sleep
 

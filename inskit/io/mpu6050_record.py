@@ -212,8 +212,9 @@ def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSumm
         next_poll_s = clock.monotonic()
         try:
             while target is None or slot < target:
-                next_poll_s += poll_s
-                clock.sleep(max(0.0, next_poll_s - clock.monotonic()))
+                # fixed schedule, but after a stall skip the missed polls instead of bursting
+                next_poll_s = max(next_poll_s + poll_s, clock.monotonic())
+                clock.sleep(next_poll_s - clock.monotonic())
                 block = mpu.read_samples()
                 if block.gap_samples or block.overflow or mpu.fifo_reset_host_t_s != seg_start_s:
                     rate_samples += seg_samples
@@ -221,7 +222,10 @@ def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSumm
                     seg_samples, seg_start_s = 0, mpu.fifo_reset_host_t_s
                     seg_last_s = seg_start_s
                     if block.gap_samples:
-                        gaps.append((writer.rows, block.gap_samples))
+                        if gaps and gaps[-1][0] == writer.rows:  # two gaps with no row between
+                            gaps[-1] = (writer.rows, gaps[-1][1] + block.gap_samples)
+                        else:
+                            gaps.append((writer.rows, block.gap_samples))
                         slot += block.gap_samples
                 n = block.samples
                 if target is not None:
