@@ -263,3 +263,42 @@ def make_tlog(n=300, rate_hz=50.0, messages=("RAW_IMU",), autopilot=3, seed=0, s
             tr["host_us"].append(host)
     out = {name: {key: np.array(v) for key, v in d.items()} for name, d in truth.items()}
     return w.getvalue(), out
+
+
+def make_dataflash_bulk(n=1_440_000, rate_hz=400.0, seed=0, baro_every=40, start_us=10_000_000):
+    """A large new-style DataFlash log fast: IMU instance 0 records packed as a numpy structured
+    array (byte layout identical to struct "<QBffffffIIfBBHH" after the 3 header bytes), with a
+    BARO record after every ``baro_every`` IMU records. Returns (bytes, truth dict of arrays)."""
+    w = DataflashWriter(units=True)
+    imu_id = w.define("IMU", *IMU_NEW)
+    baro_id = w.define("BARO", "QBff", "TimeUS,I,Alt,Press")
+    w.write("MSG", start_us - 1000, b"ArduCopter V4.5.0 (synthetic bulk)")
+    n = (n // baro_every) * baro_every
+    rng = np.random.default_rng(seed)
+    imu_dt = np.dtype([("h1", "u1"), ("h2", "u1"), ("t", "u1"), ("TimeUS", "<u8"), ("I", "u1"),
+                       ("G", "<f4", (3,)), ("A", "<f4", (3,)), ("EG", "<u4"), ("EA", "<u4"),
+                       ("T", "<f4"), ("GH", "u1"), ("AH", "u1"), ("GHz", "<u2"), ("AHz", "<u2")])
+    baro_dt = np.dtype([("h1", "u1"), ("h2", "u1"), ("t", "u1"), ("TimeUS", "<u8"), ("I", "u1"),
+                        ("Alt", "<f4"), ("Press", "<f4")])
+    assert imu_dt.itemsize == w.types["IMU"][1].size + 3
+    chunk_dt = np.dtype([("imu", imu_dt, (baro_every,)), ("baro", baro_dt)])
+    c = np.zeros(n // baro_every, dtype=chunk_dt)
+    imu = c["imu"]  # (chunks, baro_every) view; a reshape would copy
+    t_us = start_us + np.round(np.arange(n) * (1e6 / rate_hz)).astype(np.uint64)
+    gyro = rng.normal(0, 0.01, (n, 3)).astype(np.float32)
+    acc = (rng.normal(0, 0.05, (n, 3)) + [0, 0, -9.80665]).astype(np.float32)
+    temp = (40 + 1e-6 * np.arange(n)).astype(np.float32)
+    for k, v in (("h1", 0xA3), ("h2", 0x95), ("t", imu_id), ("TimeUS", t_us), ("I", 0),
+                 ("G", gyro), ("A", acc), ("T", temp), ("GH", 1), ("AH", 1), ("GHz", 8000),
+                 ("AHz", 4000)):
+        v = np.asarray(v)
+        imu[k] = v.reshape((-1, baro_every) + v.shape[1:]) if v.ndim else v
+    b = c["baro"]
+    b["h1"], b["h2"], b["t"] = 0xA3, 0x95, baro_id
+    b["TimeUS"] = t_us[baro_every - 1::baro_every] + 100
+    b["Alt"], b["Press"] = 12.5, 101325.0
+    data = w.getvalue() + c.tobytes()
+    c2 = np.frombuffer(c.tobytes(), dtype=chunk_dt)["imu"].reshape(-1)
+    truth = {"TimeUS": t_us, "gyro": gyro, "accel": acc, "T": temp}
+    assert np.array_equal(c2["TimeUS"], t_us)
+    return data, truth

@@ -6,8 +6,8 @@ checksum, so a reader finds record boundaries by walking the chain "record at p,
 p + length(type)" and, when the bytes at the expected place are not a valid header, by scanning
 forward one byte at a time for the next ``0xA3 0x95 <known type>``.
 
-This module reproduces exactly the walk of pymavlink's DataFlash indexer (``dfindexer.c``
-``scan_offsets``, used by ``DFReader_binary``), but with numpy:
+This module reproduces the walk of pymavlink's DataFlash indexer (``dfindexer.c``
+``scan_offsets`` as in pymavlink master, commit 195e4a5, used by ``DFReader_binary``), with numpy:
 
 1. every position holding ``0xA3 0x95`` is a candidate; its length is that of the latest FMT
    definition of its type at or before it (FMT itself: 89 bytes a priori);
@@ -25,9 +25,15 @@ the LAST FMT definition of the type, as ``DFReader_binary`` does. Values are bit
 format-char multipliers (``c``, ``C``, ``e``, ``E``, ``L``) applied by dividing by ``1/mult``
 exactly as pymavlink does.
 
-Differences from pymavlink, on damaged files only: a record whose final FMT length disagrees
-with its format string is reported and skipped for the wanted type (pymavlink prints an error
-and skips it too); a truncated last record is counted, not decoded (pymavlink stops there).
+Differences from pymavlink, on damaged files only:
+
+* pymavlink 2.4.50 (installed here) stops indexing for good at the first ``0xA3 0x95 <type with
+  no FMT>`` or FMT record with a length below 3 it meets while resynchronising: the rest of the
+  log is lost. pymavlink master skips one byte and goes on, and so does this reader; the records
+  found before that point are the same (tested).
+* A record cut by the end of the file is counted (``truncated``), not listed; pymavlink lists
+  its offset but cannot decode it.
+* A UNIT/MULT id that is not a valid character is taken modulo 256 (pymavlink raises).
 """
 
 from __future__ import annotations
@@ -309,10 +315,10 @@ def _unit_tables(b, offsets, formats):
             continue
         if name == "UNIT" and {"Id", "Label"} <= cols.keys():
             for i, lab in zip(cols["Id"], cols["Label"]):
-                units[chr(int(i))] = _cstr(lab)
+                units[chr(int(i) % 256)] = _cstr(lab)
         elif name == "MULT" and {"Id", "Mult"} <= cols.keys():
             for i, m in zip(cols["Id"], cols["Mult"]):
-                mults[chr(int(i))] = float("%.7g" % float(m))
+                mults[chr(int(i) % 256)] = float("%.7g" % float(m))
         elif name == "FMTU" and {"FmtType", "UnitIds", "MultIds"} <= cols.keys():
             for t, u, m in zip(cols["FmtType"], cols["UnitIds"], cols["MultIds"]):
                 fmtu[int(t)] = (_cstr(u), _cstr(m))
@@ -342,14 +348,14 @@ def decode_records(buf, offsets: np.ndarray, fmt: DataflashFormat) -> dict:
     offsets = np.asarray(offsets, dtype=np.int64)
     offsets = offsets[offsets + fmt.length <= b.shape[0]]
     size = dt.itemsize
-    if len(offsets) and np.all(np.diff(offsets) == fmt.length):
-        # contiguous run of records: a strided view, no gather
-        start = int(offsets[0]) + 3
-        raw = np.lib.stride_tricks.as_strided(
-            b[start:], shape=(len(offsets), size), strides=(fmt.length, 1))
+    if len(offsets) == 0:
+        rec = np.zeros(0, dtype=dt)
     else:
-        raw = b[(offsets + 3)[:, None] + np.arange(size)]
-    rec = np.ascontiguousarray(raw).view(dt).reshape(-1)
+        # a read-only view with one row starting at every byte: picking rows copies whole
+        # records (memcpy per row) instead of gathering byte by byte
+        rows = np.lib.stride_tricks.as_strided(
+            b, shape=(b.shape[0] - size + 1, size), strides=(1, 1), writeable=False)
+        rec = np.ascontiguousarray(rows[offsets + 3]).view(dt).reshape(-1)
     out = {}
     for i, c in enumerate(fmt.format):
         name = fmt.columns[i] if i < len(fmt.columns) else f"f{i}"

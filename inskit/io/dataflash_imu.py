@@ -93,6 +93,14 @@ def _load_pymavlink(path: str, progress=None) -> _Log:
             formats[f.name] = DataflashFormat(t, f.name, f.len, f.format, tuple(f.columns))
 
     def dec(fmt: DataflashFormat) -> dict:
+        try:
+            return _dec(fmt)
+        except FormatError:
+            raise
+        except Exception as e:  # pymavlink fails on some damaged records; report, never crash
+            raise FormatError(f"{path}: pymavlink failed decoding {fmt.name} ({e}); try fast=True") from None
+
+    def _dec(fmt: DataflashFormat) -> dict:
         r.rewind()
         rows = []
         while True:
