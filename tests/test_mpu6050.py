@@ -65,6 +65,24 @@ def decode_index(data, gyro_range_dps=250):
     return (gx + 15000) + 30000 * (gy + 15000)
 
 
+def check_gaps(summary, idx, data, rate):
+    """Every row's predecessor gap (true, from the emulator's indices) matches the summary."""
+    reported = dict(summary.gaps)
+    assert len(reported) == len(summary.gaps)
+    true_missing = np.diff(idx) - 1
+    for row in range(1, len(idx)):
+        est = reported.get(row, 0)
+        # estimated from host time: exact within one sample (unknown sample-clock phase)
+        assert abs(est - true_missing[row - 1]) <= 1, f"row {row}: {est} vs {true_missing[row - 1]}"
+    dt = np.diff(data[:, 0]) * rate
+    expected = np.ones(len(idx) - 1)
+    for row, missing in summary.gaps:
+        if row < len(idx):
+            expected[row - 1] += missing
+    # readers see the gaps from t_s alone
+    np.testing.assert_allclose(dt, expected, rtol=1e-9)
+
+
 def record(tmp_path, emu, clock, **kw):
     kw.setdefault("duration_s", 20.0)
     path = tmp_path / "rec.csv"
@@ -103,6 +121,38 @@ def test_power_on_asleep_then_driver_wakes_with_pll_clock():
     emu.read_byte_data(0x68, PWR_MGMT_1)
     # default SMPLRT_DIV 0 with DLPF_CFG 0: 8 kHz; +-1 for the phase of the sample clock
     assert abs(emu.samples_generated - n0 - 8000) <= 1
+
+
+class DeafBus:
+    """A bus whose chip ignores writes to some registers (a broken or fake part)."""
+
+    def __init__(self, emu, ignored):
+        self.emu, self.ignored = emu, ignored
+
+    def write_byte_data(self, addr, reg, value, force=None):
+        if reg not in self.ignored:
+            self.emu.write_byte_data(addr, reg, value)
+
+    def __getattr__(self, name):
+        return getattr(self.emu, name)
+
+
+def test_chip_that_does_not_wake_or_take_settings_is_a_device_error(tmp_path):
+    emu = EmulatedMpu6050()
+    with pytest.raises(DeviceError, match="did not wake up"):
+        Mpu6050(DeafBus(emu, {PWR_MGMT_1}), clock=emu.clock)
+    emu = EmulatedMpu6050()
+    m = Mpu6050(DeafBus(emu, {GYRO_CONFIG}), clock=emu.clock)
+    with pytest.raises(DeviceError, match="register 0x1b reads 0x00 after writing 0x08"):
+        m.configure(sample_rate_hz=50, gyro_range_dps=500)
+
+
+def test_unwritable_output_is_reported_before_recording(tmp_path):
+    from inskit.errors import MissingFileError
+    emu = EmulatedMpu6050()
+    with pytest.raises(MissingFileError, match="does not exist"):
+        record_mpu6050(emu, tmp_path / "nodir" / "x.csv", clock=emu.clock, duration_s=1)
+    assert emu.asleep  # the recorder put the chip back to sleep
 
 
 # ---- configuration ------------------------------------------------------------------------------
@@ -216,17 +266,33 @@ def test_fifo_overflow_gives_a_gap_of_the_right_size(tmp_path, rate, dlpf_hz, st
     assert emu.bytes_dropped_overflow > 0  # the stalls really overflowed the 1024-byte FIFO
     assert s.overflows == len(stalls) == len(s.gaps)
     idx = decode_index(data)
-    jumps = np.flatnonzero(np.diff(idx) != 1) + 1
-    assert list(jumps) == [g[0] for g in s.gaps]  # every other row follows its predecessor
-    for (row, missing) in s.gaps:
-        true_missing = idx[row] - idx[row - 1] - 1  # the emulator's own count
-        # estimated from host time: exact within one sample (unknown sample-clock phase)
-        assert abs(missing - true_missing) <= 1
-        # readers see the gap from t_s alone
-        assert data[row, 0] - data[row - 1, 0] == pytest.approx((missing + 1) / rate, rel=1e-9)
+    assert np.all(np.diff(idx) >= 1)  # rows are whole, aligned samples in order
+    check_gaps(s, idx, data, rate)
     # exactly duration * rate sample slots, counting the missing ones
     assert s.samples + s.missing_samples == round(20.0 * rate)
     assert not emu.violations and emu.max_block_bytes <= 32
+
+
+def test_overflow_while_reading_on_a_slow_bus_never_misaligns(tmp_path):
+    # 1 kHz needs 14 kB/s; a 100 kHz I2C bus moves about 11 kB/s of FIFO data in 28-byte reads:
+    # the FIFO overflows again and again, also while it is being read
+    clock = VirtualClock()
+    emu = EmulatedMpu6050(clock=clock, source=index_source, bus_hz=100e3)
+    s, _, data = record(tmp_path, emu, clock, duration_s=5.0, sample_rate_hz=1000.0, dlpf_hz=188)
+    assert s.overflows >= 3 and emu.bytes_dropped_overflow > 0
+    idx = decode_index(data)
+    assert np.all(np.diff(idx) >= 1)
+    check_gaps(s, idx, data, 1000.0)
+    assert np.all(data[:, 4:7] == data[0, 4:7])  # accel never shifted into gyro columns
+
+
+def test_one_khz_keeps_up_on_a_400_khz_bus(tmp_path):
+    # ~44 kB/s of bus for 14 kB/s of samples: no overflow expected
+    clock = VirtualClock()
+    emu = EmulatedMpu6050(clock=clock, source=index_source, bus_hz=400e3)
+    s, _, data = record(tmp_path, emu, clock, duration_s=5.0, sample_rate_hz=1000.0, dlpf_hz=188)
+    assert s.samples == 5000 and not s.gaps and s.overflows == 0
+    assert np.array_equal(np.diff(decode_index(data)), np.ones(4999, dtype=int))
 
 
 def test_transient_errors_are_retried_and_never_misalign_samples(tmp_path):
@@ -237,10 +303,7 @@ def test_transient_errors_are_retried_and_never_misalign_samples(tmp_path):
     idx = decode_index(data)
     # a failed FIFO read resynchronizes (reset + gap); all rows stay aligned samples
     assert np.all(np.diff(idx) >= 1)
-    jumps = np.flatnonzero(np.diff(idx) != 1) + 1
-    assert list(jumps) == [g[0] for g in s.gaps if g[1] > 0 or idx[g[0]] - idx[g[0] - 1] > 1]
-    for row, missing in s.gaps:
-        assert abs(missing - (idx[row] - idx[row - 1] - 1)) <= 1
+    check_gaps(s, idx, data, 100.0)
     assert s.resyncs > 0
     assert np.all(data[:, 4:7] == data[0, 4:7])  # accel never shifted into gyro columns
 

@@ -135,6 +135,10 @@ class EmulatedMpu6050:
     strict : bool
         Raise :class:`EmulatorViolation` when the driver breaks a datasheet rule (writing a
         read-only register, FIFO_RESET while FIFO_EN = 1, a value outside 0..255).
+    bus_hz : float, optional
+        I2C clock [Hz] (100e3 or 400e3): each transfer then takes its time on the clock
+        (9 bits a byte, address and register bytes included), so the FIFO fills while it is being
+        read. Needs a clock with ``sleep`` (a VirtualClock); None: transfers take no time.
     """
 
     def __init__(
@@ -150,6 +154,7 @@ class EmulatedMpu6050:
         error_probability: float = 0.0,
         keep_history: bool = False,
         strict: bool = True,
+        bus_hz: float | None = None,
     ) -> None:
         self.clock = clock if clock is not None else VirtualClock()
         self.noise = noise if noise is not None else NoiseSpec()
@@ -159,6 +164,7 @@ class EmulatedMpu6050:
         self.clock_error_ppm = float(clock_error_ppm)
         self.error_probability = float(error_probability)
         self.strict = strict
+        self.bus_hz = bus_hz
         self.keep_history = keep_history
         self._rng = np.random.default_rng(seed)
         self._z = np.empty((0, 7))
@@ -300,6 +306,10 @@ class EmulatedMpu6050:
             # the address phase is NACKed: nothing reaches the chip (errno 121 on Linux)
             self.injected_errors += fail
             raise OSError(errno.EREMOTEIO, os.strerror(errno.EREMOTEIO))
+        if self.bus_hz:
+            # address + register (+ repeated-start address for reads) + data, 9 bits each; the
+            # chip produces samples during the transfer, as the real one does
+            self.clock.sleep(9 * (3 + n_bytes) / self.bus_hz)
         self._advance()
 
     def _violation(self, what: str) -> None:
