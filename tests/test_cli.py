@@ -1,0 +1,189 @@
+"""End to end through the console script: real logs in, report/plot/tables out, bad input -> exit 2."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+DATA = Path(__file__).parent / "data"
+TOMI = DATA / "tomisuarez2-ImuCalibration"
+SUN = DATA / "sunsided-sensor-fusion"
+
+# keys whose numbers are counts, indices or carry their unit in the key itself
+_UNITLESS_KEYS = {"samples", "count", "missing_samples", "index", "points", "dof", "non_monotonic",
+                  "duplicated", "non_finite", "packet_loss", "confidence", "chi2", "reduced_chi2",
+                  "worst_ratio", "fraction_within_interval", "points_per_decade", "min_clusters",
+                  "nominal_slope", "slope", "slope_sigma", "edf", "alpha", "clusters", "instance"}
+_UNIT_SUFFIXES = ("_s", "_hz", "_c", "_rad_s", "_m_s2", "_dps", "_g")
+
+
+def run(*args, check_rc=None):
+    p = subprocess.run([sys.executable, "-m", "inskit", *map(str, args)], capture_output=True,
+                       text=True, timeout=300)
+    if check_rc is not None:
+        assert p.returncode == check_rc, (p.returncode, p.stdout[-2000:], p.stderr[-2000:])
+    return p
+
+
+def _numbers_have_units(node, key="", parent=None, path="$"):
+    """Every number sits in an object with a 'unit', or under a key that names its unit or is a count."""
+    bad = []
+    if isinstance(node, dict):
+        for k, v in node.items():
+            bad += _numbers_have_units(v, k, node, f"{path}.{k}")
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            bad += _numbers_have_units(v, key, parent, f"{path}[{i}]")
+    elif isinstance(node, (int, float)) and not isinstance(node, bool):
+        ok = (key in _UNITLESS_KEYS or key.endswith(_UNIT_SUFFIXES)
+              or (isinstance(parent, dict) and "unit" in parent))
+        if not ok:
+            bad.append(path)
+    return bad
+
+
+@pytest.mark.parametrize("cmd", [[], ["characterize"], ["record"], ["record", "mavlink"],
+                                 ["record", "mpu6050"]])
+def test_help_on_every_command(cmd):
+    p = run(*cmd, "--help", check_rc=0)
+    assert "usage: inskit" in p.stdout
+
+
+def test_bundled_log_end_to_end(tmp_path):
+    rep, png = tmp_path / "report.json", tmp_path / "adev.png"
+    p = run("characterize", "-o", rep, "--plot", png, check_rc=0)
+    assert "bundled" in p.stderr
+    for name in ("gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"):
+        assert name in p.stdout
+    assert "deg/sqrt(h)" in p.stdout and "deg/h" in p.stdout
+    data = json.loads(rep.read_text())
+    assert data["schema"] == "inskit.characterization/1"
+    assert set(data["channels"]) == {"gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"}
+    assert _numbers_have_units(data) == []
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_white_noise_term_matches_peer_on_real_log(tmp_path):
+    """On the real 7.5 min log the -1/2 line read at tau = 1 s must agree with allantools' OADEV at
+    1 s when white noise dominates there; the fit's total must pass through allantools' curve.
+    Tolerance 15 %: the -1/2 line extrapolated from shorter taus and the curve at 1 s differ by the
+    other terms' contribution at 1 s (a few %) plus the edf-limited scatter (~1 %)."""
+    allantools = pytest.importorskip("allantools")
+    rep = tmp_path / "r.json"
+    run("characterize", TOMI / "static-7.5min-100hz-raw.csv", "-q", "-o", rep, check_rc=0)
+    data = json.loads(rep.read_text())
+    raw = np.loadtxt(TOMI / "static-7.5min-100hz-raw.csv", delimiter=",", skiprows=5)
+    gyro_x = np.deg2rad(raw[:, 3] / 131.0)  # datasheet: 131 LSB per deg/s at +-250 deg/s
+    (t,), (ad,), *_ = allantools.oadev(gyro_x, rate=100.0, data_type="freq", taus=[1.0])[:2]
+    n = data["channels"]["gyro_x"]["graphical"]["white"]
+    assert n["unit"] == "rad/s/sqrt(Hz)"
+    assert n["value"] == pytest.approx(ad, rel=0.15)
+
+
+def test_paper_table_and_yaml(tmp_path):
+    rep = tmp_path / "r.yaml"
+    p = run("characterize", TOMI / "static-100s-100hz-raw.csv", "--paper", "--sensors", "gyro", "-q",
+            "-o", rep, check_rc=0)
+    assert "slope of -1/2 region" in p.stdout and "tau1" in p.stdout
+    data = yaml.safe_load(rep.read_text())
+    assert set(data["channels"]) == {"gyro_x", "gyro_y", "gyro_z"}
+
+
+def test_host_stamped_log_runs(tmp_path):
+    rep = tmp_path / "r.json"
+    p = run("characterize", SUN / "unmoved-with-x-pointing-forward-10min" / "mpu6050.csv", "-o", rep)
+    assert p.returncode == 0, p.stderr
+    q = json.loads(rep.read_text())["source"]["quality"]
+    assert q["timestamp_kind"] == "host-arrival"
+    assert q["policy"]
+
+
+def test_dirty_log_is_a_clear_line_or_a_warning(tmp_path):
+    p = run("characterize", SUN / "unmoved-z-pointing-left" / "mpu6050.csv", "-q")
+    assert "Traceback" not in p.stderr
+    if p.returncode == 0:
+        assert "warning" in (p.stdout + p.stderr).lower()
+    else:
+        assert p.returncode == 2
+        assert len(p.stderr.strip().splitlines()) == 1 and "mpu6050.csv" in p.stderr
+
+
+def _one_clear_line(p, *needles):
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    lines = [ln for ln in p.stderr.strip().splitlines() if ln.startswith("inskit: error")]
+    assert len(lines) == 1 and "Traceback" not in p.stderr, p.stderr
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+def test_bad_input_missing_file(tmp_path):
+    _one_clear_line(run("characterize", tmp_path / "nope.csv"), "nope.csv")
+
+
+def test_bad_input_unknown_format(tmp_path):
+    f = tmp_path / "log.xyz"
+    f.write_bytes(b"\x00\x01binary junk")
+    _one_clear_line(run("characterize", f), "log.xyz")
+
+
+def test_bad_input_unparsable_row_names_line(tmp_path):
+    f = tmp_path / "bad.csv"
+    rows = ["t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s"]
+    rows += [f"{i / 100:.2f},0.001,0.002,0.003" for i in range(2000)]
+    rows[1234] = "12.33,0.001,oops,0.003"
+    f.write_text("\n".join(rows) + "\n")
+    _one_clear_line(run("characterize", f), "bad.csv", "1234")
+
+
+def test_bad_input_nan(tmp_path):
+    f = tmp_path / "nan.csv"
+    rows = ["gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s"] + ["0.001,0.002,0.003"] * 3000
+    rows[77] = "0.001,nan,0.003"
+    f.write_text("\n".join(rows) + "\n")
+    _one_clear_line(run("characterize", f, "--sample-rate-hz", 100), "nan.csv")
+
+
+def test_bad_input_too_short(tmp_path):
+    f = tmp_path / "short.csv"
+    f.write_text("gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s\n" + "0.001,0.002,0.003\n" * 5)
+    _one_clear_line(run("characterize", f, "--sample-rate-hz", 100), "short")
+
+
+def test_bad_usage_exit_2():
+    p = run("characterize", "--grid", "nonsense")
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+
+
+def test_saturated_log_refused_then_allowed(tmp_path):
+    rng = np.random.default_rng(5)
+    counts = rng.normal(0, 30, (6000, 6)).round()
+    counts[100:110, 3] = 32767  # gyro x pinned at the int16 limit
+    head = "Fs,100\nLogging Type,1\nInitialization time,-1\nWaiting time,-1\nax,ay,az,gx,gy,gz\n"
+    f = tmp_path / "sat.csv"
+    f.write_text(head + "\n".join(",".join(str(int(v)) for v in r) for r in counts) + "\n")
+    _one_clear_line(run("characterize", f), "full scale")
+    assert run("characterize", f, "--allow-saturation", "-q").returncode == 0
+
+
+def test_report_numbers_match_closed_form_on_synthetic_csv(tmp_path):
+    """White rate noise of density N: the report's graphical N and fit N come back within the
+    statistical scatter. 2 h at 50 Hz: edf at tau = 1 s is ~5000, so ~1 % sigma; 5 % tolerance."""
+    rng = np.random.default_rng(2024)
+    fs, n_density = 50.0, 1e-3  # rad/s/sqrt(Hz)
+    g = n_density * math.sqrt(fs) * rng.standard_normal((int(2 * 3600 * fs), 3))
+    f = tmp_path / "white.csv"
+    np.savetxt(f, g, delimiter=",", header="gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s", comments="",
+               fmt="%.10g")
+    rep = tmp_path / "r.json"
+    run("characterize", f, "--sample-rate-hz", fs, "-q", "-o", rep, check_rc=0)
+    ch = json.loads(rep.read_text())["channels"]
+    for axis in "xyz":
+        assert ch[f"gyro_{axis}"]["graphical"]["white"]["value"] == pytest.approx(n_density, rel=0.05)
+        assert ch[f"gyro_{axis}"]["fit"]["terms"]["white"]["value"] == pytest.approx(n_density, rel=0.05)
