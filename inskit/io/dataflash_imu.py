@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import FormatError
+from ..errors import FormatError, InskitError
 from ..units import RAD_PER_DEG
 from .dataflash_fast import DataflashFormat, decode_records, scan_dataflash
 
@@ -122,8 +122,9 @@ def _load_pymavlink(path: str, progress=None) -> _Log:
         return out
 
     fmtu = {}
-    if "FMTU" in formats:
-        for t, u, m in zip(*(dec(formats["FMTU"])[k] for k in ("FmtType", "UnitIds", "MultIds"))):
+    fmtu_cols = dec(formats["FMTU"]) if "FMTU" in formats else {}
+    if {"FmtType", "UnitIds", "MultIds"} <= fmtu_cols.keys():
+        for t, u, m in zip(*(fmtu_cols[k] for k in ("FmtType", "UnitIds", "MultIds"))):
             fmtu[int(t)] = (u.decode() if isinstance(u, bytes) else str(u),
                             m.decode() if isinstance(m, bytes) else str(m))
     # skipped bytes: the holes between indexed records
@@ -225,7 +226,12 @@ def _open(path, fast, progress) -> _Log:
 
 def dataflash_sources(path: str, fast: bool = True):
     """ImuSource list of a DataFlash log (system and component are 0)."""
-    return [s for s, _ in _sources(_open(path, fast, None))]
+    try:
+        return [s for s, _ in _sources(_open(path, fast, None))]
+    except InskitError:
+        raise
+    except (KeyError, IndexError, ValueError, TypeError, OverflowError) as e:
+        raise FormatError(f"{path}: damaged DataFlash log ({type(e).__name__}: {e})") from None
 
 
 def _normalize(message):
@@ -242,6 +248,16 @@ def _normalize(message):
 
 def dataflash_imu(path, *, message, imu, fast, progress, select, finish):
     """Read the chosen DataFlash IMU stream into an ImuLog (see ``read_dataflash``)."""
+    try:
+        return _dataflash_imu(path, message, imu, fast, progress, select, finish)
+    except InskitError:
+        raise
+    except (KeyError, IndexError, ValueError, TypeError, OverflowError) as e:
+        # a damaged FMT can give a message odd columns or sizes; say so instead of a traceback
+        raise FormatError(f"{path}: damaged DataFlash log ({type(e).__name__}: {e})") from None
+
+
+def _dataflash_imu(path, message, imu, fast, progress, select, finish):
     log = _open(path, fast, progress)
     pairs = _sources(log)
     if not pairs:
