@@ -9,6 +9,7 @@ from pymavlink reading the resulting .tlog, never from the recorder itself.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -137,7 +138,27 @@ def walk_tlog(path: Path) -> list[tuple[int, bytes]]:
     return out
 
 
+@contextlib.contextmanager
+def _pymavlink_restored():
+    """pymavlink switches the whole process to MAVLink 2 (environment and dialect module) when
+    it reads a v2 frame; undo that so other tests in the session see what they started with."""
+    env, module = os.environ.get("MAVLINK20"), mavutil.mavlink
+    try:
+        yield
+    finally:
+        if env is None:
+            os.environ.pop("MAVLINK20", None)
+        else:
+            os.environ["MAVLINK20"] = env
+        mavutil.mavlink = module
+
+
 def pymavlink_read(path: Path) -> tuple[list[bytes], int]:
+    with _pymavlink_restored():
+        return _pymavlink_read(path)
+
+
+def _pymavlink_read(path: Path) -> tuple[list[bytes], int]:
     """Frames and sequence loss as pymavlink's own tlog reader sees them."""
     m = mavutil.mavlogfile(str(path))
     frames = []
