@@ -49,7 +49,7 @@ def paper(seeds):
 
 def white_rrw(seeds):
     fs, n = 100.0, 720_000
-    N, K = 0.01, 1e-4
+    N, K = 0.01, 1e-3
     rows = []
     for seed in seeds:
         rng = np.random.default_rng(seed)
@@ -63,6 +63,7 @@ def white_rrw(seeds):
 
 
 if __name__ == "__main__":
-    k = int(sys.argv[1]) if len(sys.argv) > 1 else 10
-    paper(range(k))
+    k = int(sys.argv[1]) if len(sys.argv) > 1 and sys.argv[1].isdigit() else 10
+    if "--rrw-only" not in sys.argv:
+        paper(range(k))
     white_rrw(range(k))

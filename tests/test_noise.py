@@ -122,16 +122,19 @@ def test_ramp_plus_one_slope_and_r():
 
 
 def test_fit_recovers_white_plus_rrw_within_sigma():
-    n_true, k_true = 0.01, 1e-4
+    # crossover sqrt(3) N / K = 17 s, so RRW holds 1.7 decades of the 2-h record
+    n_true, k_true = 0.01, 1e-3
     rng = np.random.default_rng(21)
     c = synth.curve(synth.white(720_000, FS, n_true, rng) + synth.random_walk(720_000, FS, k_true, rng), FS)
     f = fit_terms(c, "gyro")
     w, k = f.terms.white, f.terms.random_walk
     assert w.value is not None and k.value is not None
-    # the sigmas are inflated for the correlation across tau; seeded Monte Carlo (10 seeds) gives
-    # pulls (value - truth)/sigma with std < 1, so 3 sigma is a safe bound
-    assert abs(w.value - n_true) < 3 * w.sigma
-    assert abs(k.value - k_true) < 3 * k.sigma
+    # the sigmas are inflated for the correlation across tau; seeded Monte Carlo of this set-up
+    # (benchmarks/bench_noise_paper.py, 10 seeds) gives pulls (value - truth)/sigma of std 1.0 for
+    # N and 1.4 for K (one 2-h random walk moves the whole long-tau curve together), max 3.2:
+    # 3.5 sigma bounds both
+    assert abs(w.value - n_true) < 3.5 * w.sigma
+    assert abs(k.value - k_true) < 3.5 * k.sigma
     assert w.sigma < 0.01 * n_true and k.sigma < 0.2 * k_true  # and they mean something
     assert f.terms.ramp.value is None
 
@@ -145,8 +148,14 @@ def _power_curve(slope, n_points=40):
         n_clusters=np.full(n_points, 10**4), percent_error=np.full(n_points, 0.01), sample_rate_hz=100.0)
 
 
+def _off_ties(s):
+    # exactly half-way between two nominal slopes (-0.75, -0.25, 0.25, 0.75) the label of each
+    # point is decided by rounding of its local slope; such curves are excluded
+    return min(abs(s - b) for b in (-0.75, -0.25, 0.25, 0.75)) > 1e-6
+
+
 @settings(max_examples=40, deadline=None)
-@given(st.floats(min_value=-1.2, max_value=1.2))
+@given(st.floats(min_value=-1.2, max_value=1.2).filter(_off_ties))
 def test_find_regions_on_pure_power_law(slope):
     regions = find_regions(_power_curve(slope))
     nearest = min((-1.0, -0.5, 0.0, 0.5, 1.0), key=lambda n: abs(slope - n))
@@ -154,9 +163,7 @@ def test_find_regions_on_pure_power_law(slope):
     reg = regions[0]
     # noiseless log-log line: the weighted least-squares slope is the slope, to rounding
     assert reg.slope == pytest.approx(slope, abs=1e-9)
-    assert abs(reg.nominal_slope - slope) <= 0.25 + 1e-12
-    if abs(abs(slope - nearest) - 0.25) > 1e-9:  # not on a tie between two nominals
-        assert reg.nominal_slope == nearest
+    assert reg.nominal_slope == nearest
     assert reg.n_points == 40 and reg.tau_from_s == pytest.approx(1e-2) and reg.tau_to_s == pytest.approx(1e2)
 
 
@@ -197,22 +204,24 @@ def test_guidance_minimum_not_reached(white_curve):
 
 
 def test_guidance_minimum_with_few_clusters():
-    # white + RRW crossing (sqrt(3) N / K = 173 s) near the end of a 30-min record, analysed down to
-    # 3 clusters: the minimum sits where fewer than 9 clusters remain
-    rng = np.random.default_rng(4)
-    n = 180_000
-    x = synth.white(n, FS, 0.01, rng) + synth.random_walk(n, FS, 1e-4, rng)
-    from inskit.allan.deviation import allan_deviation
-    c = allan_deviation(x, FS, min_clusters=3)
+    # a noiseless white + RRW curve (minimum at sqrt(3) N / K = 173 s, REFERENCE 2) from a record of
+    # 1000 s analysed down to 2 clusters: the minimum sits where only floor(1000/tau1) < 9 remain
+    n_w, k_rw, record_s = 0.01, 1e-4, 1000.0
+    tau = np.logspace(-2, math.log10(500.0), 48)
+    adev = np.sqrt(n_w**2 / tau + k_rw**2 * tau / 3)
+    ncl = np.floor(record_s / tau).astype(int)
+    c = AllanCurve(tau_s=tau, m=np.round(tau * 100).astype(int), adev=adev, adev_low=adev * 0.95,
+                   adev_high=adev * 1.05, edf=np.full(48, 200.0), alpha=np.zeros(48, int),
+                   n_terms=ncl * 100, n_clusters=ncl, percent_error=1 / np.sqrt(2 * np.maximum(ncl - 1, 1)),
+                   sample_rate_hz=100.0)
     regions = find_regions(c)
     g = graphical_terms(c, "gyro", regions)
-    f = fit_terms(c, "gyro")
-    bi = g.bias_instability
-    assert bi.value is not None
-    ncl = int(c.n_clusters[np.argmin(np.abs(c.tau_s - bi.tau_s))])
-    text = " ".join(guidance(c, regions, g, f))
-    if ncl < 9:
-        assert f"only {ncl} clusters remain" in text
-        assert "9 x 2 x tau1" in text
-    else:  # the seeded minimum fell earlier; the rule must then stay silent about it
-        assert "clusters remain (fewer than 9: the paper" not in text
+    tau1 = tau[np.argmin(adev)]
+    assert g.bias_instability.tau_s == pytest.approx(tau1)
+    assert g.bias_instability.value == pytest.approx(adev.min() / 0.6642824703, rel=1e-9)
+    text = " ".join(guidance(c, regions, g, fit_terms(c, "gyro")))
+    n1 = int(record_s // tau1)
+    assert n1 < 9
+    assert f"only {n1} clusters remain" in text
+    # nine clusters of twice tau1 (paper eq. 8), printed in minutes
+    assert f"{9 * 2 * tau1 / 60:.0f} min" in text

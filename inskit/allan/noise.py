@@ -149,20 +149,21 @@ def _points(curve):
     return tau[idx], np.log(adev[idx]), s_log[idx], idx
 
 
-def _octave_inflation(tau) -> float:
-    """sqrt(points per octave of tau), at least 1.
+def _correlation_inflation(tau) -> float:
+    """sqrt(points per half decade of tau), at least 1.
 
-    Overlapping ADEV points closer than a factor 2 in tau share most of their data, so they are
-    far from independent; counting all the points within an octave as one independent measurement
-    is the honest inflation used for the sigmas of the read-offs and of the fit. (Seeded Monte
-    Carlo of white noise at 10 points per decade: the scatter of N is 1.8 x the uninflated sigma,
-    sqrt(3.0) = 1.73; benchmarks/bench_noise_sigma.py.)
+    Overlapping ADEV points closer than a few times in tau share most of their data, so they are
+    far from independent. Counting the points within half a decade as one independent measurement
+    is the inflation applied to the sigmas of the read-offs and of the fit. Seeded Monte Carlo
+    (benchmarks/bench_noise_paper.py, 10 points per decade): the true scatter of N for white noise
+    is 1.8 x the independent-point sigma, of K for white + rate random walk about 2.5 x; this
+    factor is sqrt(5) = 2.24.
     """
     tau = np.asarray(tau, dtype=float)
     if len(tau) < 2:
         return 1.0
-    octaves = math.log2(tau[-1] / tau[0])
-    return max(1.0, math.sqrt(len(tau) / max(octaves, 1.0)))
+    half_decades = 2.0 * math.log10(tau[-1] / tau[0])
+    return max(1.0, math.sqrt(len(tau) / max(half_decades, 1.0)))
 
 
 def _wls_line(x, y, s):
@@ -276,8 +277,8 @@ def graphical_terms(curve, kind: str, regions=None) -> NoiseTerms:
     sqrt(3) s; R the +1 line at sqrt(2) s; B = ADEV_min / sqrt(2 ln2/pi) at the interior minimum
     tau1 (eq. 10). Where several regions share a slope, the one with most points is used. A term
     with no region (or no interior minimum) is absent, with the reason. Sigma of a line read-off is
-    from the intervals of its points, inflated by sqrt(points per octave) for their correlation
-    (``_octave_inflation``); sigma of B is the 1-sigma interval of the minimum's point.
+    from the intervals of its points, inflated by sqrt(points per half decade) for their correlation
+    (``_correlation_inflation``); sigma of B is the 1-sigma interval of the minimum's point.
 
     Parameters
     ----------
@@ -308,7 +309,7 @@ def graphical_terms(curve, kind: str, regions=None) -> NoiseTerms:
         w = 1.0 / s[sel] ** 2
         # ln ADEV = c + nominal ln tau; c is the weighted mean of (y - nominal ln tau)
         c = float(np.sum(w * (y[sel] - nominal * np.log(tau[sel]))) / w.sum())
-        sig_c = float(1.0 / math.sqrt(w.sum())) * _octave_inflation(tau[sel])
+        sig_c = float(1.0 / math.sqrt(w.sum())) * _correlation_inflation(tau[sel])
         t_read = _READ_TAU_S[name]
         value = math.exp(c + nominal * math.log(t_read))
         out[name] = TermEstimate(name=name, value=value, unit=units[name], sigma=value * sig_c,
@@ -347,8 +348,8 @@ def fit_terms(curve, kind: str) -> FitResult:
     terms, multiplied by sqrt(reduced chi2) when that exceeds 1 (Birge ratio), and propagated to
     the coefficient as sigma/(2 sqrt(c)). The overlapping ADEV points are strongly correlated across
     tau while the least squares treats them as independent, which alone would make the sigmas
-    optimistic (by about 1.8 at 10 points per decade, seeded Monte Carlo); they are therefore
-    inflated by sqrt(points per octave of tau) (see ``_octave_inflation``), and the 2-sigma rule
+    optimistic (by 1.8 to 2.5 at 10 points per decade, seeded Monte Carlo); they are therefore
+    inflated by sqrt(points per half decade of tau) (``_correlation_inflation``); the 2-sigma rule
     uses the inflated sigmas. chi2 and dof are those of the independent-point least squares, kept
     as a goodness-of-fit indication only: with correlated points, reduced chi2 of a right model is
     typically below 1.
@@ -400,7 +401,7 @@ def fit_terms(curve, kind: str) -> FitResult:
         except np.linalg.LinAlgError:
             cov = np.linalg.pinv(aw.T @ aw)
         infl = math.sqrt(chi2 / dof) if dof > 0 and chi2 > dof else 1.0
-        sig = np.sqrt(np.clip(np.diag(cov), 0, None)) * infl * _octave_inflation(tau)
+        sig = np.sqrt(np.clip(np.diag(cov), 0, None)) * infl * _correlation_inflation(tau)
         signif = coef / np.where(sig > 0, sig, np.inf)
         k = int(np.argmin(signif))
         if signif[k] < 2.0 and len(active) > 1:

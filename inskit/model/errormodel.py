@@ -136,9 +136,14 @@ class ModelCheck:
 
     ``worst_ratio`` is max over the analysed taus of max(model/measured, measured/model), at
     ``tau_at_worst_s``; ``fraction_within`` the fraction of taus where the model lies inside
-    [adev_low, adev_high]; ``within`` is True when that fraction is at least 1/2 (a true model lies
-    inside 1-sigma intervals at about 68 % of the taus) and the model is nowhere more than 3 sigma
-    (of ln ADEV, from the interval) from the measured point.
+    [adev_low, adev_high]; ``within`` is True when the model lies within 2 sigma (of ln ADEV, from
+    the interval) of the measured point at no fewer than 75 % of the taus.
+
+    Why that rule: the points of an overlapping ADEV curve are strongly correlated, so a single
+    realization wanders off its expectation over whole stretches of tau. In a seeded Monte Carlo of
+    2-h white + Gauss-Markov logs (12 seeds), the *true* model was within 1 sigma at only 46-79 %
+    of the taus and its worst point reached 6.3 sigma, but it was within 2 sigma at 81-100 % of
+    them; models 20 % off in N or 2 x off in the GM sigma scored 15-62 %.
     """
 
     worst_ratio: float
@@ -169,9 +174,9 @@ def check_model(model: ErrorModel, curve) -> ModelCheck:
     k = int(np.argmax(ratio))
     inside = (mod >= low) & (mod <= high)
     frac = float(np.mean(inside))
-    zmax = float(np.max(np.abs(np.log(mod / adev)) / s_log))
+    frac_2sigma = float(np.mean(np.abs(np.log(mod / adev)) <= 2.0 * s_log))
     return ModelCheck(worst_ratio=float(ratio[k]), tau_at_worst_s=float(tau[k]), fraction_within=frac,
-                      within=bool(frac >= 0.5 and zmax <= 3.0))
+                      within=bool(frac_2sigma >= 0.75))
 
 
 def _pick(fit_term, graphical_term):
@@ -190,8 +195,10 @@ def _gm_bank(tau, avar, s_log, fixed_avar):
     reweighted with the model value as in the noise fit.
     """
     u_star, _ = gm_peak_constants()
-    lo, hi = math.log10(tau[0] / u_star), math.log10(tau[-1] / u_star) + 0.5
-    ts = 10 ** np.arange(math.floor(lo * 2) / 2, hi + 0.25, 0.5)
+    # below the shortest tau a GM is indistinguishable from white noise (N = sigma sqrt(2T)), and
+    # well beyond the longest it is a random walk: keep T from tau_min to sqrt(10) tau_max/u*
+    lo, hi = math.log10(tau[0]), math.log10(tau[-1] / u_star) + 0.5
+    ts = 10 ** np.arange(math.ceil(lo * 2) / 2, hi + 0.25, 0.5)
     design = np.column_stack([avar_gauss_markov(tau, 1.0, t) for t in ts])
     model = avar.copy()
     coef = np.zeros(len(ts))
