@@ -1,0 +1,113 @@
+"""Readers and recorders: every source of IMU samples ends as an :class:`~inskit.log.ImuLog`.
+
+:func:`load` picks the reader from the file name (and, for unknown suffixes, the first bytes);
+nothing downstream of :mod:`inskit.io` knows about file formats.
+"""
+
+from __future__ import annotations
+
+import os
+from importlib import resources
+from pathlib import Path
+
+from ..errors import FormatError, MissingFileError
+from ..log import ImuLog
+
+__all__ = ["bundled_log_path", "load"]
+
+_TEXT_SUFFIXES = (".csv", ".txt", ".tsv", ".dat", ".log")
+_BUNDLED = ("data", "tomisuarez2-ImuCalibration", "static-7.5min-100hz-raw.csv")
+# DataFlash logs start with a FMT message: head bytes 0xA3 0x95, then message type 0x80 (FMT)
+_DATAFLASH_HEAD = b"\xa3\x95\x80"
+
+
+def _sniff(path: str) -> str | None:
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096)
+    except OSError as exc:
+        raise MissingFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if head.startswith(_DATAFLASH_HEAD):
+        return "dataflash"
+    if head and b"\x00" not in head:
+        try:
+            head.decode("utf-8")
+        except UnicodeDecodeError:
+            # a cut multi-byte character at the end of the head is still text
+            try:
+                head[:-3].decode("utf-8")
+            except UnicodeDecodeError:
+                return None
+        return "text"
+    return None
+
+
+def load(path, **options) -> ImuLog:
+    """Read any supported log into an :class:`ImuLog`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.csv`` ``.txt`` ``.tsv`` (delimited text, :func:`inskit.io.csvlog.read_csv`),
+        ``.tlog`` (MAVLink telemetry, ``inskit.io.mavlink.read_tlog``), ``.bin`` / ``.BIN``
+        (ArduPilot DataFlash, ``inskit.io.mavlink.read_dataflash``). Other names are sniffed:
+        DataFlash by its FMT header, text by being UTF-8 without NUL bytes.
+    **options
+        Passed to the reader (see each reader's parameters).
+
+    Returns
+    -------
+    ImuLog
+
+    Raises
+    ------
+    MissingFileError
+        No such file.
+    FormatError
+        The format cannot be recognised (the message lists the supported ones), or the
+        reader found the file malformed.
+    """
+    name = os.fspath(path)
+    p = Path(name)
+    if not p.exists():
+        raise MissingFileError(f"{name}: no such file")
+    if p.is_dir():
+        raise MissingFileError(f"{name}: is a directory, not a log file")
+    suffix = p.suffix.lower()
+    kind = None
+    if suffix in _TEXT_SUFFIXES:
+        kind = "text"
+    elif suffix == ".tlog":
+        kind = "tlog"
+    elif suffix == ".bin":
+        kind = "dataflash"
+    else:
+        kind = _sniff(name)
+    if kind == "text":
+        from .csvlog import read_csv
+
+        return read_csv(name, **options)
+    if kind in ("tlog", "dataflash"):
+        try:
+            from . import mavlink
+        except ImportError as exc:
+            raise FormatError(f"{name}: the MAVLink reader is not available ({exc})") from None
+        reader = mavlink.read_tlog if kind == "tlog" else mavlink.read_dataflash
+        return reader(name, **options)
+    raise FormatError(
+        f"{name}: unknown log format (suffix {suffix or 'none'!r}); supported: delimited text "
+        "(.csv, .txt, .tsv), MAVLink telemetry (.tlog), ArduPilot DataFlash (.bin)"
+    )
+
+
+def bundled_log_path() -> Path:
+    """Path of the example log shipped with inskit.
+
+    A 7.5 min static MPU6050 recording at 100 Hz in raw counts (tomisuarez2/ImuCalibration,
+    MIT licence; see ``inskit/data/PROVENANCE.md``).
+    """
+    ref = resources.files("inskit").joinpath(*_BUNDLED)
+    path = Path(str(ref))
+    if not path.is_file():
+        raise MissingFileError(f"bundled example log missing from the installation: {path}")
+    return path

@@ -1,0 +1,601 @@
+"""Delimited-text IMU logs (CSV, TSV, whitespace) to an :class:`~inskit.log.ImuLog`.
+
+Layouts read:
+
+* **canonical CSV** (ARCHITECTURE section 4): a header row whose names carry the unit,
+  ``t_s`` (or ``t_ms``, ``t_us``), ``gyro_x_rad_s`` | ``gyro_x_deg_s`` | ``gyro_x_lsb``,
+  ``accel_x_m_s2`` | ``accel_x_g`` | ``accel_x_lsb``, ``temp_c`` | ``temp_lsb``; any subset of
+  axes, other columns ignored. The sunsided/sensor-fusion exports are of this form.
+* **tomisuarez2/ImuCalibration raw logs**: a block of ``key,value`` lines (``Fs,100`` gives the
+  rate) before an ``ax,ay,az,gx,gy,gz`` header of raw MPU6050 counts, sample ``i`` at ``i/Fs``.
+* **anything else** through options: a column map, units, a time unit, a delimiter.
+
+Raw counts (``lsb``) are scaled with a sensor preset (:mod:`inskit.io.presets`) at the given
+full-scale ranges (default the power-on ``+-250 deg/s`` and ``+-2 g``); saturation is then
+judged against the 16-bit limits. Numbers are parsed in one pass with :func:`numpy.fromstring`;
+only when that fails is the text walked line by line, to name the first bad line.
+
+Rows that are *all* zero at the end of a file (stamp and every value exactly 0, after real data)
+are the unwritten tail of a preallocated array, not samples (no MPU6050 at rest reads 0 on
+every axis and 0 deg C): they are dropped with a warning naming the lines.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import warnings as _warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, FormatError, InskitError, InputError, MissingFileError
+from ..log import ImuLog, SourceInfo
+from ..quality import make_log
+from ..units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
+from . import presets as _presets
+
+__all__ = ["read_csv"]
+
+_AXES = ("x", "y", "z")
+_TIME_SCALE = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+_GYRO_SCALE = {"rad/s": 1.0, "deg/s": RAD_PER_DEG}
+_ACCEL_SCALE = {"m/s^2": 1.0, "g": STANDARD_GRAVITY_M_S2, "mg": 1e-3 * STANDARD_GRAVITY_M_S2}
+# unit spellings accepted in column names and options
+_GYRO_UNITS = {"rad_s": "rad/s", "rad/s": "rad/s", "rads": "rad/s", "deg_s": "deg/s",
+               "deg/s": "deg/s", "dps": "deg/s", "lsb": "lsb"}
+_ACCEL_UNITS = {"m_s2": "m/s^2", "m/s^2": "m/s^2", "m/s2": "m/s^2", "mps2": "m/s^2", "g": "g",
+                "mg": "mg", "lsb": "lsb"}
+_TEMP_UNITS = {"c": "c", "degc": "c", "deg_c": "c", "lsb": "lsb"}
+_TS_KINDS = (None, "host-arrival", "sample-clock", "ignore")
+_MAX_PREAMBLE = 64
+_SHOW = 60  # characters of an offending line shown in a message
+_WS = re.compile(r"[ \t\f\v]+")
+
+_CANON = re.compile(
+    r"^(?:(?P<t>t|time|timestamp)_(?P<tu>s|ms|us|ns)"
+    r"|(?P<g>gyro)_(?P<ga>[xyz])_(?P<gu>rad_s|deg_s|dps|lsb)"
+    r"|(?P<a>accel|acc)_(?P<aa>[xyz])_(?P<au>m_s2|g|mg|lsb)"
+    r"|(?P<tc>temp|temperature)_(?P<tcu>c|lsb))$"
+)
+_SHORT = {"ax": "accel_x", "ay": "accel_y", "az": "accel_z",
+          "gx": "gyro_x", "gy": "gyro_y", "gz": "gyro_z"}
+
+
+def _show(text: str) -> str:
+    text = text.rstrip("\r\n")
+    return repr(text if len(text) <= _SHOW else text[:_SHOW] + "...")
+
+
+def _names(names: list[str]) -> str:
+    shown = [n if len(n) <= 24 else n[:24] + "..." for n in names[:12]]
+    more = f" (+{len(names) - 12} more)" if len(names) > 12 else ""
+    return (", ".join(shown) or "(none)") + more
+
+
+def _read_text(path) -> tuple[str, str]:
+    name = os.fspath(path)
+    try:
+        raw = Path(name).read_bytes()
+    except FileNotFoundError:
+        raise MissingFileError(f"{name}: no such file") from None
+    except IsADirectoryError:
+        raise MissingFileError(f"{name}: is a directory, not a log file") from None
+    except OSError as exc:
+        raise MissingFileError(f"{name}: cannot be read ({exc.strerror or exc})") from None
+    if b"\x00" in raw[:4096]:
+        raise FormatError(f"{name}: binary data, not a delimited text log")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise FormatError(f"{name}: line {line}: not UTF-8 text (byte {exc.start})") from None
+    return text, name
+
+
+def _sniff(line: str, delimiter):
+    if delimiter is not None:
+        if delimiter in ("whitespace", " "):
+            return None
+        if not isinstance(delimiter, str) or len(delimiter) != 1 or delimiter in "\r\n\"'.-+":
+            raise ConfigError(f"delimiter must be one character such as ',' ';' or a tab, got {delimiter!r}")
+        return delimiter
+    for d in (",", ";", "\t", "|"):
+        if d in line:
+            return d
+    return None  # whitespace
+
+
+def _fields(line: str, d) -> list[str]:
+    parts = line.split(d) if d is not None else line.split()
+    return [p.strip().strip('"').strip("'").strip() for p in parts]
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
+def _unit(table: dict, value, what: str):
+    if value is None:
+        return None
+    key = str(value).strip().lower().replace(" ", "")
+    if key not in table:
+        raise ConfigError(f"{what} must be one of {sorted(set(table.values()))}, got {value!r}")
+    return table[key]
+
+
+class _Plan:
+    """Which column holds what, in which unit."""
+
+    def __init__(self):
+        self.time: tuple[int, float] | None = None
+        self.gyro: dict = {}  # axis -> (column index, unit)
+        self.accel: dict = {}
+        self.temp: tuple[int, str] | None = None
+
+
+def _plan_columns(names: list[str], columns, gyro_unit, accel_unit, time_unit, temp_unit,
+                  raw_default: bool, where: str) -> _Plan:
+    plan = _Plan()
+    low = [n.lower() for n in names]
+    tscale = _TIME_SCALE[time_unit]
+
+    def find(spec, role):
+        if isinstance(spec, int) and not isinstance(spec, bool):
+            if not 0 <= spec < len(names):
+                raise FormatError(f"{where}: column {spec} for {role} is outside the {len(names)} columns")
+            return spec
+        if not isinstance(spec, str):
+            raise ConfigError(f"columns[{role!r}] must be a column name or index, got {spec!r}")
+        try:
+            return low.index(spec.strip().lower())
+        except ValueError:
+            raise FormatError(
+                f"{where}: no column {spec!r} for {role}; columns found: {_names(names)}"
+            ) from None
+
+    if columns:
+        if not isinstance(columns, dict):
+            raise ConfigError("columns must be a dict such as {'gyro_x': 'GyroX', 't': 'Time'}")
+        for role, spec in columns.items():
+            r = str(role).lower()
+            idx = find(spec, role)
+            if r in ("t", "t_s", "time", "timestamp"):
+                plan.time = (idx, tscale)
+            elif r in ("temp", "temp_c", "temperature"):
+                plan.temp = (idx, temp_unit or "c")
+            elif re.fullmatch(r"(gyro|accel)_[xyz]", r):
+                kind, ax = r.split("_")
+                unit = gyro_unit if kind == "gyro" else accel_unit
+                if unit is None:
+                    raise ConfigError(f"column map gives {role} but no {kind}_unit option")
+                (plan.gyro if kind == "gyro" else plan.accel)[ax] = (idx, unit)
+            else:
+                raise ConfigError(
+                    f"unknown column role {role!r}; use t, gyro_x..z, accel_x..z, temp"
+                )
+        return plan
+
+    for idx, n in enumerate(low):
+        m = _CANON.match(n)
+        if m:
+            if m["t"] and plan.time is None:
+                plan.time = (idx, _TIME_SCALE[m["tu"]])
+            elif m["g"]:
+                u = _GYRO_UNITS[m["gu"]]
+                if gyro_unit is not None and gyro_unit != u:
+                    raise ConfigError(f"column {names[idx]!r} says {u} but gyro_unit={gyro_unit!r}")
+                plan.gyro[m["ga"]] = (idx, u)
+            elif m["a"]:
+                u = _ACCEL_UNITS[m["au"]]
+                if accel_unit is not None and accel_unit != u:
+                    raise ConfigError(f"column {names[idx]!r} says {u} but accel_unit={accel_unit!r}")
+                plan.accel[m["aa"]] = (idx, u)
+            elif m["tc"]:
+                plan.temp = (idx, m["tcu"])
+        elif n in _SHORT:
+            kind, ax = _SHORT[n].split("_")
+            unit = gyro_unit if kind == "gyro" else accel_unit
+            if unit is None:
+                if not raw_default:
+                    raise FormatError(
+                        f"{where}: column {names[idx]!r} has no unit; give {kind}_unit "
+                        "('lsb' for raw counts)"
+                    )
+                unit = "lsb"
+            (plan.gyro if kind == "gyro" else plan.accel)[ax] = (idx, unit)
+        elif n in ("temp", "temperature") and temp_unit:
+            plan.temp = (idx, temp_unit)
+        elif n in ("t", "time", "timestamp") and plan.time is None:
+            plan.time = (idx, tscale)
+    if not plan.gyro and not plan.accel:
+        raise FormatError(
+            f"{where}: unknown layout, no gyro or accelerometer column; columns found: "
+            f"{_names(names)}; expected canonical names such as t_s, "
+            "gyro_x_rad_s|gyro_x_deg_s, accel_x_m_s2|accel_x_g, temp_c, or a columns= map"
+        )
+    return plan
+
+
+def _layout_ok(b: np.ndarray, d: str | None, ncols: int) -> bool:
+    """Byte-level checks of a data block before the one-pass parse.
+
+    No comment or blank lines, no empty field, and every line with ``ncols - 1`` delimiters
+    (``d`` given); chunk by chunk so a 100 MB log needs little extra memory.
+    """
+    n = b.size
+    dch = ord(d) if d is not None else -1
+    carry = 0  # delimiters seen on the line still open at a chunk's end
+    last_nl = -1
+    step = 1 << 23
+    for s in range(0, n, step):
+        c = b[s : s + step]
+        if (c == 35).any():  # '#'
+            return False
+        nl = np.flatnonzero(c == 10) + s
+        if nl.size:
+            gaps = np.diff(nl, prepend=last_nl)
+            if (gaps == 1).any():  # a blank line (or one at the very start)
+                return False
+            last_nl = int(nl[-1])
+        if d is None:
+            continue
+        dpos = np.flatnonzero(c == dch) + s
+        if dpos.size:
+            if dpos[0] == 0 or dpos[-1] == n - 1:
+                return False
+            nxt = b[dpos[dpos + 1 < n] + 1]
+            prv = b[dpos[dpos > 0] - 1]
+            if ((nxt == dch) | (nxt == 10)).any() or (prv == 10).any():
+                return False  # an empty field
+        upto = np.searchsorted(dpos, nl)
+        if nl.size:
+            per = np.diff(upto, prepend=0)
+            per[0] += carry
+            if (per != ncols - 1).any():
+                return False
+            carry = int(dpos.size - upto[-1])
+        else:
+            carry += int(dpos.size)
+    return d is None or carry == ncols - 1
+
+
+def _parse_fast(block: str, ncols: int, d):
+    """Parse the data block in one pass; None when anything looks off (then walk it)."""
+    if not block:
+        return np.empty((0, ncols))
+    raw = block.encode("utf-8", "replace")
+    nlines = raw.count(b"\n") + 1
+    if d is not None and (b" " in raw or b"\t" in raw or b"\f" in raw or b"\v" in raw):
+        # spaces around delimiters: judge the layout without them
+        check = _WS.sub("", block).encode("utf-8", "replace")
+    else:
+        check = raw
+    if not _layout_ok(np.frombuffer(check, dtype=np.uint8), d, ncols):
+        return None
+    if d is None:
+        counts = np.fromiter((len(x.split()) for x in block.split("\n")), dtype=np.int64,
+                             count=nlines)
+        if (counts != ncols).any():
+            return None
+    work = raw.replace(d.encode(), b" ") if d is not None else raw
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("error")
+        try:
+            flat = np.fromstring(work, dtype=np.float64, sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
+    if flat.size != nlines * ncols:
+        return None
+    return flat.reshape(nlines, ncols)
+
+
+def _parse_slow(lines: list[str], first_line: int, ncols: int, d, where: str):
+    """Walk the lines: values, their file line numbers, or FormatError at the first bad line."""
+    rows = []
+    line_no = []
+    for k, line in enumerate(lines):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        parts = _fields(s, d)
+        if len(parts) != ncols:
+            raise FormatError(
+                f"{where}: line {first_line + k}: expected {ncols} fields, found {len(parts)}: "
+                f"{_show(line)}"
+            )
+        try:
+            vals = []
+            for p in parts:
+                if "_" in p:  # float() accepts digit separators ("1_0"); a log never means that
+                    raise ValueError(p)
+                vals.append(float(p))
+        except ValueError:
+            bad = next(p for p in parts if not _is_number(p) or "_" in p)
+            raise FormatError(
+                f"{where}: line {first_line + k}: cannot read {bad[:20]!r} as a number: "
+                f"{_show(line)}"
+            ) from None
+        rows.append(vals)
+        line_no.append(first_line + k)
+    arr = np.array(rows, dtype=np.float64).reshape(len(rows), ncols)
+    return arr, np.asarray(line_no, dtype=np.int64)
+
+
+def _preamble(lines: list[str], where: str, delimiter):
+    """Find the header row; returns (header index, meta dict, delimiter)."""
+    meta: dict = {}
+    for k, line in enumerate(lines[:_MAX_PREAMBLE]):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        d = _sniff(s, delimiter)
+        parts = _fields(s, d)
+        numeric = [_is_number(p) for p in parts]
+        if all(numeric):
+            raise FormatError(
+                f"{where}: line {k + 1}: data before any header row; the first row must name "
+                "the columns (e.g. t_s,gyro_x_rad_s,...)"
+            )
+        # `key,value` lines above the header (tomisuarez2: Fs,100 / Logging Type,1 ...)
+        if len(parts) == 2 and not numeric[0] and numeric[1] and not _SHORT.get(parts[0].lower()):
+            meta[parts[0]] = float(parts[1])
+            continue
+        return k, meta, d
+    raise FormatError(f"{where}: no header row found in the first {_MAX_PREAMBLE} lines")
+
+
+def read_csv(
+    path,
+    *,
+    columns: dict | None = None,
+    gyro_unit: str | None = None,
+    accel_unit: str | None = None,
+    temp_unit: str | None = None,
+    time_unit: str = "s",
+    delimiter: str | None = None,
+    sensor: str | None = None,
+    sample_rate_hz: float | None = None,
+    timestamps: str | None = None,
+    gyro_range_dps: float | None = None,
+    accel_range_g: float | None = None,
+) -> ImuLog:
+    """Read a delimited-text IMU log.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (``.csv``, ``.tsv``, ``.txt``...).
+    columns : dict, optional
+        Column map for other layouts: roles ``t``, ``gyro_x``..``gyro_z``, ``accel_x``..
+        ``accel_z``, ``temp`` to header names (case-insensitive) or 0-based indices.
+    gyro_unit : {"rad/s", "deg/s", "lsb"}, optional
+        Unit of gyro columns whose name does not say it.
+    accel_unit : {"m/s^2", "g", "mg", "lsb"}, optional
+        Unit of accelerometer columns whose name does not say it.
+    temp_unit : {"C", "lsb"}, optional
+        Unit of a mapped temperature column (default deg C).
+    time_unit : {"s", "ms", "us", "ns"}
+        Unit of a mapped or unit-less time column.
+    delimiter : str, optional
+        Field separator; sniffed (``,`` ``;`` tab ``|`` whitespace) when None.
+    sensor : str, optional
+        Sensor preset (``"mpu6050"``) for raw counts and full-scale saturation; raw-count
+        layouts default to ``"mpu6050"``.
+    sample_rate_hz : float, optional
+        Nominal rate [Hz]; needed when there is no time column and no rate in the file.
+    timestamps : {None, "host-arrival", "sample-clock", "ignore"}
+        What the time column holds. None: perfectly uniform stamps (every step an integer
+        multiple of the median step to 0.1 %) are a sample clock, anything else host arrival.
+        ``"ignore"`` drops the stamps and uses ``sample_rate_hz`` (or the file's rate).
+    gyro_range_dps, accel_range_g : float, optional
+        Full-scale ranges [deg/s], [g] of the sensor (default the preset's power-on ranges
+        for raw counts); needed for a saturation count of scaled data.
+
+    Returns
+    -------
+    ImuLog
+        With the quality report of :func:`inskit.quality.make_log`.
+
+    Raises
+    ------
+    MissingFileError
+        The file does not exist or cannot be read.
+    FormatError
+        Unknown layout (lists the columns found), or a row that cannot be parsed (file name,
+        line number and the offending text).
+    InputError, TimestampError, TooShortError
+        NaN/inf values (with the line), time stamps the policy refuses, too few rows.
+    ConfigError
+        Options that contradict the file or each other.
+    """
+    if timestamps not in _TS_KINDS:
+        raise ConfigError(f"timestamps must be one of {_TS_KINDS}, got {timestamps!r}")
+    if time_unit not in _TIME_SCALE:
+        raise ConfigError(f"time_unit must be one of {sorted(_TIME_SCALE)}, got {time_unit!r}")
+    gyro_unit = _unit(_GYRO_UNITS, gyro_unit, "gyro_unit")
+    accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
+    temp_unit = _unit(_TEMP_UNITS, temp_unit, "temp_unit")
+    text, where = _read_text(path)
+    if "\r" in text:
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
+    if not text.strip():
+        raise FormatError(f"{where}: empty file")
+    # only the head is split into lines: the data block stays one string for the fast parser
+    lines = []
+    ends = []
+    pos = 0
+    while len(lines) < _MAX_PREAMBLE + 1 and pos < len(text):
+        e = text.find("\n", pos)
+        e = len(text) if e < 0 else e
+        lines.append(text[pos:e])
+        ends.append(e + 1)
+        pos = e + 1
+    hdr, meta, d = _preamble(lines, where, delimiter)
+    names = _fields(lines[hdr].strip(), d)
+    trailing = d is not None and names and names[-1] == "" and len(names) > 1
+    if trailing:
+        names = names[:-1]
+    if len(set(n.lower() for n in names)) != len(names) or any(n == "" for n in names):
+        raise FormatError(f"{where}: line {hdr + 1}: empty or repeated column names: {_show(lines[hdr])}")
+    raw_layout = "fs" in {k.lower() for k in meta} and {"ax", "gx"} & {n.lower() for n in names}
+    plan = _plan_columns(names, columns, gyro_unit, accel_unit, time_unit, temp_unit,
+                         bool(raw_layout), where)
+
+    # -- the numbers
+    block = text[ends[hdr]:].rstrip()
+    if trailing:
+        block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
+    if '"' in block:
+        block = block.replace('"', "")
+    if d == ";" and "," in block and "." not in block:
+        block = block.replace(",", ".")  # decimal comma
+    ncols = len(names)
+    data = _parse_fast(block, ncols, d)
+    if data is not None:
+        line_no = np.arange(data.shape[0], dtype=np.int64) + hdr + 2
+    else:
+        data, line_no = _parse_slow(block.split("\n"), hdr + 2, ncols, d, where)
+    if data.shape[0] == 0:
+        raise FormatError(f"{where}: header but no data rows")
+    warns: list[str] = []
+    details: dict = {"columns": names, "delimiter": d if d is not None else "whitespace"}
+    if meta:
+        details["header"] = meta
+
+    # -- unwritten zero tail of a preallocated array
+    used = sorted({c for c, _ in plan.gyro.values()} | {c for c, _ in plan.accel.values()}
+                  | ({plan.time[0]} if plan.time else set()) | ({plan.temp[0]} if plan.temp else set()))
+    zero = ~np.any(data[:, used] != 0, axis=1)
+    if zero[-1] and not zero.all():
+        first = int(data.shape[0] - np.argmin(zero[::-1]))
+        warns.append(
+            f"lines {int(line_no[first])}-{int(line_no[-1])} ({data.shape[0] - first} rows) are all "
+            "zero, stamp included: the unwritten tail of a preallocated array, dropped"
+        )
+        details["dropped_zero_rows"] = [int(line_no[first]), int(line_no[-1])]
+        data, line_no = data[:first], line_no[:first]
+
+    bad = ~np.isfinite(data[:, used])
+    if bad.any():
+        r = int(np.nonzero(bad.any(axis=1))[0][0])
+        raise InputError(
+            f"{where}: line {int(line_no[r])}: non-finite value (NaN or inf) in "
+            f"{names[used[int(np.argmax(bad[r]))]]}; {int(bad.any(axis=1).sum())} such row(s)"
+        )
+
+    # -- units and scales
+    need_raw = any(u == "lsb" for _, u in (*plan.gyro.values(), *plan.accel.values())) or (
+        plan.temp is not None and plan.temp[1] == "lsb")
+    preset = None
+    sensor_name = sensor
+    if sensor is not None or need_raw:
+        sensor_name = (sensor or "mpu6050").lower()
+        preset = _presets.load_preset(sensor_name)
+    gyro = accel = temp = None
+    gyro_fs = accel_fs = None
+    if plan.gyro:
+        gyro, gyro_fs, gd = _channels(data, plan.gyro, "gyro", preset, gyro_range_dps, warns)
+        details.update(gd)
+    if plan.accel:
+        accel, accel_fs, ad = _channels(data, plan.accel, "accel", preset, accel_range_g, warns)
+        details.update(ad)
+    if plan.temp is not None:
+        col, unit = plan.temp
+        temp = data[:, col].copy()
+        if unit == "lsb":
+            temp = _presets.temp_c_from_counts(preset, temp)
+
+    # -- time base
+    rate = sample_rate_hz
+    rate_source = "option"
+    fs = next((v for k, v in meta.items() if k.lower() == "fs"), None)
+    if fs is not None:
+        if rate is None:
+            rate, rate_source = fs, "header"
+        elif not math.isclose(float(rate), fs, rel_tol=1e-9):
+            warns.append(f"sample_rate_hz={rate} overrides the file's Fs={fs:g}")
+    t = None
+    kind = "none"
+    if plan.time is not None and timestamps != "ignore":
+        col, scale = plan.time
+        t = data[:, col] * scale
+        kind = timestamps or _guess_kind(t)
+    elif timestamps in ("host-arrival", "sample-clock"):
+        raise ConfigError(f"timestamps={timestamps!r} but {where} has no time column")
+    if kind == "none" and rate is None:
+        raise ConfigError(
+            f"{where}: no time column and no sample rate; give sample_rate_hz or a t_s column"
+        )
+    fmt = "tomisuarez2-raw-csv" if raw_layout else "csv"
+    source = SourceInfo(path=where, format=fmt, sensor=sensor_name or "unknown", details=details)
+    try:
+        return make_log(
+            gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t, sample_rate_hz=rate,
+            rate_source=rate_source, timestamp_kind=kind, source=source,
+            gyro_full_scale_rad_s=gyro_fs, accel_full_scale_m_s2=accel_fs, extra_warnings=warns,
+        )
+    except InskitError as exc:
+        msg = re.sub(
+            r"sample index (\d+)",
+            lambda m: f"sample index {m[1]} (line {int(line_no[min(int(m[1]), line_no.size - 1)])})",
+            str(exc),
+        )
+        raise type(exc)(f"{where}: {msg}") from None
+
+
+def _channels(data, axes: dict, kind: str, preset, range_value, warns):
+    """Three SI columns (absent axes zero), full scale [SI] or None, details."""
+    n = data.shape[0]
+    out = np.zeros((n, 3))
+    units = {u for _, u in axes.values()}
+    if len(units) > 1:
+        raise ConfigError(f"{kind} axes in different units: {sorted(units)}")
+    (unit,) = units
+    details: dict = {f"{kind}_unit": unit}
+    fs = None
+    if unit == "lsb":
+        if kind == "gyro":
+            lsb = _presets.gyro_lsb_per_rad_s(preset, range_value)
+            rng = range_value or preset["gyro"]["default_range_dps"]
+            details["gyro_range_dps"] = rng
+        else:
+            lsb = _presets.accel_lsb_per_m_s2(preset, range_value)
+            rng = range_value or preset["accel"]["default_range_g"]
+            details["accel_range_g"] = rng
+        scale = 1.0 / lsb
+        fs = _presets.raw_full_scale(preset, lsb)
+    else:
+        scale = (_GYRO_SCALE if kind == "gyro" else _ACCEL_SCALE)[unit]
+        if range_value is not None:
+            if preset is not None:  # validate against the sensor's ranges
+                (_presets.gyro_lsb_per_rad_s if kind == "gyro" else _presets.accel_lsb_per_m_s2)(
+                    preset, range_value)
+            fs = float(range_value) * (RAD_PER_DEG if kind == "gyro" else STANDARD_GRAVITY_M_S2)
+            details[f"{kind}_range_{'dps' if kind == 'gyro' else 'g'}"] = range_value
+    for i, ax in enumerate(_AXES):
+        if ax in axes:
+            out[:, i] = data[:, axes[ax][0]] * scale
+    absent = [f"{kind}_{ax}" for ax in _AXES if ax not in axes]
+    if absent:
+        details[f"{kind}_absent"] = absent
+        warns.append(f"{', '.join(absent)} not in the file: filled with 0, do not analyse")
+    return out, fs, details
+
+
+def _guess_kind(t: np.ndarray) -> str:
+    dt = np.diff(t)
+    if dt.size == 0 or not np.all(np.isfinite(dt)):
+        return "host-arrival"
+    med = float(np.median(dt))
+    if not med > 0 or (dt <= 0).any():
+        return "host-arrival"
+    k = np.rint(dt / med)
+    if (k >= 1).all() and np.all(np.abs(dt - k * med) <= 1e-3 * med):
+        return "sample-clock"
+    return "host-arrival"
