@@ -33,12 +33,12 @@ def paper(seeds):
         m = model_from_terms(g, f, c, "gyro")
         chk = check_model(m, c)
         w = [x for x in r if x.nominal_slope == -0.5]
-        rows.append((w[0].slope if w else np.nan, g.white.value / N,
+        rows.append((w[0].slope if w else np.nan, w[0].tau_to_s if w else np.nan, g.white.value / N,
                      (g.bias_instability.value or np.nan) / B, g.bias_instability.tau_s or np.nan,
                      (f.terms.white.value or np.nan) / N, (f.terms.bias_instability.value or np.nan) / B,
                      g.random_walk.value is None, g.quantization.value is None, chk.within, chk.worst_ratio))
     a = np.array(rows, dtype=float)
-    names = ["slope(-1/2)", "N_g/N", "B_g/B", "tau1_s", "N_fit/N", "B_fit/B", "K absent", "Q absent",
+    names = ["slope(-1/2)", "end(-1/2)_s", "N_g/N", "B_g/B", "tau1_s", "N_fit/N", "B_fit/B", "K absent", "Q absent",
              "model within", "worst_ratio"]
     print("paper synthetic (8 h, 50 Hz, white + flicker), seeds", list(seeds))
     for i, nm in enumerate(names):

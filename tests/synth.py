@@ -94,27 +94,4 @@ def curve(rate: np.ndarray, fs_hz: float, alpha: int | None = None, points_per_d
     """The AllanCurve of ``rate`` from inskit's estimator (alpha fixes the edf noise type)."""
     from inskit.allan.deviation import allan_deviation
 
-    try:
-        return allan_deviation(rate, fs_hz, points_per_decade=points_per_decade, alpha=alpha)
-    except NotImplementedError:  # interim, until the estimator lands: allantools + SP 1065 edf
-        return _allantools_curve(rate, fs_hz, 0 if alpha is None else alpha, points_per_decade)
-
-
-def _allantools_curve(rate, fs_hz, alpha, ppd):
-    import allantools
-    from scipy.stats import chi2
-
-    from inskit.allan.deviation import AllanCurve
-
-    n = len(rate)
-    m = np.unique(np.round(np.logspace(0, math.log10(n / 9), int(ppd * math.log10(n / 9)) + 1)).astype(int))
-    taus, ad, _, _ = allantools.oadev(np.asarray(rate, float), rate=fs_hz, data_type="freq",
-                                      taus=m / fs_hz)
-    m = np.round(taus * fs_hz).astype(int)
-    edf = np.array([allantools.edf_simple(n + 1, int(mm), alpha) for mm in m])
-    lo = ad * np.sqrt(edf / chi2.ppf(0.5 + 0.6826894921370859 / 2, edf))
-    hi = ad * np.sqrt(edf / chi2.ppf(0.5 - 0.6826894921370859 / 2, edf))
-    ncl = n // m
-    return AllanCurve(tau_s=taus, m=m, adev=ad, adev_low=lo, adev_high=hi, edf=edf,
-                      alpha=np.full(len(m), alpha), n_terms=n - 2 * m + 1, n_clusters=ncl,
-                      percent_error=1 / np.sqrt(2 * (ncl - 1)), sample_rate_hz=fs_hz)
+    return allan_deviation(rate, fs_hz, points_per_decade=points_per_decade, alpha=alpha)
