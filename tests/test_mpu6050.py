@@ -354,6 +354,13 @@ def test_interrupt_closes_the_file_with_everything(tmp_path):
     assert np.array_equal(data[:, 0], np.arange(s.samples) / 50.0)
 
 
+@pytest.mark.parametrize("duration_s", [0, -1.0, float("nan"), float("inf"), "10"])
+def test_bad_duration_is_a_config_error(tmp_path, duration_s):
+    with pytest.raises(ConfigError, match="duration"):
+        record_mpu6050(EmulatedMpu6050(), tmp_path / "x.csv", duration_s=duration_s)
+    assert not (tmp_path / "x.csv").exists()
+
+
 def test_missing_bus_device_is_one_line_device_error(tmp_path):
     with pytest.raises(DeviceError, match=r"/dev/i2c-987 does not exist") as info:
         record_mpu6050(987, tmp_path / "x.csv")

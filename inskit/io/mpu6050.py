@@ -434,7 +434,7 @@ class Mpu6050:
         )
 
     def _read_fifo_count(self) -> int:
-        # H first: the count is latched for the pair (RM 4.30); a 2-byte burst keeps that order
+        # high byte first (REFERENCE 7 / RM 4.30); one 2-byte burst reads H then L
         hi, lo = self._retry(lambda: self.bus.read_i2c_block_data(self.address, FIFO_COUNTH, 2))
         return (hi << 8) | lo
 

@@ -19,6 +19,7 @@ Ending a recording:
 from __future__ import annotations
 
 import logging
+import math
 import os
 import time
 from dataclasses import dataclass
@@ -26,7 +27,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import DeviceError
+from ..errors import ConfigError, DeviceError
 from .csvwriter import CANONICAL_COLUMNS, CanonicalCsvWriter
 from .mpu6050 import FIFO_SIZE_BYTES, SAMPLE_BYTES, Mpu6050
 
@@ -101,8 +102,8 @@ class RecordingError(DeviceError):
         self.summary = summary
 
 
-def open_i2c_bus(bus_number: int):
-    """Open ``/dev/i2c-<bus_number>`` with smbus2.
+def open_i2c_bus(bus_number: int | str):
+    """Open ``/dev/i2c-<bus_number>`` (or a device path such as ``/dev/i2c-1``) with smbus2.
 
     Raises
     ------
@@ -113,7 +114,7 @@ def open_i2c_bus(bus_number: int):
         import smbus2
     except ImportError as exc:  # pragma: no cover - smbus2 is a dependency
         raise DeviceError("smbus2 is not installed: pip install smbus2") from exc
-    node = f"/dev/i2c-{bus_number}"
+    node = bus_number if isinstance(bus_number, str) else f"/dev/i2c-{bus_number}"
     try:
         return smbus2.SMBus(bus_number)
     except FileNotFoundError as exc:
@@ -147,9 +148,10 @@ def record_mpu6050(
 
     Parameters
     ----------
-    bus : int or bus object
-        I2C bus number (opens ``smbus2.SMBus(n)``, closed at the end) or an object with
-        smbus2.SMBus's methods (left open), e.g. :class:`~inskit.io.mpu6050_emulator.EmulatedMpu6050`.
+    bus : int, str or bus object
+        I2C bus number or device path (opens ``smbus2.SMBus(bus)``, closed at the end), or an
+        object with smbus2.SMBus's methods (left open), e.g.
+        :class:`~inskit.io.mpu6050_emulator.EmulatedMpu6050`.
     out_path : str or os.PathLike
         CSV to write (columns ``t_s, gyro_*_rad_s, accel_*_m_s2, temp_c``); replaced if it exists.
     address, sample_rate_hz, gyro_range_dps, accel_range_g, dlpf_hz
@@ -177,7 +179,10 @@ def record_mpu6050(
         The bus failed persistently mid-recording; the CSV holds everything read before.
     """
     clock = clock if clock is not None else time
-    owns_bus = isinstance(bus, int)
+    if duration_s is not None and not (isinstance(duration_s, (int, float))
+                                       and math.isfinite(duration_s) and duration_s > 0):
+        raise ConfigError(f"duration must be a positive number of seconds, got {duration_s!r}")
+    owns_bus = isinstance(bus, (int, str)) and not isinstance(bus, bool)
     if owns_bus:
         bus = open_i2c_bus(bus)
     try:
