@@ -90,6 +90,45 @@ def record(tmp_path, emu, clock, **kw):
     return s, *read_csv(path)
 
 
+class Smbus2SignatureBus:
+    """Forwards to the emulator, but first binds each call to smbus2.SMBus's own signature."""
+
+    def __init__(self, emu):
+        self.emu, self.calls = emu, set()
+
+    def __getattr__(self, name):
+        import inspect
+
+        import smbus2
+        real = getattr(smbus2.SMBus, name)  # AttributeError if smbus2 has no such method
+
+        def call(*args, **kwargs):
+            inspect.signature(real).bind(None, *args, **kwargs)  # TypeError on a mismatch
+            self.calls.add(name)
+            return getattr(self.emu, name)(*args, **kwargs)
+        return call
+
+
+def test_driver_uses_only_smbus2_methods_with_their_signatures(tmp_path):
+    clock = VirtualClock(stalls=[(3.0, 2.0)])
+    emu = EmulatedMpu6050(clock=clock, error_probability=0.01, seed=2)
+    bus = Smbus2SignatureBus(emu)
+    s = record_mpu6050(bus, tmp_path / "x.csv", clock=clock, duration_s=10.0)
+    assert s.samples > 0 and s.overflows == 1 and s.retries > 0
+    assert bus.calls == {"read_byte_data", "write_byte_data", "read_i2c_block_data"}
+
+
+def test_emulator_methods_match_smbus2_signatures():
+    import inspect
+
+    import smbus2
+    for name in ("read_byte_data", "write_byte_data", "read_word_data", "read_i2c_block_data",
+                 "write_i2c_block_data", "close", "__enter__", "__exit__"):
+        ours = list(inspect.signature(getattr(EmulatedMpu6050, name)).parameters)
+        theirs = list(inspect.signature(getattr(smbus2.SMBus, name)).parameters)
+        assert ours == theirs, name
+
+
 # ---- identity, wake-up --------------------------------------------------------------------------
 def test_wrong_who_am_i_is_a_device_error_naming_both_values():
     emu = EmulatedMpu6050(who_am_i=0x70)  # an MPU6500 answers 0x70
@@ -359,6 +398,25 @@ def test_bad_duration_is_a_config_error(tmp_path, duration_s):
     with pytest.raises(ConfigError, match="duration"):
         record_mpu6050(EmulatedMpu6050(), tmp_path / "x.csv", duration_s=duration_s)
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_recording_file_never_lags_more_than_one_second(tmp_path):
+    # what a kill mid-recording would leave: the rows on disk at any moment
+    clock = VirtualClock()
+    emu = EmulatedMpu6050(clock=clock)
+    path = tmp_path / "rec.csv"
+    seen = []  # (clock time, rows handed to the writer)
+
+    def progress(rows, total):
+        now = clock.monotonic()
+        seen.append((now, rows))
+        with open(path, "rb") as f:
+            on_disk = f.read().count(b"\n") - 1
+        due = max([r for t, r in seen if t <= now - 1.0], default=0)
+        assert on_disk >= due, f"at {now:.2f} s only {on_disk} rows on disk, {due} due"
+
+    s = record_mpu6050(emu, path, clock=clock, duration_s=30.0, progress=progress)
+    assert s.samples == 1500 and len(seen) > 100
 
 
 def test_missing_bus_device_is_one_line_device_error(tmp_path):

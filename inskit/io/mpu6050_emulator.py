@@ -425,5 +425,5 @@ class EmulatedMpu6050:
     def __enter__(self) -> "EmulatedMpu6050":
         return self
 
-    def __exit__(self, exc_type, exc, tb) -> None:
+    def __exit__(self, exc_type, exc_val, exc_tb) -> None:
         self.close()
