@@ -262,3 +262,44 @@ def test_dispatch_by_content(tmp_path):
     assert read_mavlink_log(_write(tmp_path, "x.tlog", tl)).source.format == "tlog"
     with pytest.raises(InskitError):
         read_mavlink_log(tmp_path)
+
+
+# ------------------------------------------------------------------------- fast tlog path
+
+def test_fast_tlog_path_identical_to_pymavlink(tmp_path):
+    msgs = ("RAW_IMU", "RAW_IMU#1", "SCALED_IMU2", "SCALED_IMU3", "HIGHRES_IMU")
+    a, _ = mavgen.make_tlog(n=60, messages=msgs, skip_at={7: 2, 100: 255}, v1=False)
+    b, _ = mavgen.make_tlog(n=60, messages=("RAW_IMU",), system=4, v1=True, seed=2,
+                            host_start_us=1_700_000_010_000_000)
+    path = _write(tmp_path, "f.tlog", a + b)
+    from inskit.io.mavlink import _scan_tlog, _tlog_sources
+
+    assert list_imu_sources(path) == _tlog_sources(_scan_tlog(path))  # fast == pymavlink scan
+    for message, imu, system in (("RAW_IMU", 0, 1), ("RAW_IMU", 1, 1), ("SCALED_IMU3", None, None),
+                                 ("HIGHRES_IMU", None, None), ("RAW_IMU", 0, 4)):
+        f = read_tlog(path, message=message, imu=imu, system=system)
+        p = read_tlog(path, message=message, imu=imu, system=system, fast=False)
+        assert f.source.details["decoder"] == "inskit-fast" and p.source.details["decoder"] == "pymavlink"
+        for name in ("t_s", "gyro_rad_s", "accel_m_s2", "temp_c", "host_t_s"):
+            x, y = getattr(f, name), getattr(p, name)
+            assert (x is None and y is None) or x.tobytes() == y.tobytes(), (message, name)
+        assert f.quality.packet_loss == p.quality.packet_loss
+        assert f.source.details["packet_loss_all_sources"] == p.source.details["packet_loss_all_sources"]
+    # a damaged file is left to pymavlink's parser
+    bad = bytearray(a)
+    bad[len(bad) // 2] ^= 0x55
+    d = read_tlog(_write(tmp_path, "d.tlog", bytes(bad)))
+    assert d.source.details["decoder"] == "pymavlink"
+
+
+def test_crc_x25_matches_pymavlink():
+    from pymavlink.mavutil import x25crc
+
+    from inskit.io.tlog_fast import crc_x25
+
+    rng = np.random.default_rng(4)
+    rows = rng.integers(0, 256, (20, 31), dtype=np.uint8)
+    extra = rng.integers(0, 256, 20)
+    ours = crc_x25(rows, extra)
+    for r, e, c in zip(rows, extra, ours):
+        assert x25crc(bytes(r) + bytes([int(e)])).crc == int(c)

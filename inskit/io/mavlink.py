@@ -174,6 +174,7 @@ class _TlogScan:
     bad_data: int
     counts: Counter     # message type -> count
     stopped: str = ""   # why parsing stopped early, if it did
+    fast: bool = False  # read by the vectorized path
 
 
 def _open_tlog(path):
@@ -246,22 +247,58 @@ def _scan_tlog(path: str, progress=None) -> _TlogScan:
             mf.close()
         except Exception:
             pass
+    for key, rows in scan.rows.items():
+        scan.rows[key] = {"t": np.array([r[0] for r in rows], dtype=np.int64),
+                          "v": np.array([r[1:8] for r in rows], dtype=np.float64),
+                          "host": np.array([r[8] for r in rows], dtype=np.float64)}
     return scan
+
+
+def _scan_tlog_fast(path: str, progress=None) -> _TlogScan | None:
+    """The vectorized path for clean logs; None when the file needs pymavlink's resync."""
+    import mmap
+
+    from pymavlink.dialects.v20 import ardupilotmega as mav2
+
+    from .tlog_fast import scan_tlog_fast, tlog_contents
+
+    with open(path, "rb") as f:
+        if os.path.getsize(path) == 0:
+            return None
+        buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+    res = scan_tlog_fast(buf, mav2)
+    if res is None:
+        return None
+    arr, truncated = res
+    rows, autopilot, loss, counts = tlog_contents(arr, mav2)
+    if progress is not None:
+        progress(100)
+    scan = _TlogScan(rows=rows, autopilot=autopilot, loss=Counter(loss), bad_data=0,
+                     counts=Counter(counts), fast=True)
+    if truncated:
+        scan.stopped = "the last frame is cut off by the end of the file (truncated log)"
+    return scan
+
+
+def _scan(path: str, fast: bool, progress=None) -> _TlogScan:
+    scan = _scan_tlog_fast(path, progress) if fast else None
+    return scan if scan is not None else _scan_tlog(path, progress)
 
 
 def _tlog_sources(scan: _TlogScan) -> list[ImuSource]:
     out = []
     for (msg, inst, sysid, comp), rows in scan.rows.items():
-        t = np.array([r[0] for r in rows], dtype=np.int64)
+        t = rows["t"]
         t_s = _unwrap_u32(t) * 1e-3 if msg in _SCALED_INSTANCE else t * 1e-6
-        out.append(ImuSource(msg, inst, sysid, comp, len(rows), _mean_rate(t_s)))
+        out.append(ImuSource(msg, inst, sysid, comp, int(t.size), _mean_rate(t_s)))
     rank = {m: i for i, m in enumerate(TLOG_IMU_MESSAGES)}
     out.sort(key=lambda s: (s.instance, rank[s.message], s.system, s.component))
     return out
 
 
 def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_imu_units=None,
-              raw_gyro_lsb_per_dps=None, raw_accel_lsb_per_g=None, progress=None) -> ImuLog:
+              raw_gyro_lsb_per_dps=None, raw_accel_lsb_per_g=None, fast=True,
+              progress=None) -> ImuLog:
     """Read one IMU stream from a MAVLink telemetry log (.tlog) through pymavlink.
 
     Parameters
@@ -279,6 +316,9 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     raw_gyro_lsb_per_dps, raw_accel_lsb_per_g : float, optional
         Scales for ``raw_imu_units="raw"`` [LSB/(deg/s)], [LSB/g]; default MPU6050 +-250 deg/s
         (131) and +-2 g (16384), datasheet PS-MPU-6000A sections 6.1-6.2.
+    fast : bool
+        Try the vectorized reader (:mod:`inskit.io.tlog_fast`, values identical to pymavlink) on
+        clean files; damaged files always go through pymavlink's resynchronising parser.
     progress : callable, optional
         Called with the percentage of the file read (int 0-100).
 
@@ -297,20 +337,20 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     path = _check_path(path)
     if message is not None:
         message = str(message).upper()
-    scan = _scan_tlog(path, progress)
+    scan = _scan(path, fast, progress)
     sources = _tlog_sources(scan)
     if not sources:
         seen = ", ".join(f"{k} x{v}" for k, v in scan.counts.most_common(8)) or "no valid MAVLink frames"
         raise FormatError(f"{path}: no IMU messages ({', '.join(TLOG_IMU_MESSAGES)}); the file has: {seen}")
     rank = {m: i for i, m in enumerate(TLOG_IMU_MESSAGES)}
     src, warns = _select(path, sources, rank, message, imu, system, component)
-    rows = np.array(scan.rows[(src.message, src.instance, src.system, src.component)], dtype=np.float64)
-    t_raw = np.array([r[0] for r in scan.rows[(src.message, src.instance, src.system, src.component)]],
-                     dtype=np.int64)
-    acc, gyro, temp_raw, host = rows[:, 1:4], rows[:, 4:7], rows[:, 7], rows[:, 8]
+    sel = scan.rows[(src.message, src.instance, src.system, src.component)]
+    t_raw, v, host = sel["t"], sel["v"], sel["host"]
+    acc, gyro, temp_raw = v[:, 0:3], v[:, 3:6], v[:, 6]
     details = {"message": src.message, "instance": src.instance, "system": src.system,
                "component": src.component, "bad_frames": scan.bad_data,
-               "packet_loss_all_sources": int(sum(scan.loss.values()))}
+               "packet_loss_all_sources": int(sum(scan.loss.values())),
+               "decoder": "inskit-fast" if scan.fast else "pymavlink"}
     gyro_fs = accel_fs = None
     if src.message in _SCALED_INSTANCE:
         t_s = _unwrap_u32(t_raw) * 1e-3
@@ -406,7 +446,7 @@ def list_imu_sources(path) -> list[ImuSource]:
         from .dataflash_imu import dataflash_sources
 
         return dataflash_sources(path)
-    return _tlog_sources(_scan_tlog(path))
+    return _tlog_sources(_scan(path, True))
 
 
 def _is_dataflash(path: str) -> bool:
