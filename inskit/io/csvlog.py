@@ -15,8 +15,8 @@ full-scale ranges (default the power-on ``+-250 deg/s`` and ``+-2 g``); saturati
 judged against the 16-bit limits. Numbers are parsed in one pass with :func:`numpy.fromstring`;
 only when that fails is the text walked line by line, to name the first bad line.
 
-Rows that are *all* zero at the end of a file (stamp and every value exactly 0, after real data)
-are the unwritten tail of a preallocated array, not samples (no MPU6050 at rest reads 0 on
+Rows that are *all* zero at the end of a stamped file (stamp and every value exactly 0, after
+real data) are the unwritten tail of a preallocated array, not samples (no MPU6050 at rest reads 0 on
 every axis and 0 deg C): they are dropped with a warning naming the lines.
 """
 
@@ -471,8 +471,10 @@ def read_csv(
     # -- unwritten zero tail of a preallocated array
     used = sorted({c for c, _ in plan.gyro.values()} | {c for c, _ in plan.accel.values()}
                   | ({plan.time[0]} if plan.time else set()) | ({plan.temp[0]} if plan.temp else set()))
+    # Only with a time column: stamps falling back to 0 with every value 0 are padding; a
+    # zero reading alone (a quiet axis, raw counts) is data.
     zero = ~np.any(data[:, used] != 0, axis=1)
-    if zero[-1] and not zero.all():
+    if plan.time is not None and zero[-1] and not zero.all():
         first = int(data.shape[0] - np.argmin(zero[::-1]))
         warns.append(
             f"lines {int(line_no[first])}-{int(line_no[-1])} ({data.shape[0] - first} rows) are all "
