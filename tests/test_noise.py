@@ -139,6 +139,26 @@ def test_fit_recovers_white_plus_rrw_within_sigma():
     assert f.terms.ramp.value is None
 
 
+@settings(max_examples=25, deadline=None)
+@given(st.floats(0.7, 1.4), st.floats(0.7, 1.4), st.floats(0.7, 1.4))
+def test_fit_on_noiseless_closed_form(fn, fb, fk):
+    # a curve that is exactly N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 (REFERENCE 2), each term
+    # dominating over more than a decade of tau (white-flat crossing 100-900 s, flat-RRW crossing
+    # 3.7e4-6e5 s): the fit must return the coefficients to rounding
+    n, b, k = 1e-3 * fn, 1e-4 * fb, 3e-7 * fk
+    tau = np.logspace(-2, 6, 81)
+    adev = np.sqrt(n**2 / tau + BI_FACTOR**2 * b**2 + k**2 * tau / 3)
+    c = AllanCurve(tau_s=tau, m=np.arange(1, 82), adev=adev, adev_low=adev * 0.9, adev_high=adev * 1.1,
+                   edf=np.full(81, 50.0), alpha=np.zeros(81, int), n_terms=np.full(81, 10**6),
+                   n_clusters=np.full(81, 10**3), percent_error=np.full(81, 0.02), sample_rate_hz=100.0)
+    f = fit_terms(c, "gyro")
+    assert f.terms.white.value == pytest.approx(n, rel=1e-6)
+    assert f.terms.bias_instability.value == pytest.approx(b, rel=1e-6)
+    assert f.terms.random_walk.value == pytest.approx(k, rel=1e-6)
+    assert f.terms.quantization.value is None and f.terms.ramp.value is None
+    assert f.chi2 == pytest.approx(0.0, abs=1e-8)
+
+
 def _power_curve(slope, n_points=40):
     tau = np.logspace(-2, 2, n_points)
     adev = 1e-3 * tau**slope

@@ -10,8 +10,8 @@ analysis must give them back through allan_deviation + find_regions + graphical_
 
 Tolerances are from a seeded Monte Carlo of this set-up (benchmarks/bench_noise_paper.py, 30 seeds):
 slope -0.4968 +- 0.0006; N_graphical/N 1.001 +- 0.0007; B_graphical/B 0.88 +- 0.11 (0.67 to 1.08: the
-minimum of a noisy plateau is biased low); B_fit/B 1.000 +- 0.047; tau1 824-2552 s; K and Q absent
-in 30/30.
+minimum of a noisy plateau is biased low); B_fit/B 1.002 +- 0.046; tau1 824-2552 s; end of the -1/2 region 44-108 s;
+K and Q absent in 30/30; model within its intervals in 30/30, worst ratio 1.02-1.23.
 
 On tau1: with white noise alone N / sqrt(150 s) = 6.5e-3 deg/s, already 73 % of the paper's minimum
 0.664 B = 8.97e-3 deg/s; white + flicker is flat from there on, so its minimum falls anywhere on the
@@ -70,7 +70,7 @@ def test_paper_minus_half_region_and_n(paper_x):
     assert white[0].tau_from_s == pytest.approx(1 / FS_HZ)
     # paper: -0.4974. Monte Carlo -0.4968 +- 0.0006 (the flicker bends the line a little): 0.01
     assert white[0].slope == pytest.approx(-0.5, abs=0.01)
-    # the region ends where the flicker takes over (Monte Carlo 55-110 s), well past the paper's
+    # the region ends where the flicker takes over (Monte Carlo 44-108 s), well past the paper's
     # 0.228 s: the synthesis has nothing but white noise at short tau
     assert white[0].tau_to_s > 10.0
     # N at tau0 = 1 s: Monte Carlo 1.001 +- 0.0007; allow 1 %
@@ -86,7 +86,7 @@ def test_paper_bias_instability(paper_x):
     assert 0.6 * B_RAD < bi.value < 1.15 * B_RAD
     # tau1 on the flat part: Monte Carlo 824-2552 s; the analysed range ends at 8 h / 9 = 3200 s
     assert 300.0 <= bi.tau_s <= 3200.0
-    # the fit separates the white part: Monte Carlo 1.000 +- 0.047; 3 sigma = 15 %
+    # the fit separates the white part: Monte Carlo 1.002 +- 0.046; 3 sigma = 15 %
     assert f.terms.bias_instability.value == pytest.approx(B_RAD, rel=0.15)
     assert f.terms.white.value == pytest.approx(N_RAD, rel=0.01)
 
@@ -116,6 +116,7 @@ def test_paper_model_follows_curve(paper_x):
     assert model.random_walk_density == 0.0
     chk = check_model(model, curve)
     assert chk.within, chk
-    # one GM cannot hold a flat region two decades long; the bank follows it within 25 %
-    assert chk.worst_ratio < 1.25
+    # one GM cannot hold a flat region two decades long; the bank follows it (Monte Carlo worst
+    # ratio 1.02-1.23 in 30 seeds): 1.3
+    assert chk.worst_ratio < 1.3
     assert math.isfinite(chk.tau_at_worst_s)
