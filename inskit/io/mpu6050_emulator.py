@@ -12,13 +12,17 @@ Register semantics follow the Register Map RM-MPU-6000A-00 rev 4.2 (REFERENCE.md
 power-on PWR_MGMT_1 = 0x40 (asleep, no samples), WHO_AM_I = 0x68, sample rate = gyro output
 rate (8 kHz with DLPF_CFG 0 or 7, else 1 kHz) / (1 + SMPLRT_DIV), FIFO of 1024 bytes filled in
 register order (accel xyz, temp, gyro xyz as enabled in FIFO_EN), an overflow drops the OLDEST
-bytes and sets INT_STATUS.FIFO_OFLOW_INT (if enabled in INT_ENABLE), INT_STATUS clears on read,
-FIFO_RESET (USER_CTRL bit 2) acts only while USER_CTRL.FIFO_EN is 0 (RM 4.29), FIFO_COUNT is
-big-endian and reading FIFO_COUNTH latches the pair, reading an empty FIFO returns the last byte
-again, a wrong address fails with errno 121 (EREMOTEIO) as Linux i2c-dev does.
+bytes and sets INT_STATUS.FIFO_OFLOW_INT, INT_STATUS clears on read, FIFO_RESET (USER_CTRL
+bit 2) acts only while USER_CTRL.FIFO_EN is 0 (RM 4.29), FIFO_COUNT is big-endian, reading an
+empty FIFO returns the last byte again, a wrong address fails with errno 121 (EREMOTEIO) as
+Linux i2c-dev does.
+
+Choices where the documents are vague (the stricter reading is taken): INT_STATUS bits are set
+only for sources enabled in INT_ENABLE; reading FIFO_COUNTH latches the pair for the following
+FIFO_COUNTL read; the sample clock restarts when SMPLRT_DIV or CONFIG is written.
 
 Not modelled: the DLPF's filtering (samples are independent white noise + bias), self-test,
-the DMP, the auxiliary I2C master, TEMP_DIS, bus transfer time.
+the DMP, the auxiliary I2C master, TEMP_DIS. Bus transfer time only with ``bus_hz``.
 """
 
 from __future__ import annotations
@@ -34,6 +38,8 @@ import numpy as np
 
 from ..units import (
     DEG_PER_RAD,
+    MPU6050_ACCEL_LSB_PER_G,
+    MPU6050_GYRO_LSB_PER_DPS,
     MPU6050_TEMP_LSB_PER_C,
     MPU6050_TEMP_OFFSET_C,
     RAD_PER_DEG,
@@ -45,8 +51,9 @@ __all__ = ["EmulatedMpu6050", "EmulatorViolation", "NoiseSpec", "VirtualClock"]
 
 _BLOCK_MAX = 32  # smbus2.I2C_SMBUS_BLOCK_MAX
 _READ_ONLY = {rm.INT_STATUS, rm.FIFO_COUNTH, rm.FIFO_COUNTL, rm.WHO_AM_I, *range(0x3B, 0x61)}
-_GYRO_LSB_PER_DPS = (131.0, 65.5, 32.8, 16.4)  # by FS_SEL (PS 6.1)
-_ACCEL_LSB_PER_G = (16384.0, 8192.0, 4096.0, 2048.0)  # by AFS_SEL (PS 6.2)
+# indexed by FS_SEL / AFS_SEL 0..3 (ranges in increasing order, PS 6.1 and 6.2)
+_GYRO_LSB_PER_DPS = tuple(MPU6050_GYRO_LSB_PER_DPS[k] for k in sorted(MPU6050_GYRO_LSB_PER_DPS))
+_ACCEL_LSB_PER_G = tuple(MPU6050_ACCEL_LSB_PER_G[k] for k in sorted(MPU6050_ACCEL_LSB_PER_G))
 
 
 class EmulatorViolation(AssertionError):
