@@ -130,11 +130,11 @@ def test_fit_recovers_white_plus_rrw_within_sigma():
     w, k = f.terms.white, f.terms.random_walk
     assert w.value is not None and k.value is not None
     # the sigmas are inflated for the correlation across tau; seeded Monte Carlo of this set-up
-    # (benchmarks/bench_noise_paper.py, 10 seeds) gives pulls (value - truth)/sigma of std 1.0 for
-    # N and 1.4 for K (one 2-h random walk moves the whole long-tau curve together), max 3.2:
-    # 3.5 sigma bounds both
-    assert abs(w.value - n_true) < 3.5 * w.sigma
-    assert abs(k.value - k_true) < 3.5 * k.sigma
+    # (benchmarks/bench_noise_paper.py, 30 seeds) gives pulls (value - truth)/sigma of std 0.86
+    # for N (max 2.3) and 1.6 for K (max 3.5; one 2-h random walk moves the whole long-tau curve
+    # together): 3 sigma for N, 4 sigma (2.5 pull-std) for K
+    assert abs(w.value - n_true) < 3 * w.sigma
+    assert abs(k.value - k_true) < 4 * k.sigma
     assert w.sigma < 0.01 * n_true and k.sigma < 0.2 * k_true  # and they mean something
     assert f.terms.ramp.value is None
 

@@ -156,8 +156,10 @@ def _correlation_inflation(tau) -> float:
     far from independent. Counting the points within half a decade as one independent measurement
     is the inflation applied to the sigmas of the read-offs and of the fit. Seeded Monte Carlo
     (benchmarks/bench_noise_paper.py, 10 points per decade): the true scatter of N for white noise
-    is 1.8 x the independent-point sigma, of K for white + rate random walk about 2.5 x; this
-    factor is sqrt(5) = 2.24.
+    is 1.8 x the independent-point sigma, of K for white + rate random walk about 3.5 x; this
+    factor is sqrt(5) = 2.24. After it, the pulls (value - truth)/sigma of the fit (30 seeds, 2 h of
+    white + RRW at 100 Hz) have std 0.86 for N and 1.6 for K: K's sigma is still optimistic, as one
+    record's random walk moves the whole long-tau curve together.
     """
     tau = np.asarray(tau, dtype=float)
     if len(tau) < 2:
@@ -348,8 +350,9 @@ def fit_terms(curve, kind: str) -> FitResult:
     terms, multiplied by sqrt(reduced chi2) when that exceeds 1 (Birge ratio), and propagated to
     the coefficient as sigma/(2 sqrt(c)). The overlapping ADEV points are strongly correlated across
     tau while the least squares treats them as independent, which alone would make the sigmas
-    optimistic (by 1.8 to 2.5 at 10 points per decade, seeded Monte Carlo); they are therefore
-    inflated by sqrt(points per half decade of tau) (``_correlation_inflation``); the 2-sigma rule
+    optimistic (by 1.8 to 3.5 at 10 points per decade, seeded Monte Carlo); they are therefore
+    inflated by sqrt(points per half decade of tau) (``_correlation_inflation``; K's sigma remains
+    optimistic by about 1.6 when a random walk dominates); the 2-sigma rule
     uses the inflated sigmas. chi2 and dof are those of the independent-point least squares, kept
     as a goodness-of-fit indication only: with correlated points, reduced chi2 of a right model is
     typically below 1.
