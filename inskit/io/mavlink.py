@@ -15,7 +15,10 @@ Units (REFERENCE.md section 8, MAVLink ``common.xml``, ArduPilot ``LogStructure.
 
 Instances: RAW_IMU and HIGHRES_IMU carry an ``id`` extension; SCALED_IMU2 is instance 1 and
 SCALED_IMU3 instance 2; DataFlash IMU has an ``I`` field, older logs name IMU, IMU2, IMU3 (and
-GYR1.., ACC1..). The message's own time field is the sample clock; tlog host stamps go to
+GYR1.., ACC1..). With no choice made, the first source in the order (instance, message rank,
+system, component) is taken and a quality warning lists the others; the message rank is
+HIGHRES_IMU, SCALED_IMU, RAW_IMU, SCALED_IMU2, SCALED_IMU3 (.tlog) and IMU, GYR, ACC, ISB_GYR,
+ISB_ACC (DataFlash). The message's own time field is the sample clock; tlog host stamps go to
 ``host_t_s``; MAVLink sequence numbers give ``packet_loss``; frames that fail to parse are
 skipped and counted in the quality warnings.
 """
