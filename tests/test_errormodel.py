@@ -134,6 +134,19 @@ def test_model_from_terms_follows_white_gm(white_gm_curve):
     assert 0.5 * 2e-3**2 < var < 2.0 * 2e-3**2
 
 
+def test_constant_channel_gives_empty_model():
+    from inskit.allan.deviation import AllanCurve
+    z = np.zeros(10)
+    flat = AllanCurve(tau_s=np.logspace(-2, 1, 10), m=np.arange(1, 11), adev=z, adev_low=z, adev_high=z,
+                      edf=np.full(10, 100.0), alpha=np.zeros(10, int), n_terms=np.full(10, 1000),
+                      n_clusters=np.full(10, 100), percent_error=np.full(10, 0.07), sample_rate_hz=100.0)
+    g, f = graphical_terms(flat, "accel"), fit_terms(flat, "accel")
+    m = model_from_terms(g, f, flat, "accel")
+    assert m.white_density == 0 and m.gauss_markov == () and m.rate_unit == "m/s^2"
+    chk = check_model(m, flat)
+    assert not chk.within and math.isnan(chk.worst_ratio)
+
+
 def test_model_from_terms_bad_kind(white_gm_curve):
     g = graphical_terms(white_gm_curve, "gyro")
     f = fit_terms(white_gm_curve, "gyro")

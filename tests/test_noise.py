@@ -67,6 +67,10 @@ def test_white_fit_keeps_only_white(white_curve):
     assert {"random_walk", "ramp"} <= dropped
     assert f.dof == len(white_curve.tau_s) - sum(t.value is not None for t in f.terms)
     assert f.tau_from_s == pytest.approx(white_curve.tau_s[0])
+    # accelerometer channels: the same numbers, velocity units
+    fa = fit_terms(white_curve, "accel")
+    assert fa.terms.white.value == f.terms.white.value and fa.terms.white.unit == "m/s^2/sqrt(Hz)"
+    assert graphical_terms(white_curve, "accel").random_walk.unit == "m/s^3/sqrt(Hz)"
 
 
 def test_random_walk_closed_form_and_k_at_3s():
@@ -206,9 +210,14 @@ def test_bad_input():
                      sample_rate_hz=100.0)
     with pytest.raises(InputError):
         find_regions(two)
-    nan = AllanCurve(**{**c.__dict__, "adev": np.full(40, np.nan)})
-    with pytest.raises(InputError):
-        graphical_terms(nan, "gyro")
+    # a constant channel (ADEV 0 everywhere): every term absent with the reason, no exception
+    flat = AllanCurve(**{**c.__dict__, "adev": np.zeros(40), "adev_low": np.zeros(40),
+                         "adev_high": np.zeros(40)})
+    assert find_regions(flat) == ()
+    g, f = graphical_terms(flat, "gyro"), fit_terms(flat, "gyro")
+    assert all(t.value is None and "constant" in t.reason for t in g)
+    assert all(t.value is None for t in f.terms) and f.dof == 0
+    assert guidance(flat, (), g, f)
 
 
 def test_guidance_minimum_not_reached(white_curve):

@@ -58,6 +58,7 @@ _MAX_SLOPE_SIGMA = 0.125
 _MAX_LOCAL_SIGMA = 0.25
 #: fewest points a region must hold
 _MIN_REGION_POINTS = 3
+_NO_POINTS = "the Allan curve has fewer than two finite positive points (constant or empty channel?)"
 #: nine clusters keep the paper's eq. 7 error under 25 % (its eq. 8)
 _MIN_CLUSTERS = 9
 
@@ -294,8 +295,8 @@ def graphical_terms(curve, kind: str, regions=None) -> NoiseTerms:
     if regions is None:
         regions = find_regions(curve)
     tau, y, s, _ = _points(curve)
-    if len(tau) == 0:
-        raise InputError("the Allan curve has no finite positive points to analyse")
+    if len(tau) == 0:  # e.g. a constant (stuck) channel: absent terms, not an error for the log
+        return NoiseTerms(method="graphical", **{n: _absent(n, units[n], _NO_POINTS) for n in TERM_NAMES})
     span = _range_text(tau)
     out = {}
     for name, nominal in _SLOPE.items():
@@ -366,7 +367,10 @@ def fit_terms(curve, kind: str) -> FitResult:
     units = _units(kind)
     tau, y, s, _ = _points(curve)
     if len(tau) < 2:
-        raise InputError("the Allan curve has fewer than two usable points; nothing to fit")
+        terms = {n: _absent(n, units[n], _NO_POINTS) for n in TERM_NAMES}
+        return FitResult(terms=NoiseTerms(method="fit", **terms), chi2=float("nan"), dof=0,
+                         reduced_chi2=float("nan"), tau_from_s=float("nan"), tau_to_s=float("nan"),
+                         dropped=tuple((n, _NO_POINTS) for n in TERM_NAMES))
     v = np.exp(2.0 * y)
     # relative std of AVAR = 2 * relative std of ADEV = sqrt(2/edf)
     rel_v = 2.0 * s

@@ -159,8 +159,6 @@ def _usable(curve):
         raise InputError("the model takes a single-channel curve; use curve.channel(i)")
     low, high = np.asarray(curve.adev_low, float), np.asarray(curve.adev_high, float)
     ok = np.isfinite(adev) & (adev > 0) & (tau > 0) & np.isfinite(low) & np.isfinite(high) & (high > low)
-    if not ok.any():
-        raise InputError("the Allan curve has no usable points (finite, positive, with intervals)")
     z = norm.ppf(0.5 + 0.5 * float(curve.confidence))
     s_log = (np.log(high[ok]) - np.log(np.maximum(low[ok], 1e-300))) / (2 * z)
     return tau[ok], adev[ok], low[ok], high[ok], s_log
@@ -169,6 +167,9 @@ def _usable(curve):
 def check_model(model: ErrorModel, curve) -> ModelCheck:
     """Compare ``model.adev`` with a single-channel measured curve over its usable taus."""
     tau, adev, low, high, s_log = _usable(curve)
+    if len(tau) == 0:
+        return ModelCheck(worst_ratio=float("nan"), tau_at_worst_s=float("nan"), fraction_within=0.0,
+                          within=False)
     mod = model.adev(tau)
     ratio = np.maximum(mod / adev, adev / mod)
     k = int(np.argmax(ratio))
@@ -231,6 +232,10 @@ def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
         raise ConfigError(f"unknown sensor kind {kind!r}; choose from 'gyro', 'accel'")
     rate_unit = "rad/s" if kind == "gyro" else "m/s^2"
     tau, adev, _, _, s_log = _usable(curve)
+    if len(tau) == 0:
+        return ErrorModel(kind=kind, rate_unit=rate_unit, white_density=0.0, gauss_markov=(),
+                          random_walk_density=0.0, quantization=0.0,
+                          basis="no usable Allan curve (constant or empty channel?): no model")
     n, n_src = _pick(fit.terms.white, graphical.white)
     k, k_src = _pick(fit.terms.random_walk, graphical.random_walk)
     q, q_src = _pick(fit.terms.quantization, graphical.quantization)
