@@ -254,3 +254,24 @@ def test_guidance_minimum_with_few_clusters():
     assert f"only {n1} clusters remain" in text
     # nine clusters of twice tau1 (paper eq. 8), printed in minutes
     assert f"{9 * 2 * tau1 / 60:.0f} min" in text
+
+
+def test_real_mpu6050_log_white_density_matches_sample_std():
+    # the bundled real MPU6050 log (7.5 min at rest, 100 Hz). A sensor whose short-tau ADEV is
+    # white has N = sigma_sample sqrt(dt) (REFERENCE 6, Woodman); the per-sample std of the raw
+    # data is a number from outside the read-off. The slow bias terms add < 1 % to that variance
+    # over 7.5 min (their ADEV is < 1/10 of sigma at every tau), so 3 % covers it.
+    from inskit.allan.deviation import allan_deviation
+    from inskit.io import bundled_log_path, load
+
+    log = load(bundled_log_path())
+    curves = allan_deviation(log.gyro_rad_s, log.sample_rate_hz)
+    for i in range(3):
+        c = curves.channel(i)
+        regions = find_regions(c)
+        assert regions and regions[0].nominal_slope == -0.5 and regions[0].tau_from_s == c.tau_s[0]
+        g = graphical_terms(c, "gyro", regions)
+        sigma_sample = float(np.std(log.gyro_rad_s[:, i]))
+        assert g.white.value == pytest.approx(sigma_sample / math.sqrt(log.sample_rate_hz), rel=0.03)
+        f = fit_terms(c, "gyro")
+        assert f.terms.white.value == pytest.approx(g.white.value, rel=0.03)
