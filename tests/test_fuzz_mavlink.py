@@ -66,9 +66,9 @@ _settings = settings(max_examples=25, deadline=None,
 
 
 @_settings
-@given(cut=st.floats(0, 1), ops=edits)
-def test_damaged_tlog(cut, ops):
-    _check(read_tlog, _damage(TLOG, cut, ops), ".tlog")
+@given(cut=st.floats(0, 1), ops=edits, fast=st.booleans())
+def test_damaged_tlog(cut, ops, fast):
+    _check(read_tlog, _damage(TLOG, cut, ops), ".tlog", fast=fast)
 
 
 @_settings
