@@ -241,6 +241,10 @@ def test_invalid_dlpf_and_ranges_list_the_valid_values():
     m = Mpu6050(emu, clock=emu.clock)
     with pytest.raises(ConfigError, match=r"256, 188, 98, 42, 20, 10, 5"):
         m.configure(sample_rate_hz=50, dlpf_hz=50)
+    # the accel column of the same table names the same rows
+    for accel_bw, cfg in {260: 0, 184: 1, 94: 2, 44: 3, 21: 4}.items():
+        m.configure(sample_rate_hz=50, dlpf_hz=accel_bw)
+        assert emu.regs[CONFIG] == cfg
     with pytest.raises(ConfigError, match=r"250, 500, 1000, 2000"):
         m.configure(sample_rate_hz=50, gyro_range_dps=300)
     with pytest.raises(ConfigError, match=r"2, 4, 8, 16"):
@@ -381,9 +385,10 @@ def test_interrupt_closes_the_file_with_everything(tmp_path):
     emu = EmulatedMpu6050(clock=clock, source=index_source)
     path = tmp_path / "rec.csv"
 
-    def progress(rows, total):
-        assert total is None
-        if rows >= 1234:
+    def progress(stats):
+        assert stats["total_samples"] is None
+        assert stats["elapsed_s"] == stats["samples"] / 50.0  # no gaps here
+        if stats["samples"] >= 1234:
             raise KeyboardInterrupt
 
     s = record_mpu6050(emu, path, duration_s=None, clock=clock, progress=progress)
@@ -391,6 +396,14 @@ def test_interrupt_closes_the_file_with_everything(tmp_path):
     header, data = read_csv(path)
     assert len(data) == s.samples
     assert np.array_equal(data[:, 0], np.arange(s.samples) / 50.0)
+
+
+def test_recorder_defaults_to_the_emulators_clock_and_is_importable_from_mpu6050(tmp_path):
+    from inskit.io import mpu6050
+
+    emu = EmulatedMpu6050(seed=3)  # its own VirtualClock; none passed to the recorder
+    s = mpu6050.record_mpu6050(emu, tmp_path / "x.csv", duration_s=2.0)
+    assert s.samples == 100 and isinstance(s, mpu6050.RecordSummary)
 
 
 @pytest.mark.parametrize("duration_s", [0, -1.0, float("nan"), float("inf"), "10"])
@@ -407,7 +420,8 @@ def test_recording_file_never_lags_more_than_one_second(tmp_path):
     path = tmp_path / "rec.csv"
     seen = []  # (clock time, rows handed to the writer)
 
-    def progress(rows, total):
+    def progress(stats):
+        rows = stats["samples"]
         now = clock.monotonic()
         seen.append((now, rows))
         with open(path, "rb") as f:

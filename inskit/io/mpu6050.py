@@ -31,6 +31,7 @@ from ..units import (
 )
 
 __all__ = [
+    "DLPF_CFG_BY_ACCEL_BW_HZ",
     "DLPF_CFG_BY_GYRO_BW_HZ",
     "FIFO_SIZE_BYTES",
     "FifoBlock",
@@ -87,6 +88,8 @@ _CHUNK_BYTES = (BLOCK_MAX_BYTES // SAMPLE_BYTES) * SAMPLE_BYTES
 
 #: gyro bandwidth [Hz] -> DLPF_CFG (RM section 4.3); 256 Hz (DLPF_CFG 0) is "DLPF off"
 DLPF_CFG_BY_GYRO_BW_HZ = {256: 0, 188: 1, 98: 2, 42: 3, 20: 4, 10: 5, 5: 6}
+#: the same settings named by their accelerometer bandwidth [Hz] (RM section 4.3)
+DLPF_CFG_BY_ACCEL_BW_HZ = {260: 0, 184: 1, 94: 2, 44: 3, 21: 4, 10: 5, 5: 6}
 _FS_SEL_BY_DPS = {250: 0, 500: 1, 1000: 2, 2000: 3}
 _AFS_SEL_BY_G = {2: 0, 4: 1, 8: 2, 16: 3}
 
@@ -251,7 +254,8 @@ class Mpu6050:
             Full scale [g]: 2, 4, 8 or 16.
         dlpf_hz : int or None
             Gyro bandwidth [Hz] from the DLPF table (RM 4.3): 188, 98, 42, 20, 10, 5, or 256 /
-            None for the DLPF off (DLPF_CFG 0).
+            None for the DLPF off (DLPF_CFG 0); the accel bandwidths of the same rows (260, 184,
+            94, 44, 21) are accepted too.
 
         Raises
         ------
@@ -303,12 +307,15 @@ class Mpu6050:
     def _dlpf_cfg(dlpf_hz) -> int:
         if dlpf_hz is None:
             return 0
-        if dlpf_hz in DLPF_CFG_BY_GYRO_BW_HZ:
-            return DLPF_CFG_BY_GYRO_BW_HZ[dlpf_hz]
+        # both columns of the table name a setting unambiguously (10 and 5 Hz are in both)
+        for table in (DLPF_CFG_BY_GYRO_BW_HZ, DLPF_CFG_BY_ACCEL_BW_HZ):
+            if dlpf_hz in table and not isinstance(dlpf_hz, bool):
+                return table[dlpf_hz]
         valid = ", ".join(map(str, DLPF_CFG_BY_GYRO_BW_HZ))
+        accel = ", ".join(map(str, DLPF_CFG_BY_ACCEL_BW_HZ))
         raise ConfigError(
             f"DLPF bandwidth {dlpf_hz} Hz is not in the MPU6050 table; choose one of {valid} Hz "
-            "(gyro bandwidth; 256 or none = DLPF off)"
+            f"(gyro bandwidth; 256 or none = DLPF off) or the accel bandwidths {accel} Hz"
         )
 
     @staticmethod
@@ -475,3 +482,12 @@ class Mpu6050:
             self.bus.write_byte_data(self.address, PWR_MGMT_1, PWR_SLEEP | CLKSEL_PLL_XGYRO)
         except OSError:
             pass
+
+
+def __getattr__(name: str):
+    # the recorder lives in mpu6050_record (it imports this module); re-exported lazily
+    if name in ("record_mpu6050", "RecordSummary", "RecordingError"):
+        from . import mpu6050_record
+
+        return getattr(mpu6050_record, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -141,7 +141,7 @@ def record_mpu6050(
     dlpf_hz: int | None = 42,
     duration_s: float | None = None,
     clock=None,
-    progress: Callable[[int, int | None], None] | None = None,
+    progress: Callable[[dict], None] | None = None,
     max_retries: int = 3,
 ) -> RecordSummary:
     """Record an MPU6050 through its FIFO into a canonical CSV.
@@ -159,9 +159,12 @@ def record_mpu6050(
     duration_s : float, optional
         Length on the sample clock [s]; None records until interrupted.
     clock : object, optional
-        ``monotonic()`` and ``sleep(s)``; the :mod:`time` module by default.
+        ``monotonic()`` and ``sleep(s)``; by default the bus's own ``clock`` attribute if it has
+        one (the emulator's virtual clock), else the :mod:`time` module.
     progress : callable, optional
-        Called after each poll as ``progress(samples_written, total_samples_or_None)``.
+        Called after each poll with a dict: ``samples`` (rows written), ``total_samples``
+        (None without a duration), ``elapsed_s`` (sample-clock time recorded, gaps included),
+        ``gaps``, ``missing_samples``, ``overflows``, ``retries``.
     max_retries : int
         Retries of a failing transfer before the error counts as persistent.
 
@@ -178,7 +181,8 @@ def record_mpu6050(
     RecordingError
         The bus failed persistently mid-recording; the CSV holds everything read before.
     """
-    clock = clock if clock is not None else time
+    if clock is None:
+        clock = getattr(bus, "clock", None) or time
     if duration_s is not None and not (isinstance(duration_s, (int, float))
                                        and math.isfinite(duration_s) and duration_s > 0):
         raise ConfigError(f"duration must be a positive number of seconds, got {duration_s!r}")
@@ -245,7 +249,10 @@ def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSumm
                 else:
                     writer.maybe_flush()
                 if progress is not None:
-                    progress(writer.rows, target)
+                    progress({"samples": writer.rows, "total_samples": target,
+                              "elapsed_s": slot / rate, "gaps": len(gaps),
+                              "missing_samples": slot - writer.rows,
+                              "overflows": mpu.overflows, "retries": mpu.retries})
         except KeyboardInterrupt:
             interrupted = True
             log.info("recording interrupted after %d samples", writer.rows)
