@@ -71,8 +71,7 @@ def main():
         t0 = time.perf_counter()
         ref = pymavlink_loop(path)
         t_ref = time.perf_counter() - t0
-    same = all(np.array_equal(np.asarray(fast[c]).view(np.uint8), np.asarray(ref[c], dtype=fast[c].dtype).view(np.uint8))
-               for c in COLS)
+    same = all(fast[c].tobytes() == np.asarray(ref[c], dtype=fast[c].dtype).tobytes() for c in COLS)
     written = np.array_equal(fast["TimeUS"], truth["TimeUS"]) and np.array_equal(
         fast["GyrX"], truth["gyro"][:, 0].astype(np.float64))
     print(f"pymavlink recv_match loop : {t_ref:8.2f} s")

@@ -123,6 +123,11 @@ def test_mavlink1_frames_and_system_selection(tmp_path):
         read_tlog(path, system=9)
     log = read_tlog(path, system=7)
     np.testing.assert_allclose(log.gyro_rad_s, tb["RAW_IMU"]["gyro"] / 1000, rtol=1e-14)
+    c, tc = mavgen.make_tlog(n=40, messages=("RAW_IMU",), system=1, component=2, seed=8)
+    path2 = _write(tmp_path, "comp.tlog", a + c)
+    log2 = read_tlog(path2, component=2)
+    np.testing.assert_allclose(log2.gyro_rad_s, tc["RAW_IMU"]["gyro"] / 1000, rtol=1e-14)
+    assert {(s.system, s.component) for s in list_imu_sources(path2)} == {(1, 1), (1, 2)}
 
 
 def test_truncated_and_corrupted_tlog(tmp_path):

@@ -78,8 +78,10 @@ class ImuSource:
     rate_hz: float
 
     def describe(self) -> str:
-        ids = f" sys {self.system} comp {self.component}," if self.message in TLOG_IMU_MESSAGES else ""
-        return f"{self.message} instance {self.instance} ({ids} {self.count} msgs, {self.rate_hz:.4g} Hz)".replace("( ", "(")
+        """One-line description, e.g. ``RAW_IMU instance 0 (sys 1 comp 1, 300 msgs, 50 Hz)``."""
+        ids = (f"sys {self.system} comp {self.component}, "
+               if self.message in TLOG_IMU_MESSAGES else "")
+        return f"{self.message} instance {self.instance} ({ids}{self.count} msgs, {self.rate_hz:.4g} Hz)"
 
 
 def _check_path(path) -> str:

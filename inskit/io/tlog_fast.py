@@ -64,7 +64,8 @@ class TlogArrays:
         names = list(msg_cls.ordered_fieldnames)
         if any(c.isdigit() for c in chars) or len(chars) != len(names):
             raise ValueError(f"{msg_cls.msgname}: arrays are not decoded by the fast path")
-        dt = np.dtype([(n, "<" + c if c not in "bBc" else c.replace("c", "S1")) for n, c in zip(names, chars)])
+        dt = np.dtype([(n, c if c in "bB" else "S1" if c == "c" else "<" + c)
+                       for n, c in zip(names, chars)])
         size = msg_cls.unpacker.size
         idx = np.flatnonzero(mask)
         start = self.pos[idx] + _STAMP + self.hdr_len[idx]
