@@ -563,3 +563,14 @@ def test_emulator_bus_rules():
         pass
     with pytest.raises(OSError):
         bus.read_byte_data(0x68, WHO_AM_I)
+
+
+def test_recording_reads_back_through_the_csv_reader_with_its_gap(tmp_path):
+    # integration: the canonical-CSV reader (inskit.io.csvlog) sees the recorder's gap from t_s
+    csvlog = pytest.importorskip("inskit.io.csvlog")
+    clock = VirtualClock(stalls=[(20.0, 3.0)])
+    path = tmp_path / "rec.csv"
+    s = record_mpu6050(EmulatedMpu6050(clock=clock, seed=1), path, duration_s=60.0, clock=clock)
+    log = csvlog.read_csv(path)
+    assert log.samples == s.samples and log.sample_rate_hz == 50.0
+    assert [(g.index, g.missing_samples) for g in log.quality.gaps] == list(s.gaps)
