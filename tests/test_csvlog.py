@@ -448,3 +448,8 @@ def test_preset_matches_datasheet():
 def test_unknown_preset():
     with pytest.raises(ConfigError, match=r"unknown sensor preset 'bmi088'; known presets: mpu6050"):
         load_preset("bmi088")
+
+
+def test_load_rejects_options_the_reader_does_not_take():
+    with pytest.raises(ConfigError, match=r"option\(s\) imu do not apply to delimited text logs"):
+        load(TOMI / "static-100s-100hz-raw.csv", imu=1)

@@ -6,11 +6,12 @@ nothing downstream of :mod:`inskit.io` knows about file formats.
 
 from __future__ import annotations
 
+import inspect
 import os
 from importlib import resources
 from pathlib import Path
 
-from ..errors import FormatError, MissingFileError
+from ..errors import ConfigError, FormatError, MissingFileError
 from ..log import ImuLog
 
 __all__ = ["bundled_log_path", "load"]
@@ -86,18 +87,32 @@ def load(path, **options) -> ImuLog:
     if kind == "text":
         from .csvlog import read_csv
 
-        return read_csv(name, **options)
+        return _call(read_csv, name, "delimited text", options)
     if kind in ("tlog", "dataflash"):
         try:
             from . import mavlink
         except ImportError as exc:
             raise FormatError(f"{name}: the MAVLink reader is not available ({exc})") from None
         reader = mavlink.read_tlog if kind == "tlog" else mavlink.read_dataflash
-        return reader(name, **options)
+        return _call(reader, name, "MAVLink .tlog" if kind == "tlog" else "DataFlash .bin", options)
     raise FormatError(
         f"{name}: unknown log format (suffix {suffix or 'none'!r}); supported: delimited text "
         "(.csv, .txt, .tsv), MAVLink telemetry (.tlog), ArduPilot DataFlash (.bin)"
     )
+
+
+def _call(reader, name: str, what: str, options: dict) -> ImuLog:
+    """Call a reader, turning options it does not take into a ConfigError (not a TypeError)."""
+    params = inspect.signature(reader).parameters
+    if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
+        valid = [k for k, p in params.items() if p.kind is p.KEYWORD_ONLY]
+        unknown = sorted(set(options) - set(valid))
+        if unknown:
+            raise ConfigError(
+                f"{name}: option(s) {', '.join(unknown)} do not apply to {what} logs; "
+                f"valid: {', '.join(valid) or 'none'}"
+            )
+    return reader(name, **options)
 
 
 def bundled_log_path() -> Path:
