@@ -132,7 +132,12 @@ def _units(kind: str) -> dict:
 
 
 def _points(curve):
-    """tau, ln adev, 1-sigma of ln adev, and the index into the curve, of the usable points."""
+    """The usable points: tau, ln adev, effective and raw 1-sigma of ln adev, grid weight.
+
+    The grid weight f = min(1, spacing in ln tau / the spacing of 10 points per decade) keeps a
+    dense grid (``grid="all"``) from counting its many strongly correlated long-tau points as
+    independent: the effective sigma is s / sqrt(f). On the default log grid f = 1.
+    """
     tau = np.asarray(curve.tau_s, dtype=float)
     adev = np.asarray(curve.adev, dtype=float)
     if adev.ndim != 1:
@@ -147,11 +152,16 @@ def _points(curve):
     s_log = np.where(np.isfinite(s_log) & (s_log > 0), s_log, fallback)
     ok = np.isfinite(tau) & (tau > 0) & np.isfinite(adev) & (adev > 0) & np.isfinite(s_log) & (s_log > 0)
     idx = np.flatnonzero(ok)
-    return tau[idx], np.log(adev[idx]), s_log[idx], idx
+    idx = idx[np.argsort(tau[idx], kind="stable")]  # a user's tau list may come unsorted
+    tau, s_log = tau[idx], s_log[idx]
+    f = np.ones(len(tau))
+    if len(tau) >= 2:
+        f = np.minimum(1.0, np.gradient(np.log(tau)) / (math.log(10.0) / 10.0))
+    return tau, np.log(adev[idx]), s_log / np.sqrt(f), s_log, f
 
 
-def _correlation_inflation(tau) -> float:
-    """sqrt(points per half decade of tau), at least 1.
+def _correlation_inflation(tau, f) -> float:
+    """sqrt(effective points per half decade of tau), at least 1.
 
     Overlapping ADEV points closer than a few times in tau share most of their data, so they are
     far from independent. Counting the points within half a decade as one independent measurement
@@ -166,7 +176,7 @@ def _correlation_inflation(tau) -> float:
     if len(tau) < 2:
         return 1.0
     half_decades = 2.0 * math.log10(tau[-1] / tau[0])
-    return max(1.0, math.sqrt(len(tau) / max(half_decades, 1.0)))
+    return max(1.0, math.sqrt(float(np.sum(f)) / max(half_decades, 1.0)))
 
 
 def _wls_line(x, y, s):
@@ -181,17 +191,27 @@ def _wls_line(x, y, s):
 
 
 def _local_slopes(x, y, s):
-    """Weighted slope over a +-0.2-decade window round each point (at least 3 points)."""
+    """Weighted slope over a +-0.2-decade window round each point (at least 3 points).
+
+    Window sums by cumulative sums, so a dense grid costs O(n).
+    """
+    n = len(x)
     half = _WINDOW_DECADES * math.log(10.0)
-    out = np.full(len(x), np.nan)
-    err = np.full(len(x), np.nan)
-    for i in range(len(x)):
-        sel = np.flatnonzero(np.abs(x - x[i]) <= half + 1e-12)
-        if len(sel) < 3:
-            sel = np.sort(np.argsort(np.abs(x - x[i]))[:3])
-        if len(sel) >= 3:
-            out[i], err[i] = _wls_line(x[sel], y[sel], s[sel])
-    return out, err
+    lo = np.searchsorted(x, x - half - 1e-12, side="left")
+    hi = np.searchsorted(x, x + half + 1e-12, side="right")
+    short = (hi - lo) < 3  # widen to the 3 nearest points (window edges, sparse grids)
+    for i in np.flatnonzero(short):
+        near = np.sort(np.argsort(np.abs(x - x[i]))[:3])
+        lo[i], hi[i] = near[0], near[-1] + 1
+    w = 1.0 / s**2
+    sums = [np.concatenate(([0.0], np.cumsum(a))) for a in (w, w * x, w * y, w * x * x, w * x * y)]
+    sw, sx, sy, sxx, sxy = (c[hi] - c[lo] for c in sums)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        det = sw * sxx - sx * sx
+        good = (hi - lo >= 3) & (det > 0)
+        slope = np.where(good, (sw * sxy - sx * sy) / det, np.nan)
+        err = np.where(good, np.sqrt(sw / det), np.nan)
+    return slope[:n], err[:n]
 
 
 def find_regions(curve) -> tuple[SlopeRegion, ...]:
@@ -215,7 +235,7 @@ def find_regions(curve) -> tuple[SlopeRegion, ...]:
     tuple of SlopeRegion
         In order of increasing tau.
     """
-    tau, y, s, _ = _points(curve)
+    tau, y, s, _, _ = _points(curve)
     if len(tau) < _MIN_REGION_POINTS:
         return ()
     x = np.log(tau)
@@ -294,7 +314,7 @@ def graphical_terms(curve, kind: str, regions=None) -> NoiseTerms:
     units = _units(kind)
     if regions is None:
         regions = find_regions(curve)
-    tau, y, s, _ = _points(curve)
+    tau, y, s, s_raw, f = _points(curve)
     if len(tau) == 0:  # e.g. a constant (stuck) channel: absent terms, not an error for the log
         return NoiseTerms(method="graphical", **{n: _absent(n, units[n], _NO_POINTS) for n in TERM_NAMES})
     span = _range_text(tau)
@@ -312,7 +332,7 @@ def graphical_terms(curve, kind: str, regions=None) -> NoiseTerms:
         w = 1.0 / s[sel] ** 2
         # ln ADEV = c + nominal ln tau; c is the weighted mean of (y - nominal ln tau)
         c = float(np.sum(w * (y[sel] - nominal * np.log(tau[sel]))) / w.sum())
-        sig_c = float(1.0 / math.sqrt(w.sum())) * _correlation_inflation(tau[sel])
+        sig_c = float(1.0 / math.sqrt(w.sum())) * _correlation_inflation(tau[sel], f[sel])
         t_read = _READ_TAU_S[name]
         value = math.exp(c + nominal * math.log(t_read))
         out[name] = TermEstimate(name=name, value=value, unit=units[name], sigma=value * sig_c,
@@ -323,7 +343,7 @@ def graphical_terms(curve, kind: str, regions=None) -> NoiseTerms:
     else:
         b = math.exp(y[i]) / BI_FACTOR
         out["bias_instability"] = TermEstimate(
-            name="bias_instability", value=b, unit=units["bias_instability"], sigma=b * float(s[i]),
+            name="bias_instability", value=b, unit=units["bias_instability"], sigma=b * float(s_raw[i]),
             tau_s=float(tau[i]), reason=None)
     return NoiseTerms(method="graphical", **out)
 
@@ -365,7 +385,7 @@ def fit_terms(curve, kind: str) -> FitResult:
     kind : {"gyro", "accel"}
     """
     units = _units(kind)
-    tau, y, s, _ = _points(curve)
+    tau, y, s, _, f = _points(curve)
     if len(tau) < 2:
         terms = {n: _absent(n, units[n], _NO_POINTS) for n in TERM_NAMES}
         return FitResult(terms=NoiseTerms(method="fit", **terms), chi2=float("nan"), dof=0,
@@ -408,7 +428,7 @@ def fit_terms(curve, kind: str) -> FitResult:
         except np.linalg.LinAlgError:
             cov = np.linalg.pinv(aw.T @ aw)
         infl = math.sqrt(chi2 / dof) if dof > 0 and chi2 > dof else 1.0
-        sig = np.sqrt(np.clip(np.diag(cov), 0, None)) * infl * _correlation_inflation(tau)
+        sig = np.sqrt(np.clip(np.diag(cov), 0, None)) * infl * _correlation_inflation(tau, f)
         signif = coef / np.where(sig > 0, sig, np.inf)
         k = int(np.argmin(signif))
         if signif[k] < 2.0 and len(active) > 1:
