@@ -329,6 +329,9 @@ def graphical_terms(curve, kind: str, regions=None) -> NoiseTerms:
             continue
         reg = max(cands, key=lambda r: r.n_points)
         sel = (tau >= reg.tau_from_s * (1 - 1e-9)) & (tau <= reg.tau_to_s * (1 + 1e-9))
+        if not sel.any():
+            out[name] = _absent(name, units[name], f"the {words} region given lies outside {span}")
+            continue
         w = 1.0 / s[sel] ** 2
         # ln ADEV = c + nominal ln tau; c is the weighted mean of (y - nominal ln tau)
         c = float(np.sum(w * (y[sel] - nominal * np.log(tau[sel]))) / w.sum())
