@@ -4,8 +4,9 @@
     python benchmarks/bench_allan.py --quick          # 1 h
     python benchmarks/bench_allan.py --hours 2 --rate-hz 500 --taus 60
 
-Prints, per channel, the worst relative difference of the deviations on identical taus, the time
-ratio, and the peak extra memory of each (tracemalloc, the input excluded).
+Prints, per channel, the worst relative difference of the deviations on identical taus and the
+time ratio; and the peak extra memory of each (tracemalloc, the input excluded, measured in a
+separate run because tracing slows the timed code).
 """
 
 from __future__ import annotations
@@ -36,15 +37,21 @@ def taus_for(n: int, fs: float, count: int) -> np.ndarray:
     return m / fs
 
 
-def measure(fn):
-    tracemalloc.start()
-    tracemalloc.reset_peak()
+def timed(fn):
     t0 = time.perf_counter()
     out = fn()
-    dt = time.perf_counter() - t0
+    return out, time.perf_counter() - t0
+
+
+def peak_memory(fn) -> float:
+    """Peak traced allocation [bytes] while ``fn`` runs. Run apart from the timings: tracing
+    every small allocation slows a chunked loop several-fold."""
+    tracemalloc.start()
+    tracemalloc.reset_peak()
+    fn()
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    return out, dt, peak
+    return float(peak)
 
 
 def main() -> None:
@@ -71,31 +78,36 @@ def main() -> None:
     print(f"data: {hours:g} h at {fs:g} Hz = {n} samples x 3 axes; {taus.size} taus "
           f"{taus[0]:g} .. {taus[-1]:g} s; one float64 channel = {n * 8 / 1e6:.0f} MB")
 
-    curve, t_all, peak_all = measure(lambda: allan_deviation(data, fs, taus))
-    print(f"inskit all 3 axes in one call (incl. noise id + edf): {t_all:.2f} s, "
-          f"peak extra memory {peak_all / 1e6:.0f} MB")
-    # the intervals' share, timed separately
-    _, t_fixed, _ = measure(lambda: allan_deviation(data[:, 0], fs, taus, alpha=0))
-    _, t_id, _ = measure(lambda: allan_deviation(data[:, 0], fs, taus))
-    print(f"inskit one axis: {t_id:.2f} s with noise identification, {t_fixed:.2f} s with alpha "
-          f"given")
+    _, t_all = timed(lambda: allan_deviation(data, fs, taus))
+    print(f"inskit, 3 axes in one call (noise identification + edf included): {t_all:.2f} s")
+    _, t_fixed = timed(lambda: allan_deviation(data[:, 0], fs, taus, alpha=0))
+    _, t_id = timed(lambda: allan_deviation(data[:, 0], fs, taus))
+    print(f"inskit, one axis: {t_id:.2f} s with noise identification, {t_fixed:.2f} s with alpha "
+          "given")
+    # the peak does not depend on how many taus are evaluated: a few spanning the range
+    few = taus[:: max(1, taus.size // 6)]
+    col0 = np.ascontiguousarray(data[:, 0])
+    peak_in = peak_memory(lambda: allan_deviation(data, fs, few))
+    peak_at = peak_memory(lambda: allantools.oadev(col0, rate=fs, data_type="freq", taus=few))
+    print(f"peak extra memory (tracemalloc): inskit 3 axes {peak_in / 1e6:.0f} MB, allantools one "
+          f"axis {peak_at / 1e6:.0f} MB")
 
     if args.skip_allantools:
         return
     worst_all, t_at_sum, t_in_sum = 0.0, 0.0, 0.0
     for c in range(3):
         col = np.ascontiguousarray(data[:, c])
-        (t_at, d_at, _, n_at), t_a, peak_a = measure(
+        (t_at, d_at, _, n_at), t_a = timed(
             lambda: allantools.oadev(col, rate=fs, data_type="freq", taus=taus))
-        mine, t_i, peak_i = measure(lambda: allan_deviation(col, fs, taus, alpha=0))
+        mine, t_i = timed(lambda: allan_deviation(col, fs, taus, alpha=0))
         assert np.array_equal(np.rint(t_at * fs).astype(np.int64), mine.m)
         worst = float(np.max(np.abs(mine.adev / d_at - 1.0)))
         worst_all = max(worst_all, worst)
         t_at_sum += t_a
         t_in_sum += t_i
-        print(f"axis {'xyz'[c]}: allantools {t_a:.2f} s, peak {peak_a / 1e6:.0f} MB | inskit "
-              f"{t_i:.2f} s, peak {peak_i / 1e6:.0f} MB | speed-up {t_a / t_i:.1f}x | worst rel "
-              f"diff {worst:.2e} | n_terms equal {np.array_equal(n_at, mine.n_terms)}")
+        print(f"axis {'xyz'[c]}: allantools {t_a:.2f} s | inskit {t_i:.2f} s | speed-up "
+              f"{t_a / t_i:.1f}x | worst rel diff {worst:.2e} | n_terms equal "
+              f"{np.array_equal(n_at, mine.n_terms)}")
     print(f"TOTAL: allantools {t_at_sum:.1f} s, inskit {t_in_sum:.1f} s, speed-up "
           f"{t_at_sum / t_in_sum:.1f}x, worst rel diff {worst_all:.2e}")
 

@@ -81,6 +81,19 @@ def test_matches_allantools_multichannel(overlapping):
     assert np.array_equal(curve.n_clusters, n // m)
 
 
+@pytest.mark.parametrize("overlapping", [True, False])
+def test_matches_allantools_long_lags(overlapping):
+    # lags beyond the 32768-sample chunk and logs of several chunks take the other code path
+    rng = np.random.default_rng(12)
+    x = rng.standard_normal(150_000) + np.cumsum(rng.standard_normal(150_000)) * 1e-2
+    m = np.array([1, 2, 5000, 32768, 32769, 40000, 50000])
+    curve = allan_deviation(x, 1.0, m, overlapping=overlapping, alpha=0)
+    peer = allantools.oadev if overlapping else allantools.adev
+    _, dev, _, ns = peer(x, rate=1.0, data_type="freq", taus=m.astype(float))
+    np.testing.assert_allclose(curve.adev, dev, rtol=REL_PEER)
+    assert np.array_equal(curve.n_terms, ns.astype(int))
+
+
 def test_nbs_10_point_published():
     # NBS Monograph 140 / SP 1065 published values (7 significant digits)
     o = allan_deviation(NBS10, 1.0, [1.0, 2.0])
@@ -307,7 +320,8 @@ def test_progress_called():
     calls = []
     allan_deviation(np.zeros((500, 2)) + np.arange(500)[:, None] % 7, 1.0, [1, 2, 5],
                     progress=lambda d, t: calls.append((d, t)))
-    assert calls == [(i, 6) for i in range(1, 7)]
+    # progress counts taus (3 here), whatever the channel/segment order inside
+    assert calls == [(1, 3), (2, 3), (3, 3)]
 
 
 # ------------------------------------------------------------------------------- bad input
@@ -349,6 +363,8 @@ def test_bad_options():
         allan_deviation(x, 1.0, alpha=3)
     with pytest.raises(ConfigError):
         allan_deviation(x, 1.0, confidence=1.5)
+    with pytest.raises(ConfigError):
+        allan_deviation(x, 1.0, points_per_decade="ten")
     with pytest.raises(InputError, match=r"segments\[1\]"):
         allan_deviation(x, 1.0, segments=[(0, 50), (40, 100)])
     with pytest.raises(InputError):

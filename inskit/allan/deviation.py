@@ -29,7 +29,7 @@ from .edf import ALPHAS, chi2_interval, edf_greenhall, noise_alpha_acf, noise_al
 __all__ = ["AllanCurve", "allan_deviation", "tau_grid"]
 
 ONE_SIGMA = 0.6826894921370859
-_CHUNK = 16384  # samples per chunk: three float64 streams plus two buffers stay in L2 cache
+_CHUNK = 32768  # samples per chunk: the buffers (3 x 256 kB) stay in L2 cache
 _ACF_MIN_CLUSTERS = 30  # Riley & Greenhall (2004): the lag-1 ACF needs about 30 points
 _ACF_MAX_CLUSTERS = 32768  # more cluster averages do not sharpen the noise type noticeably
 _B1_MIN_CLUSTERS = 8
@@ -111,9 +111,14 @@ def _check_options(sample_rate_hz, grid, points_per_decade, min_clusters) -> flo
         raise ConfigError(f"sample_rate_hz must be positive and finite, got {sample_rate_hz!r}")
     if grid not in ("log", "octave", "all"):
         raise ConfigError(f"grid must be 'log', 'octave' or 'all', got {grid!r}")
-    if not (np.isfinite(points_per_decade) and points_per_decade > 0):
-        raise ConfigError(f"points_per_decade must be positive, got {points_per_decade!r}")
-    if int(min_clusters) != min_clusters or min_clusters < 2:
+    try:
+        ppd_ok = bool(np.isfinite(float(points_per_decade)) and float(points_per_decade) > 0)
+        mc_ok = int(min_clusters) == min_clusters and int(min_clusters) >= 2
+    except (TypeError, ValueError):
+        ppd_ok = mc_ok = False
+    if not ppd_ok:
+        raise ConfigError(f"points_per_decade must be a positive number, got {points_per_decade!r}")
+    if not mc_ok:
         raise ConfigError(f"min_clusters must be an integer >= 2, got {min_clusters!r}")
     return fs
 
@@ -272,18 +277,30 @@ def _check_alpha(alpha, n_tau: int, n_ch: int) -> np.ndarray | None:
 def _sum_sq_d2(theta: np.ndarray, lag: int, b1: np.ndarray, b2: np.ndarray) -> float:
     """sum_k (theta[k+2 lag] - 2 theta[k+lag] + theta[k])^2, chunk by chunk.
 
-    Forms (theta2 - theta1) - (theta1 - theta0): neighbouring phase values are close, so the
-    first differences lose less than theta2 - 2 theta1 + theta0 would.
+    Forms D[k+lag] - D[k] with the first differences D[k] = theta[k+lag] - theta[k]:
+    neighbouring phase values are close, so this loses less than theta2 - 2 theta1 + theta0
+    would. For lag <= chunk one pass yields D for the chunk and its shifted copy (``b2`` holds
+    chunk + lag values); beyond, the two are formed separately. Each chunk's sum is a separate
+    float, so rounding in the accumulation stays at the chunk's length times eps.
     """
+    chunk = b1.shape[0]
     n_terms = theta.shape[0] - 2 * lag
     total = 0.0
-    for k in range(0, n_terms, b1.shape[0]):
-        w = min(b1.shape[0], n_terms - k)
-        u, v = b1[:w], b2[:w]
-        np.subtract(theta[k + 2 * lag:k + 2 * lag + w], theta[k + lag:k + lag + w], out=u)
-        np.subtract(theta[k + lag:k + lag + w], theta[k:k + w], out=v)
-        np.subtract(u, v, out=u)
-        total += float(np.dot(u, u))
+    for k in range(0, n_terms, chunk):
+        w = min(chunk, n_terms - k)
+        u = b1[:w]
+        if lag <= chunk:
+            d = b2[:w + lag]
+            np.subtract(theta[k + lag:k + 2 * lag + w], theta[k:k + lag + w], out=d)
+            np.subtract(d[lag:], d[:w], out=u)
+        else:
+            v = b2[:w]
+            np.subtract(theta[k + 2 * lag:k + 2 * lag + w], theta[k + lag:k + lag + w], out=u)
+            np.subtract(theta[k + lag:k + lag + w], theta[k:k + w], out=v)
+            np.subtract(u, v, out=u)
+        # einsum fuses square and sum; np.dot would go to OpenBLAS, which threads ddot on long
+        # vectors and stalls on a busy machine
+        total += float(np.einsum("i,i->", u, u))
     return total
 
 
@@ -341,7 +358,8 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
         (Riley & Greenhall 2004, at most 32768 of them from the middle of the longest segment);
         below 30 clusters the previous tau's alpha, lowered (never raised) by the B1 ratio.
     progress : callable(done, total), optional
-        Called after each (channel, segment, tau) evaluation.
+        Called as the work advances with ``total`` = number of taus and ``done`` = taus'
+        worth of work finished (over all channels and segments), ending with (total, total).
 
     Returns
     -------
@@ -382,9 +400,9 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
 
     sums = np.zeros((n_tau, n_ch))
     buf = np.empty(int(lengths.max()) + 1)
-    b1, b2 = np.empty(_CHUNK), np.empty(_CHUNK)
+    b1, b2 = np.empty(_CHUNK), np.empty(2 * _CHUNK)
     longest = int(np.argmax(lengths))
-    total, done = n_ch * len(segs) * n_tau, 0
+    units, done_units, reported = n_ch * len(segs) * n_tau, 0, 0
     for ch in range(n_ch):
         for si, (a, b) in enumerate(segs):
             theta = buf[:b - a + 1]
@@ -404,9 +422,12 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
                 if identify and si == longest:
                     previous = _identify(theta, mj, previous)
                     alpha_out[j, ch] = previous
-                done += 1
-                if progress is not None:
-                    progress(done, total)
+                done_units += 1
+                # report in taus (the caller's unit) however channels and segments are ordered
+                now = done_units * n_tau // units
+                if progress is not None and now > reported:
+                    reported = now
+                    progress(now, n_tau)
 
     # theta is in units of rate x samples (tau0 = 1), so tau0 cancels: avar = S / (2 m^2 terms)
     with np.errstate(invalid="ignore", divide="ignore"):

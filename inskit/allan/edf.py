@@ -190,19 +190,24 @@ def chi2_interval(dev: np.ndarray, edf: np.ndarray, confidence: float
     return np.where(ok, low, np.nan), np.where(ok, high, np.nan)
 
 
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    # einsum, not np.dot: OpenBLAS threads ddot on long vectors and stalls on a busy machine
+    return float(np.einsum("i,i->", a, b))
+
+
 def _detrend_linear(y: np.ndarray) -> np.ndarray:
     t = np.arange(y.size, dtype=np.float64)
     t -= t.mean()
     yc = y - y.mean()
-    den = float(np.dot(t, t))
-    return yc - (float(np.dot(t, yc)) / den) * t if den > 0 else yc
+    den = _dot(t, t)
+    return yc - (_dot(t, yc) / den) * t if den > 0 else yc
 
 
 def _lag1_acf(x: np.ndarray) -> float:
     """Riley & Greenhall (2004) eq. (2)."""
     z = x - x.mean()
-    den = float(np.dot(z, z))
-    return float(np.dot(z[:-1], z[1:])) / den if den > 0 else 0.0
+    den = _dot(z, z)
+    return _dot(z[:-1], z[1:]) / den if den > 0 else 0.0
 
 
 def noise_alpha_acf(cluster_avg: np.ndarray, dmax: int = 2) -> int:
