@@ -129,23 +129,41 @@ def _sigterm_as_interrupt() -> None:
     signal.signal(signal.SIGTERM, handler)
 
 
+def _status_line(args, render):
+    """A one-line live status on stderr, redrawn at most twice a second, only on a terminal."""
+    if args.quiet or not sys.stderr.isatty():
+        return (lambda stats: None), (lambda: None)
+    last = [0.0, False]
+
+    def update(stats: dict) -> None:
+        now = time.monotonic()
+        if now - last[0] >= 0.5:
+            last[0], last[1] = now, True
+            print("\r\033[K" + render(stats), end="", file=sys.stderr, flush=True)
+
+    def done() -> None:
+        if last[1]:
+            print(file=sys.stderr)
+
+    return update, done
+
+
 def _cmd_record_mavlink(args) -> int:
     from .io.mavlink_live import record_mavlink
 
     _sigterm_as_interrupt()
 
-    def progress(stats: dict) -> None:
-        if not args.quiet:
-            print(f"\r{stats.get('frames', 0)} frames, {stats.get('rate_hz', 0.0):.1f} Hz, "
-                  f"lost {stats.get('lost', 0)}", end="", file=sys.stderr, flush=True)
+    progress, done = _status_line(args, lambda st: f"{st.get('frames', 0)} frames, "
+                                  f"{st.get('rate_hz', 0.0):.1f} Hz, lost {st.get('lost', 0)}")
 
-    summary = record_mavlink(
-        args.connect, args.out, baud=args.baud, duration_s=args.duration_s,
-        imu_rate_hz=args.imu_rate_hz, heartbeat_timeout_s=args.heartbeat_timeout_s,
-        progress=progress,
-    )
-    if not args.quiet:
-        print(file=sys.stderr)
+    try:
+        summary = record_mavlink(
+            args.connect, args.out, baud=args.baud, duration_s=args.duration_s,
+            imu_rate_hz=args.imu_rate_hz, heartbeat_timeout_s=args.heartbeat_timeout_s,
+            progress=progress,
+        )
+    finally:
+        done()
     how = "interrupted; kept" if summary.interrupted else "recorded"
     imu = ", ".join(f"{k} {v}" for k, v in summary.imu_messages.items()) or "no IMU messages"
     print(f"{how} {summary.frames} frames in {summary.duration_s:.1f} s to {summary.out_path} "
@@ -158,23 +176,25 @@ def _cmd_record_mpu6050(args) -> int:
 
     _sigterm_as_interrupt()
 
-    def progress(stats: dict) -> None:
-        if not args.quiet:
-            print(f"\r{stats.get('samples', 0)} samples, {stats.get('elapsed_s', 0.0):.0f} s, "
-                  f"gaps {stats.get('gaps', 0)}", end="", file=sys.stderr, flush=True)
+    progress, done = _status_line(args, lambda st: f"{st.get('samples', 0)} samples, "
+                                  f"{st.get('elapsed_s', 0.0):.0f} s, gaps {st.get('gaps', 0)}, "
+                                  f"overflows {st.get('overflows', 0)}")
 
-    bus = args.bus
+    bus = int(args.bus) if args.bus.isdigit() else args.bus
     if args.emulate:
         from .io.mpu6050_emulator import EmulatedMpu6050
 
+        if args.duration_s is None:
+            raise ConfigError("--emulate runs on a virtual clock as fast as the CPU allows: give --duration-s")
         bus = EmulatedMpu6050(seed=0)
-    summary = record_mpu6050(
-        bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
-        gyro_range_dps=args.gyro_range_dps, accel_range_g=args.accel_range_g,
-        dlpf_hz=args.dlpf_hz, duration_s=args.duration_s, progress=progress,
-    )
-    if not args.quiet:
-        print(file=sys.stderr)
+    try:
+        summary = record_mpu6050(
+            bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
+            gyro_range_dps=args.gyro_range_dps, accel_range_g=args.accel_range_g,
+            dlpf_hz=args.dlpf_hz, duration_s=args.duration_s, progress=progress,
+        )
+    finally:
+        done()
     how = "interrupted; kept" if summary.interrupted else "recorded"
     print(f"{how} {summary.samples} samples in {summary.duration_s:.1f} s to {summary.out_path} "
           f"(gaps {len(summary.gaps)}, FIFO overflows {summary.overflows}, I2C retries {summary.retries})")
@@ -254,16 +274,16 @@ def build_parser() -> argparse.ArgumentParser:
     i = rsub.add_parser("mpu6050", help="record an MPU6050 on I2C to the canonical CSV",
                         description="Configure the chip, read it through its FIFO, and write the "
                         "canonical CSV incrementally (a kill loses at most the last second).")
-    i.add_argument("--bus", type=int, default=1, help="I2C bus number: /dev/i2c-N (default 1)")
+    i.add_argument("--bus", default="1", help="I2C bus number N (/dev/i2c-N) or device path (default 1)")
     i.add_argument("--address", type=_int_auto, default=0x68, help="I2C address (default 0x68)")
     i.add_argument("--sample-rate-hz", type=float, default=50.0)
     i.add_argument("--gyro-range-dps", type=int, default=250, choices=(250, 500, 1000, 2000))
     i.add_argument("--accel-range-g", type=int, default=2, choices=(2, 4, 8, 16))
-    i.add_argument("--dlpf-hz", type=int, default=42, help="digital low-pass bandwidth (260/184/94/44/21/10/5 ...)")
+    i.add_argument("--dlpf-hz", type=int, default=42, help="gyro digital low-pass bandwidth in Hz: 256 (DLPF off, 8 kHz), 188, 98, 42, 20, 10, 5 (default 42)")
     i.add_argument("--duration-s", type=float, help="stop after this many seconds (default: until Ctrl-C)")
     i.add_argument("--out", required=True, type=Path, help="output FILE.csv")
     i.add_argument("--emulate", action="store_true",
-                   help="record from the built-in emulated MPU6050 instead of a real bus (a dry run)")
+                   help="record from the built-in emulated MPU6050 on a virtual clock (a dry run; needs --duration-s)")
     i.add_argument("-q", "--quiet", action="store_true")
     i.set_defaults(func=_cmd_record_mpu6050)
     return p
