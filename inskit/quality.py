@@ -14,7 +14,7 @@ instead the sample clock is modelled and the log is split where samples were rea
 
 ``timestamp_kind="sample-clock"``
     Stamps from the sensor's own clock or a sample counter. The period ``T`` starts from the
-    median stamp step (or the given nominal rate) and is refined as
+    median stamp step (a nominal rate is only cross-checked) and is refined as
     ``span / (n - 1 + missing)``. A step larger than 1.5 ``T`` is a real gap of
     ``round(step / T) - 1`` lost samples. A stamp earlier than its predecessor is a
     :class:`~inskit.errors.TimestampError` (count and first index). A stamp equal to its
@@ -42,8 +42,9 @@ instead the sample clock is modelled and the log is split where samples were rea
       backlog after a stall starts: an overflowing FIFO loses its oldest samples, REFERENCE 7);
       without a stall in the stamps the place is known only to within one window. Its size is
       ``round((after - before) / T)`` from the floors over two windows either side.
-    * ``T`` starts from the given nominal rate or the median slope of block minima of the
-      stamps, and is refined by a least-squares line through the block minima of
+    * ``T`` starts from the median slope of the stamps' block minima one to four blocks apart
+      (short logs: the nominal rate if it agrees with the mean step within 5 %, else the mean
+      step; a nominal rate is otherwise only cross-checked), and is refined by a least-squares line through the block minima of
       ``stamp - j T`` (``j`` counting lost samples; blocks of ``W``; blocks far above the line
       dropped), iterated with the gap search until it settles (at most four rounds).
     * Slow wander of the floor about the fitted clock (sensor or host clock drift, NTP slewing,
@@ -148,7 +149,7 @@ def _saturation(gyro, accel, gyro_fs, accel_fs) -> tuple[dict, list[str]]:
 # ---------------------------------------------------------------- sample-clock stamps
 
 
-def _sample_clock(h: np.ndarray, values: np.ndarray, period_s: float | None):
+def _sample_clock(h: np.ndarray, values: np.ndarray):
     """Return (keep mask, period, per-sample missing-before counts, dropped count)."""
     dt = np.diff(h)
     back = np.nonzero(dt < 0)[0]
@@ -176,7 +177,9 @@ def _sample_clock(h: np.ndarray, values: np.ndarray, period_s: float | None):
         dt = np.diff(h)
     if h.size < 2:
         raise TooShortError(f"only {h.size} distinct time stamp(s); need at least {MIN_SAMPLES}")
-    period = float(period_s) if period_s else float(np.median(dt))
+    # The stamps are the sensor's clock: start from them, not from a nominal rate that may be
+    # wrong (a wrong nominal would make every step look like a gap).
+    period = float(np.median(dt))
     if not period > 0:
         raise TimestampError("sample-clock stamps do not advance; cannot derive a sample rate")
     span = float(h[-1] - h[0])
@@ -269,21 +272,35 @@ def _host_gaps(h, j_base, period, w):
     return gaps, possible, resolution, s
 
 
+def _initial_period(h: np.ndarray, period_s: float | None) -> float:
+    """Starting period [s] for the host-arrival fit.
+
+    Long logs: the median slope of the lower envelope between block minima one to four blocks
+    apart (a lost-sample step spoils only the few pairs straddling it). Short logs: the given
+    nominal period when it agrees with the stamps' mean step within 5 %, else that mean step.
+    """
+    n = h.size
+    rough = float((h[-1] - h[0]) / (n - 1))
+    if not (rough > 0 and math.isfinite(rough)):
+        raise TimestampError("host stamps do not advance; cannot derive a sample rate")
+    w = max(16, int(math.ceil(ENVELOPE_WINDOW_S / rough)))
+    if n >= 8 * w:
+        pos, mins = _block_minima(h, max(w, n // 512))
+        slopes = np.concatenate(
+            [(mins[k:] - mins[:-k]) / (pos[k:] - pos[:-k]) for k in range(1, min(5, pos.size))]
+        )
+        est = float(np.median(slopes))
+        if est > 0 and math.isfinite(est):
+            return est
+    if period_s and abs(period_s / rough - 1.0) < 0.05:
+        return float(period_s)
+    return rough
+
+
 def _host_arrival(h: np.ndarray, period_s: float | None, max_iter: int = 4):
     n = h.size
     i = np.arange(n, dtype=np.float64)
-    if period_s:
-        period = float(period_s)
-    else:
-        w0 = max(16, min(n // 8, 2048)) if n >= 32 else max(2, n // 2)
-        pos, mins = _block_minima(h, w0)
-        period = float("nan")
-        if pos.size >= 3:
-            period = float(np.median(np.diff(mins) / np.diff(pos)))
-        if not (period > 0 and math.isfinite(period)):
-            period = float((h[-1] - h[0]) / (n - 1))
-    if not (period > 0 and math.isfinite(period)):
-        raise TimestampError("host stamps do not advance; cannot derive a sample rate")
+    period = _initial_period(h, period_s)
     j = i.copy()
     t0 = float(h[0])
     for _ in range(max_iter):
@@ -436,7 +453,7 @@ def make_log(
         final_rate_source = "timestamps"
         if timestamp_kind == "sample-clock":
             stacked = np.column_stack([a for a in (gyro, accel, temp) if a is not None])
-            keep, period, miss_steps, dropped = _sample_clock(h, stacked, nominal_period)
+            keep, period, miss_steps, dropped = _sample_clock(h, stacked)
             if dropped:
                 warnings.append(
                     f"{dropped} exact repeated sample(s) (same stamp, same values) dropped"

@@ -336,3 +336,18 @@ def test_saturation_counted_per_channel():
                            "accel_x": 0, "accel_y": 0, "accel_z": 0}
     assert sum("full scale" in w for w in q.warnings) == 2
     assert q.temp_span_c == pytest.approx(3.5)
+
+
+def test_wrong_nominal_rate_does_not_fool_the_clock():
+    # a sample clock at 50 Hz declared as 100 Hz: the stamps win, no phantom gaps, a warning
+    t = np.arange(400) * 0.02
+    log = make_log(gyro_rad_s=_gyro(400), t_s=t, sample_rate_hz=100.0, rate_source="option",
+                   timestamp_kind="sample-clock", source=SRC)
+    assert log.quality.gaps == () and log.sample_rate_hz == pytest.approx(50.0, rel=1e-9)
+    assert any("nominal rate is 100 Hz" in w for w in log.quality.warnings)
+    # the same with host stamps
+    kept, true, stamps = _host_stream(20000, 0.02, seed=12)
+    log = make_log(gyro_rad_s=_gyro(kept.size), t_s=stamps, sample_rate_hz=100.0,
+                   rate_source="option", timestamp_kind="host-arrival", source=SRC)
+    assert log.quality.gaps == () and log.sample_rate_hz == pytest.approx(50.0, rel=1e-4)
+    assert any("nominal rate is 100 Hz" in w for w in log.quality.warnings)
