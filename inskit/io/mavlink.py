@@ -227,12 +227,11 @@ def _scan_tlog(path: str, progress=None) -> _TlogScan:
                 continue
             scan.counts[mtype] += 1
             src = (m.get_srcSystem(), m.get_srcComponent())
-            if src != _RADIO_SOURCE:
+            if src != _RADIO_SOURCE and m.get_msgId() >= 0:  # as pymavlink: unknown ids not counted
                 seq = m.get_seq()
                 if src in last_seq:
                     scan.loss[src] += (seq - last_seq[src] - 1) % 256
-                else:
-                    scan.loss[src] += 0
+                scan.loss.setdefault(src, 0)
                 last_seq[src] = seq
             if mtype == "HEARTBEAT":
                 if m.autopilot != MAV_AUTOPILOT_INVALID:
