@@ -213,6 +213,18 @@ def _sequential_chain(b: np.ndarray, cand, ctype, fpos, ftyp, flen) -> np.ndarra
     return np.searchsorted(cand, np.asarray(out, dtype=np.int64))
 
 
+def _header_positions(b: np.ndarray, chunk: int = 1 << 26) -> np.ndarray:
+    """Offsets p <= n - 4 with b[p] == 0xA3 and b[p + 1] == 0x95, found in chunks so that the
+    temporary masks stay small on big logs."""
+    n = b.shape[0]
+    out = []
+    for s0 in range(0, n - 3, chunk):
+        s1 = min(s0 + chunk, n - 3)
+        hit = np.flatnonzero((b[s0:s1] == HEAD1) & (b[s0 + 1:s1 + 1] == HEAD2))
+        out.append(hit.astype(np.int64) + s0)
+    return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
+
+
 def scan_dataflash(buf) -> DataflashIndex:
     """Index the records of a DataFlash log held in memory (bytes, mmap or uint8 array).
 
@@ -225,7 +237,7 @@ def scan_dataflash(buf) -> DataflashIndex:
     n = b.shape[0]
     if n < 4:
         return DataflashIndex(offsets={}, formats={}, size=n, trailing_bytes=n)
-    cand = np.flatnonzero((b[:-3] == HEAD1) & (b[1:-2] == HEAD2)).astype(np.int64)
+    cand = _header_positions(b)
     ctype = b[cand + 2].astype(np.int64)
     is_fmt = ctype == FMT_TYPE
     fpos = cand[is_fmt]
