@@ -296,6 +296,27 @@ def _parse_fast(block: str, ncols: int, d):
 
 
 def _parse_slow(lines: list[str], first_line: int, ncols: int, d, where: str):
+    """Chunk by chunk: skip blank and comment lines, parse each chunk in one pass, and walk only
+    a chunk that fails. Returns values and their file line numbers."""
+    chunk_lines = 20000
+    parts_v, parts_n = [], []
+    for c0 in range(0, len(lines), chunk_lines):
+        chunk = lines[c0 : c0 + chunk_lines]
+        keep = [k for k, line in enumerate(chunk) if (t := line.strip()) and not t.startswith("#")]
+        arr = _parse_fast("\n".join(chunk[k] for k in keep), ncols, d) if keep else None
+        if arr is not None:
+            parts_v.append(arr)
+            parts_n.append(np.asarray(keep, dtype=np.int64) + first_line + c0)
+        elif keep:
+            arr, nums = _walk(chunk, first_line + c0, ncols, d, where)
+            parts_v.append(arr)
+            parts_n.append(nums)
+    if not parts_v:
+        return np.empty((0, ncols)), np.empty(0, dtype=np.int64)
+    return np.concatenate(parts_v), np.concatenate(parts_n)
+
+
+def _walk(lines: list[str], first_line: int, ncols: int, d, where: str):
     """Walk the lines: values, their file line numbers, or FormatError at the first bad line."""
     rows = []
     line_no = []
