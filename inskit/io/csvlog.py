@@ -365,7 +365,7 @@ def _preamble(lines: list[str], where: str, delimiter):
             )
         # `key,value` lines above the header (tomisuarez2: Fs,100 / Logging Type,1 ...)
         if len(parts) == 2 and not numeric[0] and numeric[1] and not _SHORT.get(parts[0].lower()):
-            meta[parts[0]] = float(parts[1])
+            meta[parts[0]] = parts[1]  # kept as the file's text: its unit is not known
             continue
         return k, meta, d
     raise FormatError(f"{where}: no header row found in the first {_MAX_PREAMBLE} lines")
@@ -537,7 +537,7 @@ def read_csv(
     # -- time base
     rate = sample_rate_hz
     rate_source = "option"
-    fs = next((v for k, v in meta.items() if k.lower() == "fs"), None)
+    fs = next((float(v) for k, v in meta.items() if k.lower() == "fs"), None)
     if fs is not None:
         if rate is None:
             rate, rate_source = fs, "header"
