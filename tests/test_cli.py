@@ -20,7 +20,8 @@ SUN = DATA / "sunsided-sensor-fusion"
 _UNITLESS_KEYS = {"samples", "count", "missing_samples", "index", "points", "dof", "non_monotonic",
                   "duplicated", "non_finite", "packet_loss", "confidence", "chi2", "reduced_chi2",
                   "worst_ratio", "fraction_within_interval", "points_per_decade", "min_clusters",
-                  "nominal_slope", "slope", "slope_sigma", "edf", "alpha", "clusters", "instance"}
+                  "nominal_slope", "slope", "slope_sigma", "edf", "alpha", "clusters", "instance",
+                  "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"}  # saturated counts
 _UNIT_SUFFIXES = ("_s", "_hz", "_c", "_rad_s", "_m_s2", "_dps", "_g")
 
 

@@ -15,7 +15,11 @@ import numpy as np
 import yaml
 
 from ..errors import FormatError, InputError, MissingFileError
+from ..allan.noise import TERM_UNITS
 from ..units import QUOTED_UNITS
+
+# a key that ends in one of these names its number's unit (tau_s, sample_rate_hz, temp_span_c ...)
+UNIT_SUFFIXES = ("_s", "_hz", "_c", "_rad_s", "_m_s2", "_dps", "_g", "_us", "_ms")
 
 __all__ = ["SCHEMA", "characterization_to_dict", "read_report", "write_report"]
 
@@ -58,6 +62,20 @@ def _term(term, kind: str) -> dict:
     return out
 
 
+def _details(node, key: str = ""):
+    """Reader facts as found in the source. A number whose key does not name its unit (a raw
+    header field such as ``Fs``) is kept as the text it was, so no bare number hides in the report."""
+    if isinstance(node, dict):
+        return {k: _details(v, str(k)) for k, v in node.items()}
+    if isinstance(node, (list, tuple)):
+        return [_details(v, key) for v in node]
+    if isinstance(node, (bool, str)) or node is None:
+        return node
+    if isinstance(node, (int, float, np.integer, np.floating)):
+        return _num(node) if key.endswith(UNIT_SUFFIXES) else repr(node.item() if hasattr(node, "item") else node)
+    return str(node)
+
+
 def _terms(terms, kind: str) -> dict:
     return {t.name: _term(t, kind) for t in terms}
 
@@ -96,6 +114,7 @@ def _quality(q) -> dict | None:
 
 def _model(model) -> dict:
     rate = model.rate_unit
+    units = TERM_UNITS[model.kind]
     return {
         "basis": model.basis,
         "white_density": _q(model.white_density, f"{rate}/sqrt(Hz)"),
@@ -103,8 +122,8 @@ def _model(model) -> dict:
             {"sigma": _q(gm.sigma, rate), "correlation_time_s": _num(gm.correlation_time_s)}
             for gm in model.gauss_markov
         ],
-        "random_walk_density": _q(model.random_walk_density, f"{rate}/s/sqrt(Hz)"),
-        "quantization": _q(model.quantization, "rad" if model.kind == "gyro" else "m/s"),
+        "random_walk_density": _q(model.random_walk_density, units["random_walk"]),
+        "quantization": _q(model.quantization, units["quantization"]),
     }
 
 
@@ -162,7 +181,7 @@ def characterization_to_dict(char) -> dict:
             "path": src.path,
             "format": src.format,
             "sensor": src.sensor,
-            "details": src.details,
+            "details": _details(src.details),
             "sample_rate_hz": _num(char.sample_rate_hz),
             "duration_s": _num(char.duration_s),
             "samples": int(char.samples),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..allan.noise import TERM_UNITS
 from ..units import DEG_PER_RAD, QUOTED_UNITS
 
 __all__ = ["format_paper_table", "format_quality", "format_terms_table"]
@@ -45,7 +46,7 @@ def format_terms_table(char) -> str:
         gm = ", ".join(f"sigma {g.sigma:.3g} {m.rate_unit} tau_c {g.correlation_time_s:.3g} s"
                        for g in m.gauss_markov) or "none"
         lines.append(f"  model     white {m.white_density:.3g} {m.rate_unit}/sqrt(Hz); GM {gm}; "
-                     f"RW {m.random_walk_density:.3g} {m.rate_unit}/s/sqrt(Hz)")
+                     f"RW {m.random_walk_density:.3g} {TERM_UNITS[m.kind]['random_walk']}")
         lines.append(f"            worst model/measured ratio {chk.worst_ratio:.3g} at tau "
                      f"{chk.tau_at_worst_s:.3g} s; inside the intervals at {100 * chk.fraction_within:.0f} % of taus")
         for g in ch.guidance:
