@@ -441,6 +441,8 @@ def make_log(
         j = np.arange(n) + np.cumsum(missing)
         t0 = 0.0
         policy = f"no time stamps: uniform at {sample_rate_hz:.6g} Hz ({rate_source})"
+        if known_gaps:
+            policy += f"; {len(known_gaps)} gap(s) known to the reader"
         final_rate_source = rate_source
     else:
         if t_s is None:
