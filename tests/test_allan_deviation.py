@@ -116,12 +116,12 @@ def test_nist_1000_point_vs_allantools(overlapping):
 @pytest.mark.parametrize("overlapping", [True, False])
 def test_segments_combine_like_separate_runs(overlapping):
     rng = np.random.default_rng(5)
-    lengths = [5000, 3001, 200]
+    lengths = [5000, 3001, 200, 3001]
     parts = [rng.standard_normal(k) + 3.0 * i for i, k in enumerate(lengths)]
     gap = np.full(17, np.nan)  # samples between segments are never read
-    x = np.concatenate([parts[0], gap, parts[1], gap, parts[2]])
-    starts = [0, 5017, 8035]
-    segs = [(s, s + k) for s, k in zip(starts, lengths)]
+    x = np.concatenate([np.concatenate([p, gap]) for p in parts])
+    starts = np.cumsum([0] + [k + 17 for k in lengths[:-1]])
+    segs = [(int(s), int(s) + k) for s, k in zip(starts, lengths)]
     assert all(np.array_equal(x[a:b], p) for (a, b), p in zip(segs, parts))
     # allantools drops a tau with a single term, so no segment may hold exactly one here; the
     # short segment drops out (no term) from m = 101 on

@@ -376,8 +376,12 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
         Invalid options.
     """
     fs = _check_options(sample_rate_hz, grid, points_per_decade, min_clusters)
-    if not 0.0 < float(confidence) < 1.0:
-        raise ConfigError(f"confidence must be between 0 and 1, got {confidence!r}")
+    try:
+        conf_ok = 0.0 < float(confidence) < 1.0
+    except (TypeError, ValueError):
+        conf_ok = False
+    if not conf_ok:
+        raise ConfigError(f"confidence must be a number between 0 and 1, got {confidence!r}")
     x, one_d = _as_rate_array(rate)
     segs = _check_segments(segments, x.shape[0])
     _check_finite(x, segs)
@@ -434,11 +438,13 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
         avar = sums / (2.0 * (m.astype(np.float64) ** 2)[:, None] * n_terms[:, None])
     adev = np.sqrt(avar)
     edf = np.zeros((n_tau, n_ch))
+    seg_len, seg_count = np.unique(lengths, return_counts=True)  # logs with many equal gaps
     for j, mj in enumerate(m):
-        for ch in range(n_ch):
-            edf[j, ch] = sum(edf_greenhall(int(alpha_out[j, ch]), int(mj), int(lseg) + 1,
-                                           bool(overlapping))
-                             for lseg in lengths if lseg >= 2 * mj)
+        mj = int(mj)
+        for a_j in np.unique(alpha_out[j]):
+            edf[j, alpha_out[j] == a_j] = sum(
+                int(cnt) * edf_greenhall(int(a_j), mj, int(lseg) + 1, bool(overlapping))
+                for lseg, cnt in zip(seg_len, seg_count) if lseg >= 2 * mj)
     low, high = chi2_interval(adev, edf, float(confidence))
 
     def shape(arr: np.ndarray) -> np.ndarray:
