@@ -34,9 +34,10 @@ instead the sample clock is modelled and the log is split where samples were rea
       clock stepped back. An upward step is a backlog building up *or* lost samples, and host
       stamps cannot tell the two apart when it is small. Backlogs build faster than they drain
       (a stall versus a catch-up), so an upward step is called a **real gap** only if it is at
-      least one period and at least ``DRAIN_FACTOR`` (3) times the largest downward step inside
+      least ``MIN_STEP`` (0.6) periods (a one-sample loss as measured through floor noise and
+      clock drift) and at least ``DRAIN_FACTOR`` (3) times the largest downward step inside
       the log; that threshold (the resolution) is printed in the policy text and smaller upward
-      steps of one period or more are counted in a warning as "buffering or a few lost samples".
+      steps of ``MIN_STEP`` or more are counted in a warning as "buffering or a few lost samples".
       Steps within one window of either end are not judged (persistence cannot be seen).
     * A gap is placed at the longest stamp step on the plateau of the envelope step (where the
       backlog after a stall starts: an overflowing FIFO loses its oldest samples, REFERENCE 7);
@@ -96,6 +97,9 @@ GAP_FACTOR = 1.5
 RATE_MISMATCH = 0.02
 #: An upward envelope step must exceed this many times the largest drain to count as a gap.
 DRAIN_FACTOR = 3.0
+#: Smallest envelope step [periods] called a gap: a one-sample loss measured with floor noise and
+#: clock drift (it rounds to one sample).
+MIN_STEP = 0.6
 
 _KINDS = ("none", "sample-clock", "host-arrival")
 
@@ -246,7 +250,7 @@ def _host_gaps(h, j_base, period, w):
     # Backlogs build faster than they drain (a stall versus a catch-up), so an upward step is
     # only called a loss when it is well above the largest interior drain of the same log.
     down = float(-s[interior].min()) / period if interior.any() else 0.0
-    resolution = max(1.0, DRAIN_FACTOR * max(down, 0.0))
+    resolution = max(MIN_STEP, DRAIN_FACTOR * max(down, 0.0))
     dt = np.diff(h, prepend=h[0])
     gaps = []
     possible = 0
@@ -267,7 +271,7 @@ def _host_gaps(h, j_base, period, w):
             before = float(r[max(0, g - 2 * w) : g].min())
             after = float(r[g : g + 2 * w].min())
             gaps.append((g, max(1, int(np.rint((after - before) / period)))))
-        elif top >= 1.0:
+        elif top >= MIN_STEP:
             possible += 1
     return gaps, possible, resolution, s
 
@@ -512,7 +516,7 @@ def make_log(
                 )
             if possible:
                 warnings.append(
-                    f"{possible} step(s) of the arrival floor of 1 to {resolution:.3g} periods: "
+                    f"{possible} step(s) of the arrival floor of {MIN_STEP:g} to {resolution:.3g} periods: "
                     "buffering or a few lost samples, which host stamps cannot tell apart; "
                     "treated as buffering"
                 )

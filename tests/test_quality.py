@@ -351,3 +351,20 @@ def test_wrong_nominal_rate_does_not_fool_the_clock():
                    rate_source="option", timestamp_kind="host-arrival", source=SRC)
     assert log.quality.gaps == () and log.sample_rate_hz == pytest.approx(50.0, rel=1e-4)
     assert any("nominal rate is 100 Hz" in w for w in log.quality.warnings)
+
+
+def test_host_jittered_serial_stamps_find_a_single_lost_sample():
+    # per-sample host stamps (serial line): latency uniform in [0, 0.3 T], host clock slewing
+    # +-300 ppm; one lost sample must be found (an envelope step of one period), none invented
+    rng = np.random.default_rng(21)
+    period = 0.005
+    for lost in (0, 1, 3):
+        k = np.arange(30000 + lost)
+        k = k[(k < 15000) | (k >= 15000 + lost)]
+        t = 5.0 + k * period + rng.uniform(0, 0.3 * period, k.size)
+        t = t + 3e-3 * np.sin(2 * np.pi * t / 60.0)
+        log = make_log(gyro_rad_s=_gyro(k.size), t_s=t, rate_source="timestamps",
+                       timestamp_kind="host-arrival", source=SRC)
+        got = [(g.index, g.missing_samples) for g in log.quality.gaps]
+        assert got == ([(15000, lost)] if lost else [])
+        assert log.sample_rate_hz == pytest.approx(200.0, rel=1e-5)
