@@ -367,4 +367,5 @@ def test_host_jittered_serial_stamps_find_a_single_lost_sample():
                        timestamp_kind="host-arrival", source=SRC)
         got = [(g.index, g.missing_samples) for g in log.quality.gaps]
         assert got == ([(15000, lost)] if lost else [])
-        assert log.sample_rate_hz == pytest.approx(200.0, rel=1e-5)
+        # a 3 ms slew sinusoid over a 150 s span can tilt a fitted line by about 2 A / S = 4e-5
+        assert log.sample_rate_hz == pytest.approx(200.0, rel=5e-5)
