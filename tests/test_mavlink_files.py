@@ -308,3 +308,20 @@ def test_crc_x25_matches_pymavlink():
     ours = crc_x25(rows, extra)
     for r, e, c in zip(rows, extra, ours):
         assert x25crc(bytes(r) + bytes([int(e)])).crc == int(c)
+
+
+def test_fast_tlog_path_signed_frames(tmp_path):
+    # MAVLink 2 signed frames carry a 13-byte signature after the CRC
+    w = mavgen.TlogWriter()
+    m = w.mav(1, 1)
+    m.signing.secret_key = bytes(range(32))
+    m.signing.sign_outgoing = True
+    m.signing.timestamp = 1
+    for i in range(30):
+        w.send(m.scaled_imu2_encode(1000 + 20 * i, 1, 2, 3 + i, 4, 5, 6 - i, 7, 8, 9, 100),
+               1_700_000_000_000_000 + i * 20_000)
+    path = _write(tmp_path, "signed.tlog", w.getvalue())
+    f, p = read_tlog(path), read_tlog(path, fast=False)
+    assert f.source.details["decoder"] == "inskit-fast" and f.samples == p.samples == 30
+    assert f.gyro_rad_s.tobytes() == p.gyro_rad_s.tobytes()
+    np.testing.assert_allclose(f.accel_m_s2[:, 2], (3 + np.arange(30)) * G / 1000, rtol=1e-14)
