@@ -260,28 +260,18 @@ def _scan_tlog(path: str, progress=None) -> _TlogScan:
 
 def _scan_tlog_fast(path: str, progress=None) -> _TlogScan | None:
     """The vectorized path for clean logs; None when the file needs pymavlink's resync."""
-    import mmap
+    from .tlog_fast import read_clean_tlog
 
-    from pymavlink.dialects.v20 import ardupilotmega as mav2
-
-    from .tlog_fast import scan_tlog_fast, tlog_contents
-
-    with open(path, "rb") as f:
-        if os.path.getsize(path) == 0:
-            return None
-        buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
-    res = scan_tlog_fast(buf, mav2)
+    res = read_clean_tlog(path)
     if res is None:
         return None
-    arr, truncated = res
-    rows, autopilot, loss, counts = tlog_contents(arr, mav2)
+    rows, autopilot, loss, counts, truncated = res
     if progress is not None:
         progress(100)
-    scan = _TlogScan(rows=rows, autopilot=autopilot, loss=Counter(loss), bad_data=0,
-                     counts=Counter(counts), fast=True)
-    if truncated:
-        scan.stopped = "the last frame is cut off by the end of the file (truncated log)"
-    return scan
+    return _TlogScan(rows=rows, autopilot=autopilot, loss=Counter(loss), bad_data=0,
+                     counts=Counter(counts), fast=True,
+                     stopped="the last frame is cut off by the end of the file (truncated log)"
+                     if truncated else "")
 
 
 def _scan(path: str, fast: bool, progress=None) -> _TlogScan:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["TlogArrays", "crc_x25", "scan_tlog_fast"]
+__all__ = ["TlogArrays", "crc_x25", "read_clean_tlog", "scan_tlog_fast", "tlog_contents"]
 
 MAGIC_V1 = 0xFE
 MAGIC_V2 = 0xFD
@@ -229,3 +229,22 @@ def tlog_contents(arr: TlogArrays, mod):
             m = np.all(keys == k, axis=1)
             rows[(name, int(k[0]), int(k[1]), int(k[2]))] = {"t": t[m], "v": v[m], "host": host[m]}
     return rows, autopilot, loss, counts
+
+
+def read_clean_tlog(path: str):
+    """(rows, autopilot, loss, counts, truncated) of a clean tlog file (see :func:`tlog_contents`),
+    or None when the file is empty or damaged and must go through pymavlink."""
+    import mmap
+    import os
+
+    from pymavlink.dialects.v20 import ardupilotmega as mav2
+
+    if os.path.getsize(path) == 0:
+        return None
+    with open(path, "rb") as f:
+        buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+    res = scan_tlog_fast(buf, mav2)
+    if res is None:
+        return None
+    arr, truncated = res
+    return (*tlog_contents(arr, mav2), truncated)
