@@ -189,7 +189,7 @@ def test_units_in_names_and_axis_subset(tmp_path):
     assert log.sample_rate_hz == pytest.approx(100.0)
     np.testing.assert_allclose(log.gyro_rad_s[:, 2], 1.5 * DEG)
     np.testing.assert_allclose(log.accel_m_s2[:, 0], -0.5 * G0)
-    assert log.source.details["gyro_absent"] == ["gyro_x", "gyro_y"]
+    assert log.source.details["absent_channels"] == ["gyro_x", "gyro_y", "accel_y", "accel_z"]
     assert any("gyro_x, gyro_y not in the file" in w for w in log.quality.warnings)
 
 

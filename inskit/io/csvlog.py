@@ -522,12 +522,21 @@ def read_csv(
         preset = _presets.load_preset(sensor_name)
     gyro = accel = temp = None
     gyro_fs = accel_fs = None
+    absent: list[str] = []
     if plan.gyro:
         gyro, gyro_fs, gd = _channels(data, plan.gyro, "gyro", preset, gyro_range_dps, warns)
+        absent += gd.pop("absent_channels", [])
         details.update(gd)
+    else:
+        absent += ["gyro_x", "gyro_y", "gyro_z"]
     if plan.accel:
         accel, accel_fs, ad = _channels(data, plan.accel, "accel", preset, accel_range_g, warns)
+        absent += ad.pop("absent_channels", [])
         details.update(ad)
+    else:
+        absent += ["accel_x", "accel_y", "accel_z"]
+    if absent:
+        details["absent_channels"] = absent
     if plan.temp is not None:
         col, unit = plan.temp
         temp = data[:, col].copy()
@@ -606,7 +615,8 @@ def _channels(data, axes: dict, kind: str, preset, range_value, warns):
             out[:, i] = data[:, axes[ax][0]] * scale
     absent = [f"{kind}_{ax}" for ax in _AXES if ax not in axes]
     if absent:
-        details[f"{kind}_absent"] = absent
+        # ImuLog holds three axes per sensor; downstream can skip these by name
+        details["absent_channels"] = details.get("absent_channels", []) + absent
         warns.append(f"{', '.join(absent)} not in the file: filled with 0, do not analyse")
     return out, fs, details
 
