@@ -358,6 +358,7 @@ def make_log(
     known_gaps: Sequence[Gap] = (),
     packet_loss: int | None = None,
     extra_warnings: Sequence[str] = (),
+    non_finite_dropped: int = 0,
 ) -> ImuLog:
     """Validate samples, apply the time-stamp policy and build an :class:`ImuLog`.
 
@@ -387,6 +388,9 @@ def make_log(
         Transport messages lost, when known.
     extra_warnings : sequence of str
         Reader warnings to carry into the report.
+    non_finite_dropped : int
+        Samples with NaN or inf that the reader dropped before calling (e.g. corrupted
+        messages); reported as ``non_finite``. Non-finite values given here are an error.
 
     Returns
     -------
@@ -569,7 +573,7 @@ def make_log(
         max_latency_s=max_latency,
         non_monotonic=non_monotonic,
         duplicated=duplicated,
-        non_finite=0,
+        non_finite=int(non_finite_dropped),
         saturated=saturated,
         temp_span_c=temp_span,
         policy=policy,

@@ -369,3 +369,9 @@ def test_host_jittered_serial_stamps_find_a_single_lost_sample():
         assert got == ([(15000, lost)] if lost else [])
         # a 3 ms slew sinusoid over a 150 s span can tilt a fitted line by about 2 A / S = 4e-5
         assert log.sample_rate_hz == pytest.approx(200.0, rel=5e-5)
+
+
+def test_reader_dropped_non_finite_are_reported():
+    log = make_log(gyro_rad_s=_gyro(20), sample_rate_hz=10, rate_source="option",
+                   timestamp_kind="none", source=SRC, non_finite_dropped=3)
+    assert log.quality.non_finite == 3
