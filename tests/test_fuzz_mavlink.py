@@ -24,9 +24,18 @@ from inskit.log import ImuLog
 TLOG, _ = mavgen.make_tlog(n=40, messages=("RAW_IMU", "SCALED_IMU2"), heartbeat_every=10)
 BIN, _, _ = mavgen.make_dataflash(n=40, gyr_acc=True, isb=True)
 
+# junk, sometimes starting like a DataFlash record (FMT 0x80 or a type of the generated log) or a
+# MAVLink frame, so that resynchronisation meets plausible false headers
+_junk = st.one_of(
+    st.binary(min_size=1, max_size=24),
+    st.builds(lambda t, tail: bytes((0xA3, 0x95, t)) + tail,
+              st.sampled_from([0x80, 130, 131, 132, 133, 134, 135, 136, 137, 200]),
+              st.binary(max_size=30)),
+    st.builds(lambda m, tail: bytes(8) + bytes((m,)) + tail, st.sampled_from([0xFE, 0xFD]),
+              st.binary(max_size=30)),
+)
 edits = st.lists(
-    st.tuples(st.sampled_from(["set", "insert", "delete"]), st.floats(0, 1),
-              st.binary(min_size=1, max_size=24)),
+    st.tuples(st.sampled_from(["set", "insert", "delete"]), st.floats(0, 1), _junk),
     max_size=4,
 )
 
@@ -76,3 +85,22 @@ def test_damaged_tlog(cut, ops, fast):
        message=st.sampled_from([None, "GYR", "ISB_GYR", "ISB_ACC"]))
 def test_damaged_dataflash(cut, ops, fast, message):
     _check(read_dataflash, _damage(BIN, cut, ops), ".bin", fast=fast, message=message)
+
+
+@_settings
+@given(cut=st.floats(0.2, 1), ops=edits)
+def test_vectorized_dataflash_walk_equals_sequential_walk(cut, ops):
+    # the numpy fixed point must be the byte-by-byte walk of pymavlink master's dfindexer.c
+    from inskit.io import dataflash_fast
+
+    bad = _damage(BIN, cut, ops)
+    vec = dataflash_fast.scan_dataflash(bad)
+    saved = dataflash_fast._MAX_ROUNDS
+    dataflash_fast._MAX_ROUNDS = 0  # no vectorized rounds: the sequential walk runs
+    try:
+        seq = dataflash_fast.scan_dataflash(bad)
+    finally:
+        dataflash_fast._MAX_ROUNDS = saved
+    assert vec.offsets.keys() == seq.offsets.keys()
+    assert all((vec.offsets[t] == seq.offsets[t]).all() for t in vec.offsets)
+    assert (vec.skipped_bytes, vec.truncated) == (seq.skipped_bytes, seq.truncated)

@@ -374,7 +374,8 @@ def decode_records(buf, offsets: np.ndarray, fmt: DataflashFormat) -> dict:
         v = rec[f"f{i}"]
         kind, mult = _FORMAT_CHARS[c]
         if c in "fgd":
-            v = v.astype(np.float64)
+            with np.errstate(invalid="ignore"):  # signalling NaNs in damaged logs: cast quietly
+                v = v.astype(np.float64)
         elif c in "qQ" or c == "a" or kind.startswith("S"):
             v = v.copy()
         else:
