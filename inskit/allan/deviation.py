@@ -274,34 +274,71 @@ def _check_alpha(alpha, n_tau: int, n_ch: int) -> np.ndarray | None:
     raise ConfigError(f"alpha has shape {a.shape}; give one int, ({n_tau},) or ({n_tau}, {n_ch})")
 
 
-def _sum_sq_d2(theta: np.ndarray, lag: int, b1: np.ndarray, b2: np.ndarray) -> float:
-    """sum_k (theta[k+2 lag] - 2 theta[k+lag] + theta[k])^2, chunk by chunk.
+class _Progress:
+    """Turns work done in (channel, segment, tau) units into calls progress(done_taus, taus)."""
+
+    def __init__(self, callback, n_tau: int, units: int) -> None:
+        self.callback, self.n_tau, self.units = callback, n_tau, units
+        self.done, self.reported = 0.0, 0
+
+    def add(self, units: float) -> None:
+        if self.callback is None:
+            return
+        self.done += units
+        now = min(self.n_tau, int(self.done * self.n_tau / self.units + 1e-9))
+        if now > self.reported:
+            self.reported = now
+            self.callback(now, self.n_tau)
+
+
+def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.ndarray,
+               tick: Callable[[float], None] | None = None) -> np.ndarray:
+    """sum_k (theta[k+2 lag] - 2 theta[k+lag] + theta[k])^2 for each lag, chunk by chunk.
 
     Forms D[k+lag] - D[k] with the first differences D[k] = theta[k+lag] - theta[k]:
     neighbouring phase values are close, so this loses less than theta2 - 2 theta1 + theta0
-    would. For lag <= chunk one pass yields D for the chunk and its shifted copy (``b2`` holds
-    chunk + lag values); beyond, the two are formed separately. Each chunk's sum is a separate
-    float, so rounding in the accumulation stays at the chunk's length times eps.
+    would. Lags up to the chunk length are swept together, chunk-major, so that theta is read
+    from memory once for all of them (the sweep is memory-bound); for those, one subtraction
+    yields D for the chunk and its shifted copy (``b2`` holds chunk + lag values). A longer lag
+    gets its own sweep with the two differences formed separately. ``tick(lags_done)`` reports
+    progress in lags.
     """
     chunk = b1.shape[0]
-    n_terms = theta.shape[0] - 2 * lag
-    total = 0.0
-    for k in range(0, n_terms, chunk):
-        w = min(chunk, n_terms - k)
-        u = b1[:w]
-        if lag <= chunk:
-            d = b2[:w + lag]
+    n = theta.shape[0]
+    totals = np.zeros(len(lags))
+    short = [(i, int(lag)) for i, lag in enumerate(lags) if lag <= chunk]
+    pending = 0  # samples swept since the last tick
+    for k in range(0, n, chunk):
+        pending += min(chunk, n - k)
+        if tick is not None and short and pending >= 16 * chunk:
+            tick(len(short) * pending / n)
+            pending = 0
+        for i, lag in short:
+            w = min(chunk, n - 2 * lag - k)
+            if w <= 0:
+                continue
+            u, d = b1[:w], b2[:w + lag]
             np.subtract(theta[k + lag:k + 2 * lag + w], theta[k:k + lag + w], out=d)
             np.subtract(d[lag:], d[:w], out=u)
-        else:
-            v = b2[:w]
+            # einsum fuses square and sum; np.dot would go to OpenBLAS, which threads ddot on
+            # long vectors and stalls on a busy machine
+            totals[i] += np.einsum("i,i->", u, u)
+    for i, lag in enumerate(lags):
+        lag = int(lag)
+        if lag <= chunk:
+            continue
+        for k in range(0, n - 2 * lag, chunk):
+            w = min(chunk, n - 2 * lag - k)
+            u, v = b1[:w], b2[:w]
             np.subtract(theta[k + 2 * lag:k + 2 * lag + w], theta[k + lag:k + lag + w], out=u)
             np.subtract(theta[k + lag:k + lag + w], theta[k:k + w], out=v)
             np.subtract(u, v, out=u)
-        # einsum fuses square and sum; np.dot would go to OpenBLAS, which threads ddot on long
-        # vectors and stalls on a busy machine
-        total += float(np.einsum("i,i->", u, u))
-    return total
+            totals[i] += np.einsum("i,i->", u, u)
+        if tick is not None:
+            tick(1.0)
+    if tick is not None and short and pending:
+        tick(len(short) * pending / n)
+    return totals
 
 
 def _identify(theta: np.ndarray, m: int, previous: int | None) -> int:
@@ -406,7 +443,7 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
     buf = np.empty(int(lengths.max()) + 1)
     b1, b2 = np.empty(_CHUNK), np.empty(2 * _CHUNK)
     longest = int(np.argmax(lengths))
-    units, done_units, reported = n_ch * len(segs) * n_tau, 0, 0
+    bar = _Progress(progress, n_tau, n_ch * len(segs) * n_tau)
     for ch in range(n_ch):
         for si, (a, b) in enumerate(segs):
             theta = buf[:b - a + 1]
@@ -415,23 +452,19 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
             # remove the mean before integrating: the phase then stays small and precise
             np.subtract(seg, seg.mean(dtype=np.float64), out=theta[1:], casting="unsafe")
             np.cumsum(theta, out=theta)
-            previous = None
-            for j, mj in enumerate(m):
-                mj = int(mj)
-                if t_seg[si, j] > 0:
-                    if overlapping:
-                        sums[j, ch] += _sum_sq_d2(theta, mj, b1, b2)
-                    else:
-                        sums[j, ch] += _sum_sq_d2(theta[::mj], 1, b1, b2)
-                if identify and si == longest:
-                    previous = _identify(theta, mj, previous)
+            live = np.flatnonzero(t_seg[si] > 0)
+            if overlapping:
+                sums[live, ch] += _sum_sq_d2(theta, m[live], b1, b2, bar.add)
+            else:
+                for j in live:
+                    sums[j, ch] += _sum_sq_d2(theta[::int(m[j])], (1,), b1, b2)[0]
+                    bar.add(1.0)
+            bar.add(float(n_tau - live.size))  # taus this segment is too short for
+            if identify and si == longest:
+                previous = None
+                for j, mj in enumerate(m):
+                    previous = _identify(theta, int(mj), previous)
                     alpha_out[j, ch] = previous
-                done_units += 1
-                # report in taus (the caller's unit) however channels and segments are ordered
-                now = done_units * n_tau // units
-                if progress is not None and now > reported:
-                    reported = now
-                    progress(now, n_tau)
 
     # theta is in units of rate x samples (tau0 = 1), so tau0 cancels: avar = S / (2 m^2 terms)
     with np.errstate(invalid="ignore", divide="ignore"):
