@@ -124,11 +124,12 @@ def characterize(
     bad = set(sensors) - {"gyro", "accel"}
     if bad:
         raise ConfigError(f"unknown sensor(s) {sorted(bad)}; choose from gyro, accel")
+    absent = set(log.absent_channels)
     blocks = []
-    if "gyro" in sensors and log.gyro_rad_s is not None:
-        blocks.append(("gyro", "rad/s", log.gyro_rad_s))
-    if "accel" in sensors and log.accel_m_s2 is not None:
-        blocks.append(("accel", "m/s^2", log.accel_m_s2))
+    for kind, unit, data in (("gyro", "rad/s", log.gyro_rad_s), ("accel", "m/s^2", log.accel_m_s2)):
+        axes = [i for i, ax in enumerate("xyz") if f"{kind}_{ax}" not in absent]
+        if kind in sensors and data is not None and axes:
+            blocks.append((kind, unit, data[:, axes], [("xyz")[i] for i in axes]))
     if not blocks:
         raise ConfigError(f"the log has none of the asked sensors {list(sensors)}")
 
@@ -139,14 +140,14 @@ def characterize(
             progress(done_before[0] + done, total * len(blocks))
 
     results: list[ChannelResult] = []
-    for kind, unit, data in blocks:
+    for kind, unit, data, axes in blocks:
         curves = allan_deviation(
             data, log.sample_rate_hz, tau_s, overlapping=overlapping, segments=log.segments,
             grid=grid, points_per_decade=points_per_decade, min_clusters=min_clusters,
             confidence=confidence, progress=block_progress,
         )
         done_before[0] += len(curves.tau_s)
-        for i, axis in enumerate("xyz"):
+        for i, axis in enumerate(axes):
             curve = curves.channel(i)
             regions = find_regions(curve)
             graphical = graphical_terms(curve, kind, regions)
@@ -162,7 +163,7 @@ def characterize(
         source=log.source,
         quality=log.quality,
         sample_rate_hz=float(log.sample_rate_hz),
-        duration_s=float(log.duration_s),
+        duration_s=float(log.quality.duration_s if log.quality is not None else log.duration_s),
         samples=int(log.samples),
         channels=tuple(results),
         options={

@@ -57,7 +57,7 @@ def _column_map(text: str | None) -> dict | None:
 def _load_options(args) -> dict:
     opts = {}
     for name in ("sample_rate_hz", "sensor", "gyro_range_dps", "accel_range_g", "gyro_unit",
-                 "accel_unit", "time_unit", "imu", "message"):
+                 "accel_unit", "temp_unit", "time_unit", "timestamps", "delimiter", "imu", "message"):
         v = getattr(args, name, None)
         if v is not None:
             opts[name] = v
@@ -103,6 +103,9 @@ def _cmd_characterize(args) -> int:
     if not args.quiet:
         out.write(format_quality(char))
         out.write("\n")
+    if char.quality is not None:  # warnings go to stderr even with --quiet: they change how to read the numbers
+        for w in char.quality.warnings:
+            print(f"inskit: warning: {w}", file=sys.stderr)
     out.write(format_paper_table(char) if args.paper else format_terms_table(char))
     if args.output:
         write_report(char, args.output)
@@ -248,7 +251,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--accel-range-g", type=int, help="accel full scale of raw counts (2/4/8/16)")
     g.add_argument("--gyro-unit", choices=("rad/s", "deg/s", "lsb"))
     g.add_argument("--accel-unit", choices=("m/s^2", "g", "lsb"))
+    g.add_argument("--temp-unit", help="temperature unit of a CSV column (e.g. degC)")
     g.add_argument("--time-unit", choices=("s", "ms", "us"))
+    g.add_argument("--timestamps", choices=("host-arrival", "sample-clock", "ignore"),
+                   help="what a CSV's time column is (default: detected; 'ignore' uses --sample-rate-hz)")
+    g.add_argument("--delimiter", help="CSV delimiter (default: sniffed)")
     g.add_argument("--columns", help="column map, e.g. t_s=time,gyro_x=GyroX,accel_x=AccX")
     g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log")
     g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log (e.g. RAW_IMU, IMU, GYR)")

@@ -197,11 +197,19 @@ class ImuLog:
         """Span of the sample clock plus one sample period [s]."""
         return float(self.samples / self.sample_rate_hz) if self.samples else 0.0
 
+    @property
+    def absent_channels(self) -> tuple[str, ...]:
+        """Axes the source did not have (e.g. ``("gyro_z",)``). Their columns in ``gyro_rad_s`` /
+        ``accel_m_s2`` are zero-filled placeholders; readers list them in
+        ``source.details["absent_channels"]``."""
+        return tuple(self.source.details.get("absent_channels", ()))
+
     def channels(self) -> Iterator[Channel]:
         """Yield the present channels in the order gyro x, y, z, accel x, y, z."""
-        if self.gyro_rad_s is not None:
+        absent = set(self.absent_channels)
+        for kind, unit, data in (("gyro", "rad/s", self.gyro_rad_s), ("accel", "m/s^2", self.accel_m_s2)):
+            if data is None:
+                continue
             for i, ax in enumerate(AXES):
-                yield Channel(f"gyro_{ax}", "gyro", "rad/s", self.gyro_rad_s[:, i])
-        if self.accel_m_s2 is not None:
-            for i, ax in enumerate(AXES):
-                yield Channel(f"accel_{ax}", "accel", "m/s^2", self.accel_m_s2[:, i])
+                if f"{kind}_{ax}" not in absent:
+                    yield Channel(f"{kind}_{ax}", kind, unit, data[:, i])

@@ -110,7 +110,7 @@ def test_dirty_log_is_a_clear_line_or_a_warning(tmp_path):
     p = run("characterize", SUN / "unmoved-z-pointing-left" / "mpu6050.csv", "-q")
     assert "Traceback" not in p.stderr
     if p.returncode == 0:
-        assert "warning" in (p.stdout + p.stderr).lower()
+        assert "inskit: warning:" in p.stderr
     else:
         assert p.returncode == 2
         assert len(p.stderr.strip().splitlines()) == 1 and "mpu6050.csv" in p.stderr
@@ -138,9 +138,9 @@ def test_bad_input_unparsable_row_names_line(tmp_path):
     f = tmp_path / "bad.csv"
     rows = ["t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s"]
     rows += [f"{i / 100:.2f},0.001,0.002,0.003" for i in range(2000)]
-    rows[1234] = "12.33,0.001,oops,0.003"
+    rows[1234] = "12.33,0.001,oops,0.003"  # the header is line 1, so this is line 1235
     f.write_text("\n".join(rows) + "\n")
-    _one_clear_line(run("characterize", f), "bad.csv", "1234")
+    _one_clear_line(run("characterize", f), "bad.csv", "1235")
 
 
 def test_bad_input_nan(tmp_path):

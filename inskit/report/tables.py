@@ -91,6 +91,4 @@ def format_quality(char) -> str:
     if q is not None:
         if q.policy:
             lines.append(f"time base: {q.policy}")
-        for w in q.warnings:
-            lines.append(f"warning: {w}")
     return "\n".join(lines) + "\n"
