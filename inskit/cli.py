@@ -69,10 +69,7 @@ def _load_options(args) -> dict:
 
 # ------------------------------------------------------------------------------ characterize
 def _cmd_characterize(args) -> int:
-    from .characterize import characterize
     from .io import bundled_log_path, load
-    from .report.reportfile import write_report
-    from .report.tables import format_paper_table, format_quality, format_terms_table
 
     path = args.log
     if path is None:
@@ -88,6 +85,11 @@ def _cmd_characterize(args) -> int:
             raise InputError(f"{path}: samples at full scale ({', '.join(f'{k}: {v}' for k, v in sat.items())}); "
                         "a saturated static log gives wrong Allan values. Re-record with a larger range, "
                         "or pass --allow-saturation to analyse it anyway")
+    # the analysis modules load after the log so that bad input is reported at once
+    from .characterize import characterize
+    from .report.reportfile import write_report
+    from .report.tables import format_paper_table, format_quality, format_terms_table
+
     sensors = ("gyro", "accel") if args.sensors == "all" else (args.sensors,)
     update, close = _progress_bar(args, "Allan deviation")
     try:

@@ -21,7 +21,6 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
-import control
 import numpy as np
 from scipy.optimize import minimize_scalar, nnls
 from scipy.stats import norm
@@ -107,7 +106,7 @@ class ErrorModel:
         """Closed-form Allan deviation [rate unit] at ``tau_s`` [s]."""
         return np.sqrt(self.avar(tau_s))
 
-    def state_space(self) -> control.StateSpace:
+    def state_space(self) -> "control.StateSpace":
         """Shaping filter: inputs are unit white noises, the output is the rate error.
 
         Inputs, in order: w0 (white, D = N), one per GM (B = sigma sqrt(2/T)), then w_r if K > 0.
@@ -127,6 +126,8 @@ class ErrorModel:
             b[i, 1 + i] = gm.sigma * math.sqrt(2.0 / gm.correlation_time_s)
         if self.random_walk_density > 0:
             b[nx - 1, nu - 1] = self.random_walk_density
+        import control  # imported here: python-control costs ~0.4 s at start-up
+
         return control.ss(a, b, c, d)
 
 
