@@ -16,13 +16,16 @@ import numpy as np
 from . import __version__
 from .allan.deviation import AllanCurve, allan_deviation
 from .allan.noise import FitResult, NoiseTerms, SlopeRegion, find_regions, fit_terms, graphical_terms, guidance
-from .errors import ConfigError
+from .errors import ConfigError, TooShortError
 from .log import ImuLog, QualityReport, SourceInfo
 from .model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
 
 __all__ = ["ChannelResult", "Characterization", "characterize"]
 
 _log = logging.getLogger(__name__)
+
+#: the smallest span of tau (tau_max / tau_min) on which slope regions can be identified
+MIN_TAU_SPAN = 10.0
 
 
 @dataclass(frozen=True)
@@ -147,6 +150,18 @@ def characterize(
             confidence=confidence, progress=block_progress,
         )
         done_before[0] += len(curves.tau_s)
+        span = curves.tau_s[-1] / curves.tau_s[0]
+        if tau_s is None and span < MIN_TAU_SPAN:
+            # Slope regions (and so every term) need at least a decade of tau; with less, any
+            # number inskit printed would be a fit to noise.
+            longest = max(b - a for a, b in log.segments)
+            need = int(np.ceil(MIN_TAU_SPAN * min_clusters * curves.tau_s[0] * log.sample_rate_hz))
+            raise TooShortError(
+                f"{log.source.path or 'log'}: too short for noise identification: its longest "
+                f"gap-free stretch is {longest} samples ({longest / log.sample_rate_hz:.3g} s), giving "
+                f"taus {curves.tau_s[0]:.3g}-{curves.tau_s[-1]:.3g} s with {min_clusters} clusters; "
+                f"at least {need} samples ({need / log.sample_rate_hz:.3g} s) are needed for one decade "
+                "of tau; record a static log of an hour or more")
         for i, axis in enumerate(axes):
             curve = curves.channel(i)
             regions = find_regions(curve)

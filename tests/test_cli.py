@@ -188,3 +188,43 @@ def test_report_numbers_match_closed_form_on_synthetic_csv(tmp_path):
     for axis in "xyz":
         assert ch[f"gyro_{axis}"]["graphical"]["white"]["value"] == pytest.approx(n_density, rel=0.05)
         assert ch[f"gyro_{axis}"]["fit"]["terms"]["white"]["value"] == pytest.approx(n_density, rel=0.05)
+
+
+def test_real_dataflash_log_too_short_for_identification():
+    """test.BIN holds 45 IMU samples at ~50 Hz in segments of at most 39: one decade of tau with
+    nine clusters needs 9 x 10 = 90 samples in a stretch (the paper's eq. 8), so inskit refuses."""
+    _one_clear_line(run("characterize", DATA / "pymavlink" / "test.BIN"), "test.BIN", "too short")
+
+
+def test_dataflash_instance_choice_lists_what_is_there():
+    _one_clear_line(run("characterize", DATA / "pymavlink" / "test.BIN", "--imu", "5"),
+                    "instance 5", "IMU instance 0", "IMU instance 1")
+
+
+def test_generated_tlog_end_to_end(tmp_path):
+    """A .tlog written by pymavlink's own encoder with HIGHRES_IMU white rate noise of known density:
+    characterize reads it and returns N within 10 % (10 min at 100 Hz: edf at tau = 1 s ~ 1000,
+    sigma ~ 2 %; float32 message fields add nothing measurable)."""
+    import mavgen
+
+    rng = np.random.default_rng(7)
+    fs, n_density, n = 100.0, 2e-3, 60_000
+    gyro = n_density * math.sqrt(fs) * rng.standard_normal((n, 3))
+    w = mavgen.TlogWriter()
+    m = w.mav(1, 1)
+    host0 = 1_700_000_000_000_000
+    for i in range(n):
+        t_us = 1_000_000 + i * 10_000
+        if i % 100 == 0:
+            w.send(m.heartbeat_encode(2, 3, 0, 0, 4), host0 + t_us)
+        w.send(m.highres_imu_encode(t_us, 0.0, 0.0, -9.80665, *gyro[i], 0.1, 0.2, 0.3, 1013.0, 0.0,
+                                    10.0, 25.0, 0x3F), host0 + t_us + int(rng.integers(0, 3000)))
+    path = tmp_path / "static.tlog"
+    path.write_bytes(w.getvalue())
+    rep = tmp_path / "r.json"
+    run("characterize", path, "-q", "-o", rep, "--sensors", "gyro", check_rc=0)
+    data = json.loads(rep.read_text())
+    assert data["source"]["format"] == "tlog"
+    for axis in "xyz":
+        got = data["channels"][f"gyro_{axis}"]["graphical"]["white"]["value"]
+        assert got == pytest.approx(n_density, rel=0.10)

@@ -172,11 +172,13 @@ def check_model(model: ErrorModel, curve) -> ModelCheck:
         return ModelCheck(worst_ratio=float("nan"), tau_at_worst_s=float("nan"), fraction_within=0.0,
                           within=False)
     mod = model.adev(tau)
-    ratio = np.maximum(mod / adev, adev / mod)
+    with np.errstate(divide="ignore"):  # an empty model (all terms absent) is infinitely off
+        ratio = np.maximum(mod / adev, adev / mod)
+        log_err = np.abs(np.log(mod / adev))
     k = int(np.argmax(ratio))
     inside = (mod >= low) & (mod <= high)
     frac = float(np.mean(inside))
-    frac_2sigma = float(np.mean(np.abs(np.log(mod / adev)) <= 2.0 * s_log))
+    frac_2sigma = float(np.mean(log_err <= 2.0 * s_log))
     return ModelCheck(worst_ratio=float(ratio[k]), tau_at_worst_s=float(tau[k]), fraction_within=frac,
                       within=bool(frac_2sigma >= 0.75))
 
