@@ -24,15 +24,12 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import ConfigError, InputError, TooShortError
-from .edf import ALPHAS, chi2_interval, edf_greenhall, noise_alpha_acf, noise_alpha_b1
+from .edf import chi2_interval, check_alpha, edf_greenhall, identify_alpha
 
 __all__ = ["AllanCurve", "allan_deviation", "tau_grid"]
 
 ONE_SIGMA = 0.6826894921370859
 _CHUNK = 32768  # samples per chunk: the buffers (3 x 256 kB) stay in L2 cache
-_ACF_MIN_CLUSTERS = 30  # Riley & Greenhall (2004): the lag-1 ACF needs about 30 points
-_ACF_MAX_CLUSTERS = 32768  # more cluster averages do not sharpen the noise type noticeably
-_B1_MIN_CLUSTERS = 8
 _FINITE_CHUNK = 1 << 20
 
 
@@ -258,22 +255,6 @@ def _choose_m(tau_s, lengths, fs, grid, ppd, min_clusters) -> np.ndarray:
     return m
 
 
-def _check_alpha(alpha, n_tau: int, n_ch: int) -> np.ndarray | None:
-    if alpha is None:
-        return None
-    a = np.asarray(alpha)
-    if a.dtype.kind not in "iuf" or not np.all(np.isin(a, ALPHAS)):
-        raise ConfigError(f"alpha must be integers among {ALPHAS}, got {alpha!r}")
-    a = a.astype(np.int64)
-    if a.ndim == 0:
-        return np.full((n_tau, n_ch), int(a), dtype=np.int64)
-    if a.shape == (n_tau,):
-        return np.repeat(a[:, None], n_ch, axis=1)
-    if a.shape == (n_tau, n_ch):
-        return a.copy()
-    raise ConfigError(f"alpha has shape {a.shape}; give one int, ({n_tau},) or ({n_tau}, {n_ch})")
-
-
 class _Progress:
     """Turns work done in (channel, segment, tau) units into calls progress(done_taus, taus)."""
 
@@ -339,24 +320,6 @@ def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.nd
     if tick is not None and short and pending:
         tick(len(short) * pending / n)
     return totals
-
-
-def _identify(theta: np.ndarray, m: int, previous: int | None) -> int:
-    """Noise alpha at m from the cluster averages of one segment's phase ``theta``.
-
-    Below 30 clusters the lag-1 ACF is not usable; the alpha of the previous (smaller) m is
-    carried on, and the B1 ratio may only lower it (smaller edf, wider interval), so that a
-    noisy B1 on a handful of points never narrows an interval.
-    """
-    k = (theta.shape[0] - 1) // m
-    if k >= _ACF_MIN_CLUSTERS:
-        use = min(k, _ACF_MAX_CLUSTERS)
-        first = ((k - use) // 2) * m  # a central stretch: the log's ends may hold warm-up
-        return noise_alpha_acf(np.diff(theta[first:first + (use + 1) * m:m]))
-    if k >= _B1_MIN_CLUSTERS:
-        b1 = noise_alpha_b1(np.diff(theta[:(k + 1) * m:m]), previous)
-        return b1 if previous is None else min(previous, b1)
-    return 0 if previous is None else previous
 
 
 def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: bool = True,
@@ -425,7 +388,7 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
     lengths = np.array([b - a for a, b in segs], dtype=np.int64)
     m = _choose_m(tau_s, lengths, fs, grid, points_per_decade, min_clusters)
     n_tau, n_ch = m.shape[0], x.shape[1]
-    alpha_out = _check_alpha(alpha, n_tau, n_ch)
+    alpha_out = check_alpha(alpha, n_tau, n_ch)
     identify = alpha_out is None
     if identify:
         alpha_out = np.zeros((n_tau, n_ch), dtype=np.int64)
@@ -463,7 +426,7 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
             if identify and si == longest:
                 previous = None
                 for j, mj in enumerate(m):
-                    previous = _identify(theta, int(mj), previous)
+                    previous = identify_alpha(theta, int(mj), previous)
                     alpha_out[j, ch] = previous
 
     # theta is in units of rate x samples (tau0 = 1), so tau0 cancels: avar = S / (2 m^2 terms)

@@ -19,10 +19,14 @@ from functools import lru_cache
 import numpy as np
 from scipy import stats
 
+from ..errors import ConfigError
+
 __all__ = [
     "ALPHAS",
+    "check_alpha",
     "chi2_interval",
     "edf_greenhall",
+    "identify_alpha",
     "noise_alpha_acf",
     "noise_alpha_b1",
 ]
@@ -30,6 +34,9 @@ __all__ = [
 #: The power-law exponents the edf algorithm is used with here (fractional-frequency convention).
 ALPHAS = (2, 1, 0, -1, -2)
 
+_ACF_MIN_CLUSTERS = 30  # Riley & Greenhall (2004): the lag-1 ACF needs about 30 points
+_ACF_MAX_CLUSTERS = 32768  # more cluster averages do not sharpen the noise type noticeably
+_B1_MIN_CLUSTERS = 8
 _D = 2  # Allan variance: second difference of phase
 _J_MAX = 100  # Greenhall & Riley: exact sums up to this many terms, tables beyond
 
@@ -271,3 +278,38 @@ def noise_alpha_b1(cluster_avg: np.ndarray, previous_alpha: int | None = None) -
     if alpha is None:
         alpha = int(previous_alpha) if previous_alpha in (1, 2) else 1
     return alpha
+
+
+def identify_alpha(theta: np.ndarray, m: int, previous: int | None) -> int:
+    """Noise alpha at averaging factor m from the phase ``theta`` = [0, cumsum(rate)] of a segment.
+
+    Below 30 clusters the lag-1 ACF is not usable; the alpha of the previous (smaller) m is
+    carried on, and the B1 ratio may only lower it (smaller edf, wider interval), so that a
+    noisy B1 on a handful of points never narrows an interval.
+    """
+    k = (theta.shape[0] - 1) // m
+    if k >= _ACF_MIN_CLUSTERS:
+        use = min(k, _ACF_MAX_CLUSTERS)
+        first = ((k - use) // 2) * m  # a central stretch: the log's ends may hold warm-up
+        return noise_alpha_acf(np.diff(theta[first:first + (use + 1) * m:m]))
+    if k >= _B1_MIN_CLUSTERS:
+        b1 = noise_alpha_b1(np.diff(theta[:(k + 1) * m:m]), previous)
+        return b1 if previous is None else min(previous, b1)
+    return 0 if previous is None else previous
+
+
+def check_alpha(alpha, n_tau: int, n_ch: int) -> np.ndarray | None:
+    """A user's alpha (int, per tau, or per tau and channel) as an (n_tau, n_ch) int array."""
+    if alpha is None:
+        return None
+    a = np.asarray(alpha)
+    if a.dtype.kind not in "iuf" or not np.all(np.isin(a, ALPHAS)):
+        raise ConfigError(f"alpha must be integers among {ALPHAS}, got {alpha!r}")
+    a = a.astype(np.int64)
+    if a.ndim == 0:
+        return np.full((n_tau, n_ch), int(a), dtype=np.int64)
+    if a.shape == (n_tau,):
+        return np.repeat(a[:, None], n_ch, axis=1)
+    if a.shape == (n_tau, n_ch):
+        return a.copy()
+    raise ConfigError(f"alpha has shape {a.shape}; give one int, ({n_tau},) or ({n_tau}, {n_ch})")
