@@ -83,10 +83,11 @@ def test_matches_allantools_multichannel(overlapping):
 
 @pytest.mark.parametrize("overlapping", [True, False])
 def test_matches_allantools_long_lags(overlapping):
-    # lags beyond the 32768-sample chunk and logs of several chunks take the other code path
+    # lags from half the 32768-sample chunk on, and logs of several chunks, take the chained
+    # code path (tiles shorter than a chunk, chains shorter than one lag included)
     rng = np.random.default_rng(12)
     x = rng.standard_normal(150_000) + np.cumsum(rng.standard_normal(150_000)) * 1e-2
-    m = np.array([1, 2, 5000, 32768, 32769, 40000, 50000])
+    m = np.array([1, 2, 5000, 16383, 16384, 20000, 32768, 32769, 40000, 50000, 60000])
     curve = allan_deviation(x, 1.0, m, overlapping=overlapping, alpha=0)
     peer = allantools.oadev if overlapping else allantools.adev
     _, dev, _, ns = peer(x, rate=1.0, data_type="freq", taus=m.astype(float))

@@ -278,16 +278,15 @@ def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.nd
 
     Forms D[k+lag] - D[k] with the first differences D[k] = theta[k+lag] - theta[k]:
     neighbouring phase values are close, so this loses less than theta2 - 2 theta1 + theta0
-    would. Lags up to the chunk length are swept together, chunk-major, so that theta is read
-    from memory once for all of them (the sweep is memory-bound); for those, one subtraction
-    yields D for the chunk and its shifted copy (``b2`` holds chunk + lag values). A longer lag
-    gets its own sweep with the two differences formed separately. ``tick(lags_done)`` reports
-    progress in lags.
+    would. Lags below half a chunk are swept together, chunk-major, one subtraction giving D for
+    the chunk and its shifted copy (``b2`` holds chunk + lag values). A longer lag walks chains
+    k, k + lag, k + 2 lag, ... so that each D is computed once and serves twice, and theta is
+    read once from memory. ``tick(lags_done)`` reports progress.
     """
     chunk = b1.shape[0]
     n = theta.shape[0]
     totals = np.zeros(len(lags))
-    short = [(i, int(lag)) for i, lag in enumerate(lags) if lag <= chunk]
+    short = [(i, int(lag)) for i, lag in enumerate(lags) if 2 * lag < chunk]
     pending = 0  # samples swept since the last tick
     for k in range(0, n, chunk):
         pending += min(chunk, n - k)
@@ -304,21 +303,28 @@ def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.nd
             # einsum fuses square and sum; np.dot would go to OpenBLAS, which threads ddot on
             # long vectors and stalls on a busy machine
             totals[i] += np.einsum("i,i->", u, u)
-    for i, lag in enumerate(lags):
-        lag = int(lag)
-        if lag <= chunk:
-            continue
-        for k in range(0, n - 2 * lag, chunk):
-            w = min(chunk, n - 2 * lag - k)
-            u, v = b1[:w], b2[:w]
-            np.subtract(theta[k + 2 * lag:k + 2 * lag + w], theta[k + lag:k + lag + w], out=u)
-            np.subtract(theta[k + lag:k + lag + w], theta[k:k + w], out=v)
-            np.subtract(u, v, out=u)
-            totals[i] += np.einsum("i,i->", u, u)
-        if tick is not None:
-            tick(1.0)
     if tick is not None and short and pending:
         tick(len(short) * pending / n)
+    d_now, d_next = b2[:chunk], b2[chunk:2 * chunk]
+    for i, lag in enumerate(lags):
+        lag = int(lag)
+        if 2 * lag < chunk:
+            continue
+        n_terms = n - 2 * lag
+        for r in range(0, min(lag, n_terms), chunk):
+            tile = min(chunk, lag - r)
+            w = min(tile, n_terms - r)
+            np.subtract(theta[r + lag:r + lag + w], theta[r:r + w], out=d_now[:w])
+            for p in range(r, n_terms, lag):
+                w = min(tile, n_terms - p)  # never more than the D held from the last step
+                u = b1[:w]
+                np.subtract(theta[p + 2 * lag:p + 2 * lag + w], theta[p + lag:p + lag + w],
+                            out=d_next[:w])
+                np.subtract(d_next[:w], d_now[:w], out=u)
+                totals[i] += np.einsum("i,i->", u, u)
+                d_now, d_next = d_next, d_now
+        if tick is not None:
+            tick(1.0)
     return totals
 
 
