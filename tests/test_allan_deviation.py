@@ -87,7 +87,8 @@ def test_matches_allantools_long_lags(overlapping):
     # code path (tiles shorter than a chunk, chains shorter than one lag included)
     rng = np.random.default_rng(12)
     x = rng.standard_normal(150_000) + np.cumsum(rng.standard_normal(150_000)) * 1e-2
-    m = np.array([1, 2, 5000, 16383, 16384, 20000, 32768, 32769, 40000, 50000, 60000])
+    m = np.array([1, 2, 5000, 16383, 16384, 20000, 32768, 32769, 40000, 50000]
+                 + ([60000] if overlapping else []))  # allantools drops adev's single term
     curve = allan_deviation(x, 1.0, m, overlapping=overlapping, alpha=0)
     peer = allantools.oadev if overlapping else allantools.adev
     _, dev, _, ns = peer(x, rate=1.0, data_type="freq", taus=m.astype(float))
