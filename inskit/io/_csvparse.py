@@ -1,0 +1,313 @@
+"""Low-level parsing of delimited-text IMU logs for :mod:`inskit.io.csvlog`.
+
+Delimiter sniffing, the header and its preamble, the column plan (which column holds what,
+in which unit), the one-pass numeric parse with :func:`numpy.fromstring` and, when that
+fails, the line walk that names the first bad line.
+"""
+
+from __future__ import annotations
+
+import re
+import warnings as _warnings
+
+import numpy as np
+
+from ..errors import ConfigError, FormatError
+
+_TIME_SCALE = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+# unit spellings accepted in column names and options
+_GYRO_UNITS = {"rad_s": "rad/s", "rad/s": "rad/s", "rads": "rad/s", "deg_s": "deg/s",
+               "deg/s": "deg/s", "dps": "deg/s", "lsb": "lsb"}
+_ACCEL_UNITS = {"m_s2": "m/s^2", "m/s^2": "m/s^2", "m/s2": "m/s^2", "mps2": "m/s^2", "g": "g",
+                "mg": "mg", "lsb": "lsb"}
+_MAX_PREAMBLE = 64
+_SHOW = 60  # characters of an offending line shown in a message
+_WS = re.compile(r"[ \t\f\v]+")
+
+_CANON = re.compile(
+    r"^(?:(?P<t>t|time|timestamp)_(?P<tu>s|ms|us|ns)"
+    r"|(?P<g>gyro)_(?P<ga>[xyz])_(?P<gu>rad_s|deg_s|dps|lsb)"
+    r"|(?P<a>accel|acc)_(?P<aa>[xyz])_(?P<au>m_s2|g|mg|lsb)"
+    r"|(?P<tc>temp|temperature)_(?P<tcu>c|lsb))$"
+)
+_SHORT = {"ax": "accel_x", "ay": "accel_y", "az": "accel_z",
+          "gx": "gyro_x", "gy": "gyro_y", "gz": "gyro_z"}
+
+
+def _show(text: str) -> str:
+    text = text.rstrip("\r\n")
+    return repr(text if len(text) <= _SHOW else text[:_SHOW] + "...")
+
+
+def _names(names: list[str]) -> str:
+    shown = [n if len(n) <= 24 else n[:24] + "..." for n in names[:12]]
+    more = f" (+{len(names) - 12} more)" if len(names) > 12 else ""
+    return (", ".join(shown) or "(none)") + more
+
+
+def _sniff(line: str, delimiter):
+    if delimiter is not None:
+        if delimiter in ("whitespace", " "):
+            return None
+        if not isinstance(delimiter, str) or len(delimiter) != 1 or delimiter in "\r\n\"'.-+":
+            raise ConfigError(f"delimiter must be one character such as ',' ';' or a tab, got {delimiter!r}")
+        return delimiter
+    for d in (",", ";", "\t", "|"):
+        if d in line:
+            return d
+    return None  # whitespace
+
+
+def _fields(line: str, d) -> list[str]:
+    parts = line.split(d) if d is not None else line.split()
+    return [p.strip().strip('"').strip("'").strip() for p in parts]
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
+class _Plan:
+    """Which column holds what, in which unit."""
+
+    def __init__(self):
+        self.time: tuple[int, float] | None = None
+        self.gyro: dict = {}  # axis -> (column index, unit)
+        self.accel: dict = {}
+        self.temp: tuple[int, str] | None = None
+
+
+def _plan_columns(names: list[str], columns, gyro_unit, accel_unit, time_unit, temp_unit,
+                  raw_default: bool, where: str) -> _Plan:
+    plan = _Plan()
+    low = [n.lower() for n in names]
+    tscale = _TIME_SCALE[time_unit]
+
+    def find(spec, role):
+        if isinstance(spec, int) and not isinstance(spec, bool):
+            if not 0 <= spec < len(names):
+                raise FormatError(f"{where}: column {spec} for {role} is outside the {len(names)} columns")
+            return spec
+        if not isinstance(spec, str):
+            raise ConfigError(f"columns[{role!r}] must be a column name or index, got {spec!r}")
+        try:
+            return low.index(spec.strip().lower())
+        except ValueError:
+            raise FormatError(
+                f"{where}: no column {spec!r} for {role}; columns found: {_names(names)}"
+            ) from None
+
+    if columns:
+        if not isinstance(columns, dict):
+            raise ConfigError("columns must be a dict such as {'gyro_x': 'GyroX', 't': 'Time'}")
+        for role, spec in columns.items():
+            r = str(role).lower()
+            idx = find(spec, role)
+            if r in ("t", "t_s", "time", "timestamp"):
+                plan.time = (idx, tscale)
+            elif r in ("temp", "temp_c", "temperature"):
+                plan.temp = (idx, temp_unit or "c")
+            elif re.fullmatch(r"(gyro|accel)_[xyz]", r):
+                kind, ax = r.split("_")
+                unit = gyro_unit if kind == "gyro" else accel_unit
+                if unit is None:
+                    raise ConfigError(f"column map gives {role} but no {kind}_unit option")
+                (plan.gyro if kind == "gyro" else plan.accel)[ax] = (idx, unit)
+            else:
+                raise ConfigError(
+                    f"unknown column role {role!r}; use t, gyro_x..z, accel_x..z, temp"
+                )
+        return plan
+
+    for idx, n in enumerate(low):
+        m = _CANON.match(n)
+        if m:
+            if m["t"] and plan.time is None:
+                plan.time = (idx, _TIME_SCALE[m["tu"]])
+            elif m["g"]:
+                u = _GYRO_UNITS[m["gu"]]
+                if gyro_unit is not None and gyro_unit != u:
+                    raise ConfigError(f"column {names[idx]!r} says {u} but gyro_unit={gyro_unit!r}")
+                plan.gyro[m["ga"]] = (idx, u)
+            elif m["a"]:
+                u = _ACCEL_UNITS[m["au"]]
+                if accel_unit is not None and accel_unit != u:
+                    raise ConfigError(f"column {names[idx]!r} says {u} but accel_unit={accel_unit!r}")
+                plan.accel[m["aa"]] = (idx, u)
+            elif m["tc"]:
+                plan.temp = (idx, m["tcu"])
+        elif n in _SHORT:
+            kind, ax = _SHORT[n].split("_")
+            unit = gyro_unit if kind == "gyro" else accel_unit
+            if unit is None:
+                if not raw_default:
+                    raise FormatError(
+                        f"{where}: column {names[idx]!r} has no unit; give {kind}_unit "
+                        "('lsb' for raw counts)"
+                    )
+                unit = "lsb"
+            (plan.gyro if kind == "gyro" else plan.accel)[ax] = (idx, unit)
+        elif n in ("temp", "temperature") and temp_unit:
+            plan.temp = (idx, temp_unit)
+        elif n in ("t", "time", "timestamp") and plan.time is None:
+            plan.time = (idx, tscale)
+    if not plan.gyro and not plan.accel:
+        raise FormatError(
+            f"{where}: unknown layout, no gyro or accelerometer column; columns found: "
+            f"{_names(names)}; expected canonical names such as t_s, "
+            "gyro_x_rad_s|gyro_x_deg_s, accel_x_m_s2|accel_x_g, temp_c, or a columns= map"
+        )
+    return plan
+
+
+def _layout_ok(b: np.ndarray, d: str | None, ncols: int) -> bool:
+    """Byte-level checks of a data block before the one-pass parse.
+
+    No comment or blank lines, no empty field, and every line with ``ncols - 1`` delimiters
+    (``d`` given); chunk by chunk so a 100 MB log needs little extra memory.
+    """
+    n = b.size
+    dch = ord(d) if d is not None else -1
+    carry = 0  # delimiters seen on the line still open at a chunk's end
+    last_nl = -1
+    step = 1 << 23
+    for s in range(0, n, step):
+        c = b[s : s + step]
+        if (c == 35).any():  # '#'
+            return False
+        nl = np.flatnonzero(c == 10) + s
+        if nl.size:
+            gaps = np.diff(nl, prepend=last_nl)
+            if (gaps == 1).any():  # a blank line (or one at the very start)
+                return False
+            last_nl = int(nl[-1])
+        if d is None:
+            continue
+        dpos = np.flatnonzero(c == dch) + s
+        if dpos.size:
+            if dpos[0] == 0 or dpos[-1] == n - 1:
+                return False
+            nxt = b[dpos[dpos + 1 < n] + 1]
+            prv = b[dpos[dpos > 0] - 1]
+            if ((nxt == dch) | (nxt == 10)).any() or (prv == 10).any():
+                return False  # an empty field
+        upto = np.searchsorted(dpos, nl)
+        if nl.size:
+            per = np.diff(upto, prepend=0)
+            per[0] += carry
+            if (per != ncols - 1).any():
+                return False
+            carry = int(dpos.size - upto[-1])
+        else:
+            carry += int(dpos.size)
+    return d is None or carry == ncols - 1
+
+
+def _parse_fast(block: str, ncols: int, d):
+    """Parse the data block in one pass; None when anything looks off (then walk it)."""
+    if not block:
+        return np.empty((0, ncols))
+    raw = block.encode("utf-8", "replace")
+    nlines = raw.count(b"\n") + 1
+    if d is not None and (b" " in raw or b"\t" in raw or b"\f" in raw or b"\v" in raw):
+        # spaces around delimiters: judge the layout without them
+        check = _WS.sub("", block).encode("utf-8", "replace")
+    else:
+        check = raw
+    if not _layout_ok(np.frombuffer(check, dtype=np.uint8), d, ncols):
+        return None
+    if d is None:
+        counts = np.fromiter((len(x.split()) for x in block.split("\n")), dtype=np.int64,
+                             count=nlines)
+        if (counts != ncols).any():
+            return None
+    work = raw.replace(d.encode(), b" ") if d is not None else raw
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("error")
+        try:
+            flat = np.fromstring(work, dtype=np.float64, sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
+    if flat.size != nlines * ncols:
+        return None
+    return flat.reshape(nlines, ncols)
+
+
+def _parse_slow(lines: list[str], first_line: int, ncols: int, d, where: str):
+    """Chunk by chunk: skip blank and comment lines, parse each chunk in one pass, and walk only
+    a chunk that fails. Returns values and their file line numbers."""
+    chunk_lines = 20000
+    parts_v, parts_n = [], []
+    for c0 in range(0, len(lines), chunk_lines):
+        chunk = lines[c0 : c0 + chunk_lines]
+        keep = [k for k, line in enumerate(chunk) if (t := line.strip()) and not t.startswith("#")]
+        arr = _parse_fast("\n".join(chunk[k] for k in keep), ncols, d) if keep else None
+        if arr is not None:
+            parts_v.append(arr)
+            parts_n.append(np.asarray(keep, dtype=np.int64) + first_line + c0)
+        elif keep:
+            arr, nums = _walk(chunk, first_line + c0, ncols, d, where)
+            parts_v.append(arr)
+            parts_n.append(nums)
+    if not parts_v:
+        return np.empty((0, ncols)), np.empty(0, dtype=np.int64)
+    return np.concatenate(parts_v), np.concatenate(parts_n)
+
+
+def _walk(lines: list[str], first_line: int, ncols: int, d, where: str):
+    """Walk the lines: values, their file line numbers, or FormatError at the first bad line."""
+    rows = []
+    line_no = []
+    for k, line in enumerate(lines):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        parts = _fields(s, d)
+        if len(parts) != ncols:
+            raise FormatError(
+                f"{where}: line {first_line + k}: expected {ncols} fields, found {len(parts)}: "
+                f"{_show(line)}"
+            )
+        try:
+            vals = []
+            for p in parts:
+                if "_" in p:  # float() accepts digit separators ("1_0"); a log never means that
+                    raise ValueError(p)
+                vals.append(float(p))
+        except ValueError:
+            bad = next(p for p in parts if not _is_number(p) or "_" in p)
+            raise FormatError(
+                f"{where}: line {first_line + k}: cannot read {bad[:20]!r} as a number: "
+                f"{_show(line)}"
+            ) from None
+        rows.append(vals)
+        line_no.append(first_line + k)
+    arr = np.array(rows, dtype=np.float64).reshape(len(rows), ncols)
+    return arr, np.asarray(line_no, dtype=np.int64)
+
+
+def _preamble(lines: list[str], where: str, delimiter):
+    """Find the header row; returns (header index, meta dict, delimiter)."""
+    meta: dict = {}
+    for k, line in enumerate(lines[:_MAX_PREAMBLE]):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        d = _sniff(s, delimiter)
+        parts = _fields(s, d)
+        numeric = [_is_number(p) for p in parts]
+        if all(numeric):
+            raise FormatError(
+                f"{where}: line {k + 1}: data before any header row; the first row must name "
+                "the columns (e.g. t_s,gyro_x_rad_s,...)"
+            )
+        # `key,value` lines above the header (tomisuarez2: Fs,100 / Logging Type,1 ...)
+        if len(parts) == 2 and not numeric[0] and numeric[1] and not _SHORT.get(parts[0].lower()):
+            meta[parts[0]] = parts[1]  # kept as the file's text: its unit is not known
+            continue
+        return k, meta, d
+    raise FormatError(f"{where}: no header row found in the first {_MAX_PREAMBLE} lines")
