@@ -1,0 +1,93 @@
+"""Plain-language advice from a noise identification: what the curve can tell, how long to record.
+
+:func:`guidance` reads an :class:`~inskit.allan.deviation.AllanCurve` with the regions, graphical
+read-off and fit of :mod:`inskit.allan.noise` (which re-exports it).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # noise.py imports this module: annotations only, no import cycle at run time
+    from .noise import FitResult, NoiseTerms
+
+__all__ = ["guidance"]
+
+#: nine clusters keep the paper's eq. 7 error under 25 % (its eq. 8)
+_MIN_CLUSTERS = 9
+
+
+def _duration_text(t_s: float) -> str:
+    if t_s >= 2 * 3600:
+        return f"{t_s / 3600:.1f} h"
+    if t_s >= 120:
+        return f"{t_s / 60:.0f} min"
+    return f"{t_s:.0f} s"
+
+
+def guidance(curve, regions, graphical: NoiseTerms, fit: FitResult) -> tuple[str, ...]:
+    """Plain-language advice on what the curve can and cannot tell, and how long to record.
+
+    The record-length rule follows the paper's nine-cluster bound (eq. 8: nine clusters keep the
+    eq. 7 error under 25 %): a feature at tau needs a record of at least 9 tau; a minimum at tau1 is
+    only resolved when the curve is seen rising beyond it, to about 2 tau1, hence at least
+    9 x 2 x tau1; a +1/2 region must be followed over half a decade (a factor 3.16 in tau) beyond
+    where it could start, hence at least 9 x 3.16 x tau.
+    """
+    tau = np.asarray(curve.tau_s, dtype=float)
+    ncl = np.asarray(curve.n_clusters)
+    ok = np.isfinite(np.asarray(curve.adev, dtype=float))
+    if not ok.any():
+        return ("the Allan curve has no usable points; record longer",)
+    tau_max = float(tau[ok][-1])
+    out = []
+
+    def clusters_at(t):
+        return int(ncl[int(np.argmin(np.abs(np.log(tau / t))))])
+
+    bi = graphical.bias_instability
+    if bi.value is None:
+        if "falling" in (bi.reason or "") or "no minimum" in (bi.reason or ""):
+            need = 9 * 2 * tau_max
+            out.append(f"The ADEV is still falling at the longest analysed tau ({tau_max:.3g} s): the "
+                       f"bias-instability minimum lies beyond it. Record at least {_duration_text(need)} "
+                       f"(9 clusters x 2 x {tau_max:.3g} s) to reach and resolve it.")
+        elif bi.reason:
+            out.append(f"Bias instability: {bi.reason}.")
+    else:
+        n1 = clusters_at(bi.tau_s)
+        if n1 < _MIN_CLUSTERS:
+            need = 9 * 2 * bi.tau_s
+            out.append(f"The minimum (tau1 = {bi.tau_s:.3g} s) lies where only {n1} clusters remain "
+                       f"(fewer than 9: the paper's 25 % error bound, eq. 8, is not met); B is uncertain. "
+                       f"Record at least {_duration_text(need)} (9 x 2 x tau1).")
+    rw = [r for r in regions if r.nominal_slope == 0.5]
+    if rw:
+        reg = max(rw, key=lambda r: r.n_points)
+        n_end = clusters_at(reg.tau_to_s)
+        if n_end < _MIN_CLUSTERS:
+            need = 9 * reg.tau_to_s
+            out.append(f"The +1/2 (random-walk) region reaches {reg.tau_to_s:.3g} s where only {n_end} "
+                       f"clusters remain (fewer than 9); K is uncertain. Record at least "
+                       f"{_duration_text(need)} (9 x {reg.tau_to_s:.3g} s).")
+    else:
+        need = 9 * math.sqrt(10.0) * tau_max
+        out.append(f"No +1/2 (random-walk) region up to {tau_max:.3g} s, so K is not determined; if it "
+                   f"exists it starts beyond that. To see half a decade of it record at least "
+                   f"{_duration_text(need)} (9 x 3.16 x {tau_max:.3g} s).")
+    if np.isfinite(fit.reduced_chi2) and fit.reduced_chi2 > 4.0:
+        out.append(f"The five-term fit leaves reduced chi2 = {fit.reduced_chi2:.3g}: the curve holds "
+                   "something the IEEE 952 terms do not describe (correlated/Gauss-Markov noise, "
+                   "temperature drift, a sinusoid); compare the graphical and fitted values with care.")
+    for name in ("white", "bias_instability"):
+        g, f = getattr(graphical, name), getattr(fit.terms, name)
+        if g.value is not None and f.value is not None and g.sigma and f.sigma:
+            if abs(g.value - f.value) > 2.0 * math.hypot(g.sigma, f.sigma) and \
+                    abs(g.value / f.value - 1.0) > 0.2:
+                out.append(f"{name}: the graphical value ({g.value:.4g}) and the fit ({f.value:.4g}) "
+                           "differ by more than 20 % and 2 sigma; the graphical read-off includes the "
+                           "neighbouring terms at its tau, the fit separates them.")
+    return tuple(out)
