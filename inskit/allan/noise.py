@@ -276,8 +276,21 @@ def _range_text(tau) -> str:
     return f"{tau[0]:.3g}-{tau[-1]:.3g} s"
 
 
-def _bias_minimum(tau, y, s):
-    """Index of the interior minimum, or (None, reason)."""
+def _bias_minimum(tau, y, s, regions=()):
+    """Index of the minimum that gives B, or (None, reason).
+
+    The paper reads B at "the flat region round the minimum": where a slope-0 region was found,
+    tau1 is the lowest point inside it, so that the scatter of the last few points (about 25 % at
+    nine clusters) cannot push the global minimum to the end of the curve and hide a plateau that
+    is plainly there. Without a flat region the minimum must be interior and the curve must not
+    still be falling at its end.
+    """
+    flat = [r for r in regions if r.nominal_slope == 0.0]
+    if flat:
+        reg = max(flat, key=lambda r: r.n_points)
+        sel = np.flatnonzero((tau >= reg.tau_from_s * (1 - 1e-9)) & (tau <= reg.tau_to_s * (1 + 1e-9)))
+        if len(sel):
+            return int(sel[np.argmin(y[sel])]), None
     i = int(np.argmin(y))
     if i == len(y) - 1:
         return None, "no minimum within the analysed range; record longer"
@@ -342,7 +355,7 @@ def graphical_terms(curve, kind: str, regions=None) -> NoiseTerms:
         value = math.exp(c + nominal * math.log(t_read))
         out[name] = TermEstimate(name=name, value=value, unit=units[name], sigma=value * sig_c,
                                  tau_s=t_read, reason=None)
-    i, reason = _bias_minimum(tau, y, s)
+    i, reason = _bias_minimum(tau, y, s, regions)
     if i is None:
         out["bias_instability"] = _absent("bias_instability", units["bias_instability"], reason)
     else:
