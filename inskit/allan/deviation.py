@@ -380,6 +380,14 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
         No tau leaves ``min_clusters`` clusters, or a given tau needs more samples than there are.
     ConfigError
         Invalid options.
+
+    Notes
+    -----
+    The edf is Greenhall & Riley's, as Stable32 and ``allantools.edf_greenhall`` compute it. For
+    alpha <= 0 and m <= 33 that algorithm models each phase point as averaged over tau0; for
+    integrated white rate *samples* this overstates the edf at small m (782 instead of the exact
+    666 at m = 1, N = 1000; within 3 % from m = 32 on), so the intervals there are slightly
+    narrow. ``edf_greenhall(..., sampled_phase=True)`` gives the exact discrete value.
     """
     fs = _check_options(sample_rate_hz, grid, points_per_decade, min_clusters)
     try:
