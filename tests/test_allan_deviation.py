@@ -96,6 +96,20 @@ def test_matches_allantools_long_lags(overlapping):
     assert np.array_equal(curve.n_terms, ns.astype(int))
 
 
+def test_integer_and_float32_input():
+    # raw sensor counts (int16) and float32 samples are integrated in float64
+    rng = np.random.default_rng(13)
+    counts = (rng.standard_normal(5000) * 40 + 300).astype(np.int16)
+    m = np.array([1, 10, 100])
+    _, dev, _, _ = allantools.oadev(counts.astype(float), rate=1.0, data_type="freq",
+                                   taus=m.astype(float))
+    np.testing.assert_allclose(allan_deviation(counts, 1.0, m).adev, dev, rtol=REL_PEER)
+    f32 = rng.standard_normal(5000).astype(np.float32)
+    _, dev, _, _ = allantools.oadev(f32.astype(float), rate=1.0, data_type="freq",
+                                   taus=m.astype(float))
+    np.testing.assert_allclose(allan_deviation(f32, 1.0, m).adev, dev, rtol=REL_PEER)
+
+
 def test_nbs_10_point_published():
     # NBS Monograph 140 / SP 1065 published values (7 significant digits)
     o = allan_deviation(NBS10, 1.0, [1.0, 2.0])
