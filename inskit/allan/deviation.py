@@ -255,6 +255,19 @@ def _choose_m(tau_s, lengths, fs, grid, ppd, min_clusters) -> np.ndarray:
     return m
 
 
+_DOT_PIECE = 8192  # OpenBLAS runs ddot on one thread up to 10000 elements
+
+
+def _sum_sq(u: np.ndarray) -> float:
+    """sum(u**2) by BLAS ddot on pieces short enough to stay single-threaded: a threaded ddot
+    stalls badly when other processes hold the cores, and einsum is slower."""
+    total = 0.0
+    for i in range(0, u.shape[0], _DOT_PIECE):
+        piece = u[i:i + _DOT_PIECE]
+        total += float(np.dot(piece, piece))
+    return total
+
+
 class _Progress:
     """Turns work done in (channel, segment, tau) units into calls progress(done_taus, taus)."""
 
@@ -300,9 +313,7 @@ def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.nd
             u, d = b1[:w], b2[:w + lag]
             np.subtract(theta[k + lag:k + 2 * lag + w], theta[k:k + lag + w], out=d)
             np.subtract(d[lag:], d[:w], out=u)
-            # einsum fuses square and sum; np.dot would go to OpenBLAS, which threads ddot on
-            # long vectors and stalls on a busy machine
-            totals[i] += np.einsum("i,i->", u, u)
+            totals[i] += _sum_sq(u)
     if tick is not None and short and pending:
         tick(len(short) * pending / n)
     d_now, d_next = b2[:chunk], b2[chunk:2 * chunk]
@@ -321,7 +332,7 @@ def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.nd
                 np.subtract(theta[p + 2 * lag:p + 2 * lag + w], theta[p + lag:p + lag + w],
                             out=d_next[:w])
                 np.subtract(d_next[:w], d_now[:w], out=u)
-                totals[i] += np.einsum("i,i->", u, u)
+                totals[i] += _sum_sq(u)
                 d_now, d_next = d_next, d_now
         if tick is not None:
             tick(1.0)
