@@ -228,3 +228,25 @@ def test_generated_tlog_end_to_end(tmp_path):
     for axis in "xyz":
         got = data["channels"][f"gyro_{axis}"]["graphical"]["white"]["value"]
         assert got == pytest.approx(n_density, rel=0.10)
+
+
+def test_record_emulated_mpu6050_then_characterize(tmp_path):
+    """`inskit record mpu6050 --emulate` (the real driver against the emulated chip on a virtual
+    clock) writes a canonical CSV that `characterize` reads back: the gyro N equals the emulator's
+    datasheet density 0.005 deg/s/sqrt(Hz) plus the LSB rounding of rate samples,
+    N^2 = N_ds^2 + LSB^2/(12 fs) (REFERENCE 2, quantization row), LSB = 1/131 deg/s at +-250 deg/s.
+    10 min at 50 Hz: edf at tau = 1 s ~ 500, 1 sigma ~ 3 %; tolerance 10 %."""
+    out = tmp_path / "static.csv"
+    p = run("record", "mpu6050", "--emulate", "--duration-s", 600, "--sample-rate-hz", 50,
+            "--out", out, check_rc=0)
+    assert "30000 samples" in p.stdout
+    rep = tmp_path / "r.json"
+    run("characterize", out, "-q", "-o", rep, "--sensors", "gyro", check_rc=0)
+    n_expected = math.radians(math.sqrt(0.005**2 + (1 / 131) ** 2 / (12 * 50)))
+    ch = json.loads(rep.read_text())["channels"]
+    for axis in "xyz":
+        assert ch[f"gyro_{axis}"]["graphical"]["white"]["value"] == pytest.approx(n_expected, rel=0.10)
+
+
+def test_record_emulated_needs_duration(tmp_path):
+    _one_clear_line(run("record", "mpu6050", "--emulate", "--out", tmp_path / "x.csv"), "--duration-s")
