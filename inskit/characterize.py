@@ -81,6 +81,7 @@ class Characterization:
     options: dict = field(default_factory=dict)
     inskit_version: str = __version__
     created: str = ""
+    warnings: tuple[str, ...] = ()
 
     def channel(self, name: str) -> ChannelResult:
         """The result of one channel by name (``gyro_x`` ...)."""
@@ -143,6 +144,7 @@ def characterize(
             progress(done_before[0] + done, total * len(blocks))
 
     results: list[ChannelResult] = []
+    warnings: list[str] = []
     for kind, unit, data, axes in blocks:
         curves = allan_deviation(
             data, log.sample_rate_hz, tau_s, overlapping=overlapping, segments=log.segments,
@@ -162,6 +164,14 @@ def characterize(
                 f"taus {curves.tau_s[0]:.3g}-{curves.tau_s[-1]:.3g} s with {min_clusters} clusters; "
                 f"at least {need} samples ({need / log.sample_rate_hz:.3g} s) are needed for one decade "
                 "of tau; record a static log of an hour or more")
+        few = curves.n_clusters < min_clusters
+        if few.any() and kind == blocks[0][0]:
+            # only a user grid reaches here: the default grid stops at min_clusters
+            warnings.append(
+                f"tau {', '.join(f'{t:.3g}' for t in curves.tau_s[few])} s: fewer than {min_clusters} "
+                f"clusters (as few as {int(curves.n_clusters[few].min())}); percent error up to "
+                f"{100 * float(np.nanmax(curves.percent_error[few])):.0f} % (paper eq. 7), so read those "
+                "points with care or record longer")
         for i, axis in enumerate(axes):
             curve = curves.channel(i)
             regions = find_regions(curve)
@@ -189,4 +199,5 @@ def characterize(
             "confidence": float(confidence),
         },
         created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        warnings=tuple(warnings),
     )

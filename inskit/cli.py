@@ -105,9 +105,9 @@ def _cmd_characterize(args) -> int:
     if not args.quiet:
         out.write(format_quality(char))
         out.write("\n")
-    if char.quality is not None:  # warnings go to stderr even with --quiet: they change how to read the numbers
-        for w in char.quality.warnings:
-            print(f"inskit: warning: {w}", file=sys.stderr)
+    # warnings go to stderr even with --quiet: they change how to read the numbers
+    for w in (*(char.quality.warnings if char.quality is not None else ()), *char.warnings):
+        print(f"inskit: warning: {w}", file=sys.stderr)
     out.write(format_paper_table(char) if args.paper else format_terms_table(char))
     if args.output:
         write_report(char, args.output)

@@ -250,3 +250,12 @@ def test_record_emulated_mpu6050_then_characterize(tmp_path):
 
 def test_record_emulated_needs_duration(tmp_path):
     _one_clear_line(run("record", "mpu6050", "--emulate", "--out", tmp_path / "x.csv"), "--duration-s")
+
+
+def test_user_tau_with_few_clusters_warns_and_too_long_tau_fails():
+    """The 100 s log at 100 Hz has 9,986 samples: tau = 40 s (4,000 samples) holds 2 whole clusters,
+    fewer than nine (paper eq. 8): a warning; tau = 60 s needs 2 x 6,000 samples: exit 2."""
+    log = TOMI / "static-100s-100hz-raw.csv"
+    p = run("characterize", log, "-q", "--sensors", "gyro", "--tau-s", "0.01,0.1,1,10,40", check_rc=0)
+    assert "inskit: warning: tau 40 s: fewer than 9 clusters (as few as 2)" in p.stderr
+    _one_clear_line(run("characterize", log, "--tau-s", "1,60"), "60")

@@ -188,6 +188,7 @@ def characterization_to_dict(char) -> dict:
             "quality": _quality(char.quality),
         },
         "options": char.options,
+        "warnings": list(char.warnings),
         "channels": channels,
     }
 
