@@ -11,9 +11,9 @@ tau = m tau0):
   sigma^2 = sum_k (avg_{k+1} - avg_k)^2 / (2 (K - 1)); equal to ``allantools.adev``.
 
 Each channel and segment is integrated once into a float64 cumulative-sum buffer; the second
-differences are summed in cache-sized chunks with preallocated buffers, so the extra memory is
-about one float64 copy of a channel. Segments (gap-free stretches) are never joined: their sums
-of squares and term counts add, avar = total_sum / (2 tau^2 total_terms).
+differences are summed in cache-sized chunks with preallocated buffers (``_kernel``), so the
+extra memory is about one float64 copy of a channel. Segments (gap-free stretches) are never
+joined: their sums of squares and term counts add, avar = total_sum / (2 tau^2 total_terms).
 """
 
 from __future__ import annotations
@@ -24,12 +24,13 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import ConfigError, InputError, TooShortError
+# the kernel lives in _kernel; its names stay importable from here as before the split
+from ._kernel import _CHUNK, _DOT_PIECE, _sum_sq, _sum_sq_d2  # noqa: F401
 from .edf import chi2_interval, check_alpha, edf_greenhall, identify_alpha
 
 __all__ = ["AllanCurve", "allan_deviation", "tau_grid"]
 
 ONE_SIGMA = 0.6826894921370859
-_CHUNK = 32768  # samples per chunk: the buffers (3 x 256 kB) stay in L2 cache
 _FINITE_CHUNK = 1 << 20
 
 
@@ -255,19 +256,6 @@ def _choose_m(tau_s, lengths, fs, grid, ppd, min_clusters) -> np.ndarray:
     return m
 
 
-_DOT_PIECE = 8192  # OpenBLAS runs ddot on one thread up to 10000 elements
-
-
-def _sum_sq(u: np.ndarray) -> float:
-    """sum(u**2) by BLAS ddot on pieces short enough to stay single-threaded: a threaded ddot
-    stalls badly when other processes hold the cores, and einsum is slower."""
-    total = 0.0
-    for i in range(0, u.shape[0], _DOT_PIECE):
-        piece = u[i:i + _DOT_PIECE]
-        total += float(np.dot(piece, piece))
-    return total
-
-
 class _Progress:
     """Turns work done in (channel, segment, tau) units into calls progress(done_taus, taus)."""
 
@@ -283,60 +271,6 @@ class _Progress:
         if now > self.reported:
             self.reported = now
             self.callback(now, self.n_tau)
-
-
-def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.ndarray,
-               tick: Callable[[float], None] | None = None) -> np.ndarray:
-    """sum_k (theta[k+2 lag] - 2 theta[k+lag] + theta[k])^2 for each lag, chunk by chunk.
-
-    Forms D[k+lag] - D[k] with the first differences D[k] = theta[k+lag] - theta[k]:
-    neighbouring phase values are close, so this loses less than theta2 - 2 theta1 + theta0
-    would. Lags below half a chunk are swept together, chunk-major, one subtraction giving D for
-    the chunk and its shifted copy (``b2`` holds chunk + lag values). A longer lag walks chains
-    k, k + lag, k + 2 lag, ... so that each D is computed once and serves twice, and theta is
-    read once from memory. ``tick(lags_done)`` reports progress.
-    """
-    chunk = b1.shape[0]
-    n = theta.shape[0]
-    totals = np.zeros(len(lags))
-    short = [(i, int(lag)) for i, lag in enumerate(lags) if 2 * lag < chunk]
-    pending = 0  # samples swept since the last tick
-    for k in range(0, n, chunk):
-        pending += min(chunk, n - k)
-        if tick is not None and short and pending >= 16 * chunk:
-            tick(len(short) * pending / n)
-            pending = 0
-        for i, lag in short:
-            w = min(chunk, n - 2 * lag - k)
-            if w <= 0:
-                continue
-            u, d = b1[:w], b2[:w + lag]
-            np.subtract(theta[k + lag:k + 2 * lag + w], theta[k:k + lag + w], out=d)
-            np.subtract(d[lag:], d[:w], out=u)
-            totals[i] += _sum_sq(u)
-    if tick is not None and short and pending:
-        tick(len(short) * pending / n)
-    d_now, d_next = b2[:chunk], b2[chunk:2 * chunk]
-    for i, lag in enumerate(lags):
-        lag = int(lag)
-        if 2 * lag < chunk:
-            continue
-        n_terms = n - 2 * lag
-        for r in range(0, min(lag, n_terms), chunk):
-            tile = min(chunk, lag - r)
-            w = min(tile, n_terms - r)
-            np.subtract(theta[r + lag:r + lag + w], theta[r:r + w], out=d_now[:w])
-            for p in range(r, n_terms, lag):
-                w = min(tile, n_terms - p)  # never more than the D held from the last step
-                u = b1[:w]
-                np.subtract(theta[p + 2 * lag:p + 2 * lag + w], theta[p + lag:p + lag + w],
-                            out=d_next[:w])
-                np.subtract(d_next[:w], d_now[:w], out=u)
-                totals[i] += _sum_sq(u)
-                d_now, d_next = d_next, d_now
-        if tick is not None:
-            tick(1.0)
-    return totals
 
 
 def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: bool = True,
