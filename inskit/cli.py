@@ -57,7 +57,8 @@ def _column_map(text: str | None) -> dict | None:
 def _load_options(args) -> dict:
     opts = {}
     for name in ("sample_rate_hz", "sensor", "gyro_range_dps", "accel_range_g", "gyro_unit",
-                 "accel_unit", "temp_unit", "time_unit", "timestamps", "delimiter", "imu", "message"):
+                 "accel_unit", "temp_unit", "time_unit", "timestamps", "delimiter", "imu", "message",
+                 "raw_imu_units"):
         v = getattr(args, name, None)
         if v is not None:
             opts[name] = v
@@ -261,6 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--columns", help="column map, e.g. t_s=time,gyro_x=GyroX,accel_x=AccX")
     g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log")
     g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log (e.g. RAW_IMU, IMU, GYR)")
+    g.add_argument("--raw-imu-units", choices=("ardupilot", "raw"),
+                   help="what a tlog's RAW_IMU holds: ArduPilot's mG and mrad/s (its default), or "
+                   "sensor counts (MPU6050 +-250 deg/s, +-2 g scales)")
     c.add_argument("--timing", action="store_true", help="print how long each stage took")
     c.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no source summary")
     c.set_defaults(func=_cmd_characterize)

@@ -259,3 +259,15 @@ def test_user_tau_with_few_clusters_warns_and_too_long_tau_fails():
     p = run("characterize", log, "-q", "--sensors", "gyro", "--tau-s", "0.01,0.1,1,10,40", check_rc=0)
     assert "inskit: warning: tau 40 s: fewer than 9 clusters (as few as 2)" in p.stderr
     _one_clear_line(run("characterize", log, "--tau-s", "1,60"), "60")
+
+
+def test_raw_imu_from_non_ardupilot_needs_a_choice(tmp_path):
+    """RAW_IMU is "raw" by the MAVLink spec but ArduPilot sends it scaled (REFERENCE 8): from a PX4
+    heartbeat (autopilot 12) inskit will not guess; --raw-imu-units decides."""
+    import mavgen
+
+    data, _ = mavgen.make_tlog(n=1500, rate_hz=50.0, messages=("RAW_IMU",), autopilot=12)
+    path = tmp_path / "px4.tlog"
+    path.write_bytes(data)
+    _one_clear_line(run("characterize", path), "px4.tlog", "--raw-imu-units")
+    run("characterize", path, "-q", "--raw-imu-units", "raw", check_rc=0)
