@@ -101,7 +101,9 @@ def test_host_stamped_log_runs(tmp_path):
     rep = tmp_path / "r.json"
     p = run("characterize", SUN / "unmoved-with-x-pointing-forward-10min" / "mpu6050.csv", "-o", rep)
     assert p.returncode == 0, p.stderr
-    q = json.loads(rep.read_text())["source"]["quality"]
+    data = json.loads(rep.read_text())
+    assert _numbers_have_units(data) == []
+    q = data["source"]["quality"]
     assert q["timestamp_kind"] == "host-arrival"
     assert q["policy"]
 
@@ -225,6 +227,7 @@ def test_generated_tlog_end_to_end(tmp_path):
     run("characterize", path, "-q", "-o", rep, "--sensors", "gyro", check_rc=0)
     data = json.loads(rep.read_text())
     assert data["source"]["format"] == "tlog"
+    assert _numbers_have_units(data) == []
     for axis in "xyz":
         got = data["channels"][f"gyro_{axis}"]["graphical"]["white"]["value"]
         assert got == pytest.approx(n_density, rel=0.10)
