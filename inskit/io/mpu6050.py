@@ -1,9 +1,10 @@
 """MPU6050 register map and FIFO driver over any smbus2-compatible bus.
 
-Register addresses, bit fields, scales, the DLPF table and the sample-rate formula are from the
-Register Map RM-MPU-6000A-00 rev 4.2 and the Product Specification PS-MPU-6000A-00 rev 3.4 (see
-REFERENCE.md section 7). The driver reads accel + temp + gyro (14 bytes a sample) through the FIFO
-so that no sample is lost between polls, and detects FIFO overflows.
+Register addresses, bit fields, scales, the DLPF table (all in :mod:`.mpu6050_regs`) and the
+sample-rate formula are from the Register Map RM-MPU-6000A-00 rev 4.2 and the Product
+Specification PS-MPU-6000A-00 rev 3.4 (see REFERENCE.md section 7). The driver reads accel +
+temp + gyro (14 bytes a sample) through the FIFO so that no sample is lost between polls, and
+detects FIFO overflows.
 
 The bus is any object with :class:`smbus2.SMBus`'s methods (``read_byte_data``,
 ``write_byte_data``, ``read_i2c_block_data``); the same code runs on a real ``/dev/i2c-N`` and on
@@ -29,6 +30,16 @@ from ..units import (
     RAD_PER_DEG,
     STANDARD_GRAVITY_M_S2,
 )
+# the register map lives in mpu6050_regs; every name stays importable from here
+from .mpu6050_regs import (  # noqa: F401
+    ACCEL_CONFIG, ACCEL_XOUT_H, BLOCK_MAX_BYTES, CLKSEL_PLL_XGYRO, CONFIG,
+    DLPF_CFG_BY_ACCEL_BW_HZ, DLPF_CFG_BY_GYRO_BW_HZ, FIFO_COUNTH, FIFO_COUNTL, FIFO_EN,
+    FIFO_EN_ACCEL, FIFO_EN_TEMP, FIFO_EN_XG, FIFO_EN_YG, FIFO_EN_ZG, FIFO_R_W, FIFO_SIZE_BYTES,
+    GYRO_CONFIG, GYRO_XOUT_H, INT_DATA_RDY, INT_ENABLE, INT_FIFO_OFLOW, INT_STATUS,
+    PWR_DEVICE_RESET, PWR_MGMT_1, PWR_MGMT_2, PWR_SLEEP, SAMPLE_BYTES, SMPLRT_DIV, TEMP_OUT_H,
+    USER_CTRL, USER_CTRL_FIFO_EN, USER_CTRL_FIFO_RESET, WHO_AM_I, WHO_AM_I_MPU6050,
+    _AFS_SEL_BY_G, _CHUNK_BYTES, _FS_SEL_BY_DPS, achievable_sample_rates_hz, gyro_output_rate_hz,
+)
 
 __all__ = [
     "DLPF_CFG_BY_ACCEL_BW_HZ",
@@ -43,72 +54,12 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-# Register addresses (RM-MPU-6000A-00 rev 4.2)
-SMPLRT_DIV = 0x19
-CONFIG = 0x1A
-GYRO_CONFIG = 0x1B
-ACCEL_CONFIG = 0x1C
-FIFO_EN = 0x23
-INT_ENABLE = 0x38
-INT_STATUS = 0x3A
-ACCEL_XOUT_H = 0x3B
-TEMP_OUT_H = 0x41
-GYRO_XOUT_H = 0x43
-USER_CTRL = 0x6A
-PWR_MGMT_1 = 0x6B
-PWR_MGMT_2 = 0x6C
-FIFO_COUNTH = 0x72
-FIFO_COUNTL = 0x73
-FIFO_R_W = 0x74
-WHO_AM_I = 0x75
-
-# Bit fields
-FIFO_EN_TEMP = 0x80
-FIFO_EN_XG = 0x40
-FIFO_EN_YG = 0x20
-FIFO_EN_ZG = 0x10
-FIFO_EN_ACCEL = 0x08
-INT_FIFO_OFLOW = 0x10
-INT_DATA_RDY = 0x01
-USER_CTRL_FIFO_EN = 0x40
-USER_CTRL_FIFO_RESET = 0x04
-PWR_DEVICE_RESET = 0x80
-PWR_SLEEP = 0x40
-CLKSEL_PLL_XGYRO = 0x01
-
-WHO_AM_I_MPU6050 = 0x68
-#: FIFO capacity [bytes] (PS-MPU-6000A-00 section 7.17)
-FIFO_SIZE_BYTES = 1024
-#: accel xyz + temp + gyro xyz, 16 bits each, in register order 0x3B..0x48
-SAMPLE_BYTES = 14
-#: largest SMBus block transfer (smbus2.I2C_SMBUS_BLOCK_MAX, Linux i2c-dev)
-BLOCK_MAX_BYTES = 32
-# whole samples per block read, so a read never splits a sample across transfers
-_CHUNK_BYTES = (BLOCK_MAX_BYTES // SAMPLE_BYTES) * SAMPLE_BYTES
-
-#: gyro bandwidth [Hz] -> DLPF_CFG (RM section 4.3); 256 Hz (DLPF_CFG 0) is "DLPF off"
-DLPF_CFG_BY_GYRO_BW_HZ = {256: 0, 188: 1, 98: 2, 42: 3, 20: 4, 10: 5, 5: 6}
-#: the same settings named by their accelerometer bandwidth [Hz] (RM section 4.3)
-DLPF_CFG_BY_ACCEL_BW_HZ = {260: 0, 184: 1, 94: 2, 44: 3, 21: 4, 10: 5, 5: 6}
-_FS_SEL_BY_DPS = {250: 0, 500: 1, 1000: 2, 2000: 3}
-_AFS_SEL_BY_G = {2: 0, 4: 1, 8: 2, 16: 3}
-
 # Start-up waits: device reset needs ~100 ms in practice (i2cdevlib waits 50-100 ms); gyro
 # start-up time is 30 ms typical (PS section 6.1), PLL locking is included in it.
 _RESET_WAIT_S = 0.1
 _WAKE_WAIT_S = 0.05
 
 T = TypeVar("T")
-
-
-def gyro_output_rate_hz(dlpf_cfg: int) -> float:
-    """Gyroscope output rate [Hz]: 8 kHz with the DLPF off (DLPF_CFG 0 or 7), else 1 kHz (RM 4.2)."""
-    return 8000.0 if dlpf_cfg in (0, 7) else 1000.0
-
-
-def achievable_sample_rates_hz(dlpf_cfg: int) -> np.ndarray:
-    """All sample rates [Hz] = gyro output rate / (1 + SMPLRT_DIV), SMPLRT_DIV = 0..255 (RM 4.2)."""
-    return gyro_output_rate_hz(dlpf_cfg) / (1.0 + np.arange(256))
 
 
 @dataclass(frozen=True)

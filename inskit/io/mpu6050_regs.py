@@ -1,0 +1,70 @@
+"""MPU6050 register map: addresses, bit fields, FIFO sizes, DLPF and full-scale tables, rates.
+
+Values are from the Register Map RM-MPU-6000A-00 rev 4.2 and the Product Specification
+PS-MPU-6000A-00 rev 3.4 (see REFERENCE.md section 7). Shared by the driver
+(:mod:`inskit.io.mpu6050`, which re-exports every name) and the emulator.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Register addresses (RM-MPU-6000A-00 rev 4.2)
+SMPLRT_DIV = 0x19
+CONFIG = 0x1A
+GYRO_CONFIG = 0x1B
+ACCEL_CONFIG = 0x1C
+FIFO_EN = 0x23
+INT_ENABLE = 0x38
+INT_STATUS = 0x3A
+ACCEL_XOUT_H = 0x3B
+TEMP_OUT_H = 0x41
+GYRO_XOUT_H = 0x43
+USER_CTRL = 0x6A
+PWR_MGMT_1 = 0x6B
+PWR_MGMT_2 = 0x6C
+FIFO_COUNTH = 0x72
+FIFO_COUNTL = 0x73
+FIFO_R_W = 0x74
+WHO_AM_I = 0x75
+
+# Bit fields
+FIFO_EN_TEMP = 0x80
+FIFO_EN_XG = 0x40
+FIFO_EN_YG = 0x20
+FIFO_EN_ZG = 0x10
+FIFO_EN_ACCEL = 0x08
+INT_FIFO_OFLOW = 0x10
+INT_DATA_RDY = 0x01
+USER_CTRL_FIFO_EN = 0x40
+USER_CTRL_FIFO_RESET = 0x04
+PWR_DEVICE_RESET = 0x80
+PWR_SLEEP = 0x40
+CLKSEL_PLL_XGYRO = 0x01
+
+WHO_AM_I_MPU6050 = 0x68
+#: FIFO capacity [bytes] (PS-MPU-6000A-00 section 7.17)
+FIFO_SIZE_BYTES = 1024
+#: accel xyz + temp + gyro xyz, 16 bits each, in register order 0x3B..0x48
+SAMPLE_BYTES = 14
+#: largest SMBus block transfer (smbus2.I2C_SMBUS_BLOCK_MAX, Linux i2c-dev)
+BLOCK_MAX_BYTES = 32
+# whole samples per block read, so a read never splits a sample across transfers
+_CHUNK_BYTES = (BLOCK_MAX_BYTES // SAMPLE_BYTES) * SAMPLE_BYTES
+
+#: gyro bandwidth [Hz] -> DLPF_CFG (RM section 4.3); 256 Hz (DLPF_CFG 0) is "DLPF off"
+DLPF_CFG_BY_GYRO_BW_HZ = {256: 0, 188: 1, 98: 2, 42: 3, 20: 4, 10: 5, 5: 6}
+#: the same settings named by their accelerometer bandwidth [Hz] (RM section 4.3)
+DLPF_CFG_BY_ACCEL_BW_HZ = {260: 0, 184: 1, 94: 2, 44: 3, 21: 4, 10: 5, 5: 6}
+_FS_SEL_BY_DPS = {250: 0, 500: 1, 1000: 2, 2000: 3}
+_AFS_SEL_BY_G = {2: 0, 4: 1, 8: 2, 16: 3}
+
+
+def gyro_output_rate_hz(dlpf_cfg: int) -> float:
+    """Gyroscope output rate [Hz]: 8 kHz with the DLPF off (DLPF_CFG 0 or 7), else 1 kHz (RM 4.2)."""
+    return 8000.0 if dlpf_cfg in (0, 7) else 1000.0
+
+
+def achievable_sample_rates_hz(dlpf_cfg: int) -> np.ndarray:
+    """All sample rates [Hz] = gyro output rate / (1 + SMPLRT_DIV), SMPLRT_DIV = 0..255 (RM 4.2)."""
+    return gyro_output_rate_hz(dlpf_cfg) / (1.0 + np.arange(256))
