@@ -1,0 +1,140 @@
+"""Weighted least-squares fit of a whole Allan curve with the five IEEE 952 noise terms.
+
+AVAR = 3Q^2/tau^2 + N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2, fitted in Allan *variance*
+with non-negative squared coefficients (IEEE Std 952-1997 Annex C). The result types, the point
+weights and the correlation inflation are shared with the graphical read-off in
+:mod:`inskit.allan.noise`, which re-exports :func:`fit_terms`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import nnls
+
+from .noise import (
+    _NO_POINTS, BI_FACTOR, TERM_NAMES, FitResult, NoiseTerms, TermEstimate, _absent,
+    _correlation_inflation, _points, _units,
+)
+
+__all__ = ["fit_terms"]
+
+# the regressor of each term's squared coefficient in AVAR
+_BASIS = {
+    "quantization": lambda t: 3.0 / t**2,
+    "white": lambda t: 1.0 / t,
+    "bias_instability": lambda t: np.full_like(t, BI_FACTOR**2),
+    "random_walk": lambda t: t / 3.0,
+    "ramp": lambda t: t**2 / 2.0,
+}
+
+
+def _wnnls(design, v, sigma_v):
+    coef, _ = nnls(design / sigma_v[:, None], v / sigma_v)
+    return coef
+
+
+def fit_terms(curve, kind: str) -> FitResult:
+    """Weighted least-squares fit of the whole curve with the five IEEE 952 terms.
+
+    The model AVAR(tau) = 3Q^2/tau^2 + N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2 is linear in
+    the squared coefficients, which are constrained non-negative (``scipy.optimize.nnls`` on the
+    weighted design). The variance of each AVAR estimate is taken as 2 AVAR^2/edf (chi-squared with
+    edf degrees of freedom; edf from the interval of each point); to avoid the bias of weighting
+    by the noisy measured values, the weights are recomputed from the model value and the fit
+    repeated (8 passes).
+
+    Rule for dropping terms: a term whose coefficient sits at the zero bound is dropped ("at the
+    zero bound"); then, while any kept term's squared coefficient is below twice its 1-sigma, the
+    least significant is dropped ("not significant at 2 sigma") and the fit redone.
+
+    Uncertainty: 1-sigma of each squared coefficient from the covariance (A^T W A)^-1 of the kept
+    terms, multiplied by sqrt(reduced chi2) when that exceeds 1 (Birge ratio), and propagated to
+    the coefficient as sigma/(2 sqrt(c)). The overlapping ADEV points are strongly correlated across
+    tau while the least squares treats them as independent, which alone would make the sigmas
+    optimistic (by 1.8 to 3.5 at 10 points per decade, seeded Monte Carlo); they are therefore
+    inflated by sqrt(points per half decade of tau) (``_correlation_inflation``; K's sigma remains
+    optimistic by about 1.6 when a random walk dominates); the 2-sigma rule
+    uses the inflated sigmas. chi2 and dof are those of the independent-point least squares, kept
+    as a goodness-of-fit indication only: with correlated points, reduced chi2 of a right model is
+    typically below 1.
+
+    Parameters
+    ----------
+    curve : AllanCurve
+        Single-channel curve, ADEV in rad/s (gyro) or m/s^2 (accel).
+    kind : {"gyro", "accel"}
+    """
+    units = _units(kind)
+    tau, y, s, _, f = _points(curve)
+    if len(tau) < 2:
+        terms = {n: _absent(n, units[n], _NO_POINTS) for n in TERM_NAMES}
+        return FitResult(terms=NoiseTerms(method="fit", **terms), chi2=float("nan"), dof=0,
+                         reduced_chi2=float("nan"), tau_from_s=float("nan"), tau_to_s=float("nan"),
+                         dropped=tuple((n, _NO_POINTS) for n in TERM_NAMES))
+    v = np.exp(2.0 * y)
+    # relative std of AVAR = 2 * relative std of ADEV = sqrt(2/edf)
+    rel_v = 2.0 * s
+    full = np.column_stack([_BASIS[n](tau) for n in TERM_NAMES])
+    active = list(range(len(TERM_NAMES)))
+    dropped: list[tuple[str, str]] = []
+
+    def solve(cols):
+        model = v.copy()
+        coef = np.zeros(len(cols))
+        for _ in range(8):
+            sigma_v = rel_v * np.maximum(model, 1e-300)
+            coef = _wnnls(full[:, cols], v, sigma_v)
+            new = full[:, cols] @ coef
+            model = np.where(new > 0, new, v)
+        sigma_v = rel_v * np.maximum(model, 1e-300)
+        return coef, sigma_v
+
+    while True:
+        coef, sigma_v = solve(active)
+        zero = [a for a, c in zip(active, coef) if c <= 0]
+        if zero:
+            for a in zero:
+                dropped.append((TERM_NAMES[a], "coefficient at the zero bound (not supported by the data)"))
+            active = [a for a in active if a not in zero]
+            if not active:
+                break
+            continue
+        aw = full[:, active] / sigma_v[:, None]
+        resid = (v - full[:, active] @ coef) / sigma_v
+        chi2 = float(resid @ resid)
+        dof = len(tau) - len(active)
+        try:
+            cov = np.linalg.inv(aw.T @ aw)
+        except np.linalg.LinAlgError:
+            cov = np.linalg.pinv(aw.T @ aw)
+        infl = math.sqrt(chi2 / dof) if dof > 0 and chi2 > dof else 1.0
+        sig = np.sqrt(np.clip(np.diag(cov), 0, None)) * infl * _correlation_inflation(tau, f)
+        signif = coef / np.where(sig > 0, sig, np.inf)
+        k = int(np.argmin(signif))
+        if signif[k] < 2.0 and len(active) > 1:
+            dropped.append((TERM_NAMES[active[k]],
+                            f"not significant at 2 sigma (coefficient^2 = {signif[k]:.2g} sigma)"))
+            active.pop(k)
+            continue
+        break
+
+    values = dict.fromkeys(TERM_NAMES)
+    if active:
+        for a, c, sg in zip(active, coef, sig):
+            val = math.sqrt(c)
+            values[TERM_NAMES[a]] = (val, float(sg / (2.0 * val)))
+    else:
+        chi2, dof = float(np.sum((v / sigma_v) ** 2)), len(tau)
+    reasons = dict(dropped)
+    terms = {}
+    for n in TERM_NAMES:
+        if values[n] is None:
+            terms[n] = _absent(n, units[n], "dropped from the fit: " + reasons.get(n, "not fitted"))
+        else:
+            terms[n] = TermEstimate(name=n, value=values[n][0], unit=units[n], sigma=values[n][1],
+                                    tau_s=None, reason=None)
+    red = chi2 / dof if dof > 0 else float("nan")
+    return FitResult(terms=NoiseTerms(method="fit", **terms), chi2=chi2, dof=int(dof), reduced_chi2=red,
+                     tau_from_s=float(tau[0]), tau_to_s=float(tau[-1]), dropped=tuple(dropped))
