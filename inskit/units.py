@@ -22,6 +22,11 @@ DEG_PER_RAD = 180.0 / math.pi
 S_PER_H = 3600.0
 SQRT_S_PER_SQRT_H = 60.0  # sqrt(3600 s)
 
+# MAVLink message field units (common.xml): mG, mrad/s, centi-degrees Celsius
+MG_TO_M_S2 = STANDARD_GRAVITY_M_S2 / 1000.0
+MRAD_TO_RAD = 1.0e-3
+CDEGC_TO_DEGC = 0.01
+
 # MPU6050 datasheet scales (PS-MPU-6000A-00 rev 3.4, sections 6.1-6.2)
 MPU6050_GYRO_LSB_PER_DPS = {250: 131.0, 500: 65.5, 1000: 32.8, 2000: 16.4}
 MPU6050_ACCEL_LSB_PER_G = {2: 16384.0, 4: 8192.0, 8: 4096.0, 16: 2048.0}

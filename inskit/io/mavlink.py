@@ -35,15 +35,13 @@ import numpy as np
 
 from ..errors import ConfigError, FormatError, InskitError, MissingFileError
 from ..log import ImuLog, SourceInfo
-from ..units import MPU6050_ACCEL_LSB_PER_G, MPU6050_GYRO_LSB_PER_DPS, RAD_PER_DEG, STANDARD_GRAVITY_M_S2
+from ..units import (CDEGC_TO_DEGC, MG_TO_M_S2, MPU6050_ACCEL_LSB_PER_G, MPU6050_GYRO_LSB_PER_DPS,
+                     MRAD_TO_RAD, RAD_PER_DEG, STANDARD_GRAVITY_M_S2)
 
 __all__ = ["ImuSource", "list_imu_sources", "read_dataflash", "read_mavlink_log", "read_tlog"]
 
 _log = logging.getLogger(__name__)
 
-MG_TO_M_S2 = STANDARD_GRAVITY_M_S2 / 1000.0
-MRAD_TO_RAD = 1.0e-3
-CDEGC_TO_DEGC = 0.01
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 MAV_AUTOPILOT_INVALID = 8
 _RADIO_SOURCE = (ord("3"), ord("D"))
