@@ -12,6 +12,8 @@ import math
 import numpy as np
 from scipy.ndimage import minimum_filter1d
 
+from .errors import TimestampError
+
 #: Span of the lower-envelope window for host-arrival stamps [s].
 ENVELOPE_WINDOW_S = 2.0
 #: An upward envelope step must exceed this many times the largest drain to count as a gap.
