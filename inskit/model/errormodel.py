@@ -203,6 +203,8 @@ def _gm_bank(tau, avar, s_log, fixed_avar):
     # well beyond the longest it is a random walk: keep T from tau_min to sqrt(10) tau_max/u*
     lo, hi = math.log10(tau[0]), math.log10(tau[-1] / u_star) + 0.5
     ts = 10 ** np.arange(math.ceil(lo * 2) / 2, hi + 0.25, 0.5)
+    if ts.size == 0:  # a curve spanning well under half a decade can hold no grid T at all
+        return ()
     design = np.column_stack([avar_gauss_markov(tau, 1.0, t) for t in ts])
     model = avar.copy()
     coef = np.zeros(len(ts))
