@@ -26,3 +26,18 @@ def test_csv_with_stamps_running_backwards_names_the_file(tmp_path):
     path.write_text("t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s\n" + rows + "\n")
     with pytest.raises(TimestampError, match="backwards.csv"):
         read_csv(path)
+
+
+@pytest.mark.parametrize("bad", [0, -131.0, "abc", float("nan")])
+def test_raw_lsb_scale_that_is_not_positive_is_refused(tmp_path, bad):
+    # 0 used to fall back silently to the MPU6050 default (131 LSB/(deg/s)) and a string raised a
+    # bare ValueError; both must be a ConfigError naming the option.
+    import mavgen
+    from inskit.errors import ConfigError
+    from inskit.io.mavlink import read_tlog
+
+    data, _ = mavgen.make_tlog(n=60, messages=("RAW_IMU",), autopilot=12)
+    path = tmp_path / "px4.tlog"
+    path.write_bytes(data)
+    with pytest.raises(ConfigError, match="raw_gyro_lsb_per_dps"):
+        read_tlog(str(path), raw_imu_units="raw", raw_gyro_lsb_per_dps=bad)

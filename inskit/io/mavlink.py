@@ -363,10 +363,10 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
         if units == "ardupilot":
             g_si, a_si = gyro * MRAD_TO_RAD, acc * MG_TO_M_S2
         elif units == "raw":
-            g_lsb = float(raw_gyro_lsb_per_dps or MPU6050_GYRO_LSB_PER_DPS[250])
-            a_lsb = float(raw_accel_lsb_per_g or MPU6050_ACCEL_LSB_PER_G[2])
-            if not (g_lsb > 0 and a_lsb > 0 and math.isfinite(g_lsb) and math.isfinite(a_lsb)):
-                raise ConfigError("raw LSB scales must be positive numbers")
+            g_lsb = _lsb_scale(path, "raw_gyro_lsb_per_dps", raw_gyro_lsb_per_dps,
+                               MPU6050_GYRO_LSB_PER_DPS[250])
+            a_lsb = _lsb_scale(path, "raw_accel_lsb_per_g", raw_accel_lsb_per_g,
+                               MPU6050_ACCEL_LSB_PER_G[2])
             g_si = gyro / g_lsb * RAD_PER_DEG
             a_si = acc / a_lsb * STANDARD_GRAVITY_M_S2
             gyro_fs, accel_fs = 32768 / g_lsb * RAD_PER_DEG, 32768 / a_lsb * STANDARD_GRAVITY_M_S2
@@ -387,6 +387,19 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     return _finish(path=path, fmt="tlog", details=details, t_s=t_s, gyro=g_si, accel=a_si,
                    temp=temp, host_t_s=host, packet_loss=loss, warnings=warns,
                    gyro_fs=gyro_fs, accel_fs=accel_fs)
+
+
+def _lsb_scale(path: str, name: str, value, default: float) -> float:
+    """A raw-count scale [LSB per unit]: ``default`` when not given, else a positive number."""
+    if value is None:
+        return float(default)
+    try:
+        scale = float(value)
+    except (TypeError, ValueError):
+        scale = math.nan
+    if not (scale > 0 and math.isfinite(scale)):
+        raise ConfigError(f"{path}: {name} must be a positive number of LSB, got {value!r}")
+    return scale
 
 
 def _temp_or_none(raw, temp, warns):
