@@ -31,3 +31,27 @@ def test_model_from_a_user_grid_under_half_a_decade():
     assert isinstance(model, ErrorModel)
     assert np.all(np.isfinite(model.adev(curve.tau_s)))
     check_model(model, curve)
+
+
+def _paper_row(kind: str, q_value: float) -> str:
+    from types import SimpleNamespace
+
+    from inskit.allan.noise import TERM_NAMES, TERM_UNITS, NoiseTerms, TermEstimate
+    from inskit.report.tables import format_paper_table
+
+    def term(name, value):
+        return TermEstimate(name=name, value=value, unit=TERM_UNITS[kind][name], sigma=None,
+                            tau_s=math.sqrt(3.0) if value else None, reason=None if value else "absent")
+
+    g = NoiseTerms(method="graphical", **{n: term(n, q_value if n == "quantization" else None)
+                                          for n in TERM_NAMES})
+    char = SimpleNamespace(channels=[SimpleNamespace(name=f"{kind}_x", kind=kind, regions=(), graphical=g)])
+    return format_paper_table(char).splitlines()[-1]
+
+
+@pytest.mark.parametrize("kind, q_si, cell", [
+    ("gyro", 1.0e-3, "0.0573 deg"),  # 1e-3 rad x 180/pi = 0.057296 deg
+    ("accel", 2.5e-4, "0.00025 m/s"),  # velocity quantization, already SI
+])
+def test_paper_table_prints_q_with_its_unit(kind, q_si, cell):
+    assert _paper_row(kind, q_si).rstrip().endswith(cell)

@@ -72,7 +72,8 @@ def format_paper_table(char) -> str:
         t1 = "-" if g.bias_instability.tau_s is None or g.bias_instability.value is None \
             else f"{g.bias_instability.tau_s:.3g} s"
         k = "not determined" if g.random_walk.value is None else f"{g.random_walk.value * f:.4g} {rate}/sqrt(s)"
-        q = "negligible" if g.quantization.value is None else f"{g.quantization.value * f:.4g}"
+        q_unit, q_f = QUOTED_UNITS[ch.kind]["quantization"][0]  # deg or m/s, as N and B above
+        q = "negligible" if g.quantization.value is None else f"{g.quantization.value * q_f:.4g} {q_unit}"
         rows.append((ch.name, slope, ends, n, b, t1, k, q))
     head = ("axis", "slope of -1/2 region", "region ends at", "N (tau0 = 1 s)", "B", "tau1", "K", "Q")
     widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(len(head))]
