@@ -37,16 +37,17 @@ from ..errors import ConfigError, FormatError, InskitError, MissingFileError
 from ..log import ImuLog, SourceInfo
 from ..units import (CDEGC_TO_DEGC, MG_TO_M_S2, MPU6050_ACCEL_LSB_PER_G, MPU6050_GYRO_LSB_PER_DPS,
                      MRAD_TO_RAD, RAD_PER_DEG, STANDARD_GRAVITY_M_S2)
+# shared with the vectorized reader, which must classify frames exactly as this one does
+from .tlog_fast import MAV_AUTOPILOT_INVALID, RADIO_SOURCE as _RADIO_SOURCE
+from .tlog_fast import SCALED_INSTANCE as _SCALED_INSTANCE
 
 __all__ = ["ImuSource", "list_imu_sources", "read_dataflash", "read_mavlink_log", "read_tlog"]
 
 _log = logging.getLogger(__name__)
 
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
-MAV_AUTOPILOT_INVALID = 8
-_RADIO_SOURCE = (ord("3"), ord("D"))
 TLOG_IMU_MESSAGES = ("HIGHRES_IMU", "SCALED_IMU", "RAW_IMU", "SCALED_IMU2", "SCALED_IMU3")
-_SCALED_INSTANCE = {"SCALED_IMU": 0, "SCALED_IMU2": 1, "SCALED_IMU3": 2}
+_TLOG_RANK = {m: i for i, m in enumerate(TLOG_IMU_MESSAGES)}
 
 
 @dataclass(frozen=True)
@@ -277,14 +278,17 @@ def _scan(path: str, fast: bool, progress=None) -> _TlogScan:
     return scan if scan is not None else _scan_tlog(path, progress)
 
 
+def _time_s(message: str, t: np.ndarray) -> np.ndarray:
+    """Message time field to [s]: SCALED_IMU* time_boot_ms (uint32, unwrapped), else time_usec."""
+    return _unwrap_u32(t) * 1e-3 if message in _SCALED_INSTANCE else t * 1e-6
+
+
 def _tlog_sources(scan: _TlogScan) -> list[ImuSource]:
     out = []
     for (msg, inst, sysid, comp), rows in scan.rows.items():
         t = rows["t"]
-        t_s = _unwrap_u32(t) * 1e-3 if msg in _SCALED_INSTANCE else t * 1e-6
-        out.append(ImuSource(msg, inst, sysid, comp, int(t.size), _mean_rate(t_s)))
-    rank = {m: i for i, m in enumerate(TLOG_IMU_MESSAGES)}
-    out.sort(key=lambda s: (s.instance, rank[s.message], s.system, s.component))
+        out.append(ImuSource(msg, inst, sysid, comp, int(t.size), _mean_rate(_time_s(msg, t))))
+    out.sort(key=lambda s: (s.instance, _TLOG_RANK[s.message], s.system, s.component))
     return out
 
 
@@ -334,8 +338,7 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     if not sources:
         seen = ", ".join(f"{k} x{v}" for k, v in scan.counts.most_common(8)) or "no valid MAVLink frames"
         raise FormatError(f"{path}: no IMU messages ({', '.join(TLOG_IMU_MESSAGES)}); the file has: {seen}")
-    rank = {m: i for i, m in enumerate(TLOG_IMU_MESSAGES)}
-    src, warns = _select(path, sources, rank, message, imu, system, component)
+    src, warns = _select(path, sources, _TLOG_RANK, message, imu, system, component)
     sel = scan.rows[(src.message, src.instance, src.system, src.component)]
     t_raw, v, host = sel["t"], sel["v"], sel["host"]
     acc, gyro, temp_raw = v[:, 0:3], v[:, 3:6], v[:, 6]
@@ -344,10 +347,7 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
                "packet_loss_all_sources": int(sum(scan.loss.values())),
                "decoder": "inskit-fast" if scan.fast else "pymavlink"}
     gyro_fs = accel_fs = None
-    if src.message in _SCALED_INSTANCE:
-        t_s = _unwrap_u32(t_raw) * 1e-3
-    else:
-        t_s = t_raw * 1e-6
+    t_s = _time_s(src.message, t_raw)
     if src.message == "HIGHRES_IMU":
         g_si, a_si, temp = gyro, acc, temp_raw.copy()
     elif src.message == "RAW_IMU":
@@ -374,11 +374,10 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
         else:
             raise ConfigError(f"raw_imu_units must be 'ardupilot' or 'raw', got {raw_imu_units!r}")
         details["raw_imu_units"] = units
-        temp = temp_raw * CDEGC_TO_DEGC
-        temp = _temp_or_none(temp_raw, temp, warns)
+        temp = _temp_c_or_none(temp_raw, warns)
     else:
         g_si, a_si = gyro * MRAD_TO_RAD, acc * MG_TO_M_S2
-        temp = _temp_or_none(temp_raw, temp_raw * CDEGC_TO_DEGC, warns)
+        temp = _temp_c_or_none(temp_raw, warns)
     if scan.bad_data:
         warns.append(f"{scan.bad_data} corrupted MAVLink frame(s) skipped (bad CRC or framing)")
     if scan.stopped:
@@ -402,15 +401,16 @@ def _lsb_scale(path: str, name: str, value, default: float) -> float:
     return scale
 
 
-def _temp_or_none(raw, temp, warns):
-    """0 cdegC means "not provided" (common.xml); a partly missing channel is dropped."""
-    zero = raw == 0
+def _temp_c_or_none(raw_cdegc, warns):
+    """Temperature [deg C] from cdegC; 0 means "not provided" (common.xml), and a partly
+    missing channel is dropped."""
+    zero = raw_cdegc == 0
     if zero.all():
         return None
     if zero.any():
         warns.append(f"temperature missing (0) in {int(zero.sum())} message(s); temperature dropped")
         return None
-    return temp
+    return raw_cdegc * CDEGC_TO_DEGC
 
 
 # ------------------------------------------------------------------------------ DataFlash

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from ..errors import ConfigError, DeviceError, DeviceTimeoutError, InskitError, MissingFileError
+from .tlog_fast import RADIO_SOURCE as _RADIO_SOURCE  # SiK radio frames: own sequence
 
 __all__ = ["IMU_MESSAGE_TYPES", "RecordSummary", "record_mavlink"]
 
@@ -39,7 +40,6 @@ _GCS_HEARTBEAT_PERIOD_S = 1.0
 _DATA_STREAM_RETRY_S = 1.0  # REQUEST_DATA_STREAM has no ACK: repeat it while no IMU data comes
 _DATA_STREAM_ATTEMPTS = 3
 _SELECT_MAX_S = 0.05
-_RADIO_SOURCE = (ord("3"), ord("D"))  # SiK radio status frames carry their own sequence
 
 
 @dataclass(frozen=True)

@@ -170,8 +170,11 @@ def _crc_ok(b, arr: TlogArrays, mod) -> bool:
 
 _IMU_IDS = {"SCALED_IMU": 26, "RAW_IMU": 27, "HIGHRES_IMU": 105, "SCALED_IMU2": 116,
             "SCALED_IMU3": 129}
-_SCALED_INSTANCE = {"SCALED_IMU": 0, "SCALED_IMU2": 1, "SCALED_IMU3": 2}
-_RADIO = (ord("3"), ord("D"))
+#: IMU instance of each SCALED_IMU message (common.xml: SCALED_IMU2/3 carry IMU 2 and 3)
+SCALED_INSTANCE = {"SCALED_IMU": 0, "SCALED_IMU2": 1, "SCALED_IMU3": 2}
+#: (system, component) of SiK radio status frames, which carry their own sequence
+RADIO_SOURCE = (ord("3"), ord("D"))
+MAV_AUTOPILOT_INVALID = 8
 
 
 def tlog_contents(arr: TlogArrays, mod):
@@ -183,7 +186,7 @@ def tlog_contents(arr: TlogArrays, mod):
         (message, instance, system, component) -> dict ``t`` (int64 time field), ``v``
         (float64 (n, 7): xacc, yacc, zacc, xgyro, ygyro, zgyro, temperature), ``host`` [s].
     autopilot : dict
-        system -> autopilot of its first HEARTBEAT that is not MAV_AUTOPILOT_INVALID (8).
+        system -> autopilot of its first HEARTBEAT that is not MAV_AUTOPILOT_INVALID.
     loss : dict
         (system, component) -> messages lost by sequence number (uint8 wrap), known ids only.
     counts : dict
@@ -196,7 +199,7 @@ def tlog_contents(arr: TlogArrays, mod):
         counts[name] = int(np.count_nonzero(arr.msgid == i))
     loss = {}
     src = arr.sysid * 256 + arr.compid
-    counted = known & (src != _RADIO[0] * 256 + _RADIO[1])
+    counted = known & (src != RADIO_SOURCE[0] * 256 + RADIO_SOURCE[1])
     for s in np.unique(src[counted]):
         q = arr.seq[counted & (src == s)]
         loss[(int(s) // 256, int(s) % 256)] = int(np.sum((np.diff(q) - 1) % 256))
@@ -205,7 +208,7 @@ def tlog_contents(arr: TlogArrays, mod):
     if hb.any():
         f = arr.decode(mod.MAVLink_heartbeat_message, hb)
         for sysid, ap in zip(arr.sysid[hb], f["autopilot"]):
-            if int(ap) != 8:
+            if int(ap) != MAV_AUTOPILOT_INVALID:
                 autopilot.setdefault(int(sysid), int(ap))
     rows = {}
     for name, mid in _IMU_IDS.items():
@@ -214,9 +217,9 @@ def tlog_contents(arr: TlogArrays, mod):
             continue
         cls = mod.mavlink_map[mid]
         f = arr.decode(cls, sel)
-        if name in _SCALED_INSTANCE:
+        if name in SCALED_INSTANCE:
             t = f["time_boot_ms"].astype(np.int64)
-            inst = np.full(t.shape, _SCALED_INSTANCE[name])
+            inst = np.full(t.shape, SCALED_INSTANCE[name])
         else:
             t = f["time_usec"].astype(np.int64)
             inst = f["id"].astype(np.int64)
