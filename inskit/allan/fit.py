@@ -14,20 +14,14 @@ import numpy as np
 from scipy.optimize import nnls
 
 from .noise import (
-    _NO_POINTS, BI_FACTOR, TERM_NAMES, FitResult, NoiseTerms, TermEstimate, _absent,
+    _NO_POINTS, AVAR_BASIS, TERM_NAMES, FitResult, NoiseTerms, TermEstimate, _absent,
     _correlation_inflation, _points, _units,
 )
 
 __all__ = ["fit_terms"]
 
-# the regressor of each term's squared coefficient in AVAR
-_BASIS = {
-    "quantization": lambda t: 3.0 / t**2,
-    "white": lambda t: 1.0 / t,
-    "bias_instability": lambda t: np.full_like(t, BI_FACTOR**2),
-    "random_walk": lambda t: t / 3.0,
-    "ramp": lambda t: t**2 / 2.0,
-}
+# the regressor of each term's squared coefficient in AVAR (the name predates AVAR_BASIS)
+_BASIS = AVAR_BASIS
 
 
 def _wnnls(design, v, sigma_v):

@@ -27,7 +27,7 @@ from ..errors import ConfigError, InputError
 from .advice import guidance  # noqa: F401  (record-length advice lives in allan.advice)
 
 __all__ = [
-    "BI_FACTOR", "FitResult", "NoiseTerms", "SlopeRegion", "TERM_NAMES", "TERM_UNITS", "TermEstimate",
+    "AVAR_BASIS", "BI_FACTOR", "FitResult", "NoiseTerms", "SlopeRegion", "TERM_NAMES", "TERM_UNITS", "TermEstimate",
     "find_regions", "fit_terms", "graphical_terms", "guidance",
 ]
 
@@ -40,6 +40,15 @@ TERM_UNITS = {
 }
 #: sqrt(2 ln2 / pi): ADEV of the bias-instability plateau per unit B (IEEE 952 C.3).
 BI_FACTOR = math.sqrt(2.0 * math.log(2.0) / math.pi)
+#: AVAR per unit squared coefficient of each term, as a function of tau [s] (IEEE 952 Annex C;
+#: REFERENCE 2): the one copy of these closed forms, used by the fit, the error model and the plot.
+AVAR_BASIS = {
+    "quantization": lambda t: 3.0 / t**2,
+    "white": lambda t: 1.0 / t,
+    "bias_instability": lambda t: np.full_like(t, BI_FACTOR**2),
+    "random_walk": lambda t: t / 3.0,
+    "ramp": lambda t: t**2 / 2.0,
+}
 
 # nominal slope of each term and the tau [s] its line is read at (IEEE 952 Annex C)
 _SLOPE = {"quantization": -1.0, "white": -0.5, "bias_instability": 0.0, "random_walk": 0.5, "ramp": 1.0}

@@ -25,6 +25,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar, nnls
 from scipy.stats import norm
 
+from ..allan.noise import AVAR_BASIS, BI_FACTOR
 from ..errors import ConfigError, InputError
 
 __all__ = ["ErrorModel", "GaussMarkov", "ModelCheck", "avar_gauss_markov", "check_model",
@@ -96,8 +97,9 @@ class ErrorModel:
         tau = np.asarray(tau_s, dtype=float)
         if np.any(~(tau > 0)):
             raise InputError("tau_s must be positive")
-        v = self.white_density**2 / tau + self.random_walk_density**2 * tau / 3.0
-        v = v + 3.0 * self.quantization**2 / tau**2
+        v = (self.white_density**2 * AVAR_BASIS["white"](tau)
+             + self.random_walk_density**2 * AVAR_BASIS["random_walk"](tau)
+             + self.quantization**2 * AVAR_BASIS["quantization"](tau))
         for gm in self.gauss_markov:
             v = v + avar_gauss_markov(tau, gm.sigma, gm.correlation_time_s)
         return v
@@ -258,7 +260,7 @@ def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
         i = int(np.argmin(np.abs(np.log(tau / bi.tau_s))))
         bias_part = adev[i] ** 2 - base.avar(tau[i])
         if bias_part <= 0 and fit.terms.bias_instability.value is not None:
-            bias_part = (0.6642824703 * fit.terms.bias_instability.value) ** 2
+            bias_part = (BI_FACTOR * fit.terms.bias_instability.value) ** 2
         if bias_part > 0:
             gms = (GaussMarkov(sigma=float(math.sqrt(bias_part) / peak_ratio),
                                correlation_time_s=float(bi.tau_s / u_star)),)

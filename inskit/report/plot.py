@@ -3,31 +3,24 @@ read-off points, gyro and accelerometer in separate panels (after the reference 
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 
+from ..allan.noise import AVAR_BASIS, BI_FACTOR
 from ..errors import InputError
 from ..units import DEG_PER_RAD
 
 __all__ = ["plot_characterization"]
 
 _COLORS = {"x": "tab:red", "y": "tab:green", "z": "tab:blue"}
-_AVAR_COEF = {  # AVAR contribution of each term per unit coefficient^2 (IEEE 952 Annex C)
-    "quantization": lambda t: 3.0 / t**2,
-    "white": lambda t: 1.0 / t,
-    "bias_instability": lambda t: np.full_like(t, 2.0 * math.log(2.0) / math.pi),
-    "random_walk": lambda t: t / 3.0,
-    "ramp": lambda t: t**2 / 2.0,
-}
 
 
 def _fit_adev(terms, tau):
     avar = np.zeros_like(tau)
     for t in terms:
         if t.value is not None:
-            avar += t.value**2 * _AVAR_COEF[t.name](tau)
+            avar += t.value**2 * AVAR_BASIS[t.name](tau)
     return np.sqrt(avar)
 
 
@@ -71,7 +64,7 @@ def plot_characterization(char, path, *, title: str | None = None) -> Path:
                 ax.plot([1.0], [g.white.value * scale], "s", mfc="none", mec=color, ms=8)
             if g.bias_instability.value is not None and g.bias_instability.tau_s:
                 ax.plot([g.bias_instability.tau_s],
-                        [g.bias_instability.value * math.sqrt(2 * math.log(2) / math.pi) * scale],
+                        [g.bias_instability.value * BI_FACTOR * scale],
                         "v", mfc="none", mec=color, ms=9)
             if g.random_walk.value is not None:
                 ax.plot([3.0], [g.random_walk.value * scale], "^", mfc="none", mec=color, ms=9)
