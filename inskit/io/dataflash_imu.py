@@ -173,7 +173,7 @@ class _Spec:
 
 
 def _sources(log: _Log):
-    from .mavlink import ImuSource
+    from .mavlink import ImuSource, _mean_rate
 
     out = []
     for name, fmt in sorted(log.formats.items()):
@@ -195,7 +195,7 @@ def _sources(log: _Log):
             groups = [(int(digit) - 1 if digit else 0, None)]
         for inst, mask in groups:
             tt = t if mask is None else t[mask]
-            out.append((ImuSource(base, inst, 0, 0, int(tt.size), _rate(tt)),
+            out.append((ImuSource(base, inst, 0, 0, int(tt.size), _mean_rate(tt)),
                         _Spec(name, base, inst, mask)))
     if "ISBH" in log.formats and "ISBD" in log.formats:
         try:
@@ -211,10 +211,6 @@ def _sources(log: _Log):
                                 _Spec("ISBH", kind, int(inst), sel)))
     out.sort(key=lambda p: (p[0].instance, _RANK[p[0].message]))
     return out
-
-
-def _rate(t: np.ndarray) -> float:
-    return float((t.size - 1) / (t[-1] - t[0])) if t.size > 1 and t[-1] > t[0] else 0.0
 
 
 def _open(path, fast, progress) -> _Log:
@@ -275,10 +271,11 @@ def _dataflash_imu(path, message, imu, fast, progress, select, finish):
                      f"({log.skipped_bytes} bytes not inside any record)")
     if log.truncated:
         warns.append("the last record is cut off by the end of the file (truncated log)")
-    details = {"message": spec.name if spec.kind != "ISB_GYR" and spec.kind != "ISB_ACC" else "ISBH/ISBD",
+    batch = spec.kind.startswith("ISB")
+    details = {"message": "ISBH/ISBD" if batch else spec.name,
                "instance": spec.instance, "decoder": "inskit-fast" if fast else "pymavlink",
                "skipped_bytes": log.skipped_bytes}
-    if spec.kind.startswith("ISB"):
+    if batch:
         return _batch(log, spec, path, details, warns, finish)
     fmt = log.formats[spec.name]
     cols = log.columns(spec.name)
