@@ -45,11 +45,10 @@ from ..units import (
     RAD_PER_DEG,
     STANDARD_GRAVITY_M_S2,
 )
-from . import mpu6050 as rm
+from . import mpu6050_regs as rm
 
 __all__ = ["EmulatedMpu6050", "EmulatorViolation", "NoiseSpec", "VirtualClock"]
 
-_BLOCK_MAX = 32  # smbus2.I2C_SMBUS_BLOCK_MAX
 _READ_ONLY = {rm.INT_STATUS, rm.FIFO_COUNTH, rm.FIFO_COUNTL, rm.WHO_AM_I, *range(0x3B, 0x61)}
 # indexed by FS_SEL / AFS_SEL 0..3 (ranges in increasing order, PS 6.1 and 6.2)
 _GYRO_LSB_PER_DPS = tuple(MPU6050_GYRO_LSB_PER_DPS[k] for k in sorted(MPU6050_GYRO_LSB_PER_DPS))
@@ -195,7 +194,7 @@ class EmulatedMpu6050:
     # ------------------------------------------------------------------ state
     def _power_on(self) -> None:
         self.regs = bytearray(128)
-        self.regs[rm.PWR_MGMT_1] = 0x40
+        self.regs[rm.PWR_MGMT_1] = rm.PWR_SLEEP  # reset value 0x40: asleep
         self.fifo = bytearray()
         self._last_fifo_byte = 0
         self._count_latch: int | None = None
@@ -209,7 +208,7 @@ class EmulatedMpu6050:
     @property
     def asleep(self) -> bool:
         """True while PWR_MGMT_1.SLEEP is set (no samples are produced)."""
-        return bool(self.regs[rm.PWR_MGMT_1] & 0x40)
+        return bool(self.regs[rm.PWR_MGMT_1] & rm.PWR_SLEEP)
 
     @property
     def sample_rate_hz(self) -> float:
@@ -237,7 +236,7 @@ class EmulatedMpu6050:
         if self.keep_history:
             self._history.append(counts)
         be = counts.astype(">i2")
-        self.regs[0x3B:0x49] = be[-1].tobytes()
+        self.regs[rm.ACCEL_XOUT_H:rm.ACCEL_XOUT_H + rm.SAMPLE_BYTES] = be[-1].tobytes()
         if self.regs[rm.INT_ENABLE] & rm.INT_DATA_RDY:
             self.regs[rm.INT_STATUS] |= rm.INT_DATA_RDY
         en = self.regs[rm.FIFO_EN]
@@ -401,8 +400,8 @@ class EmulatedMpu6050:
 
     def read_i2c_block_data(self, i2c_addr: int, register: int, length: int, force=None) -> list:
         """Burst read; the address auto-increments except at FIFO_R_W (which pops the FIFO)."""
-        if length > _BLOCK_MAX:
-            raise ValueError(f"Desired block length over {_BLOCK_MAX} bytes")
+        if length > rm.BLOCK_MAX_BYTES:
+            raise ValueError(f"Desired block length over {rm.BLOCK_MAX_BYTES} bytes")
         self._transfer(i2c_addr, length)
         if register == rm.FIFO_R_W:
             take = min(length, len(self.fifo))
@@ -419,8 +418,8 @@ class EmulatedMpu6050:
     def write_i2c_block_data(self, i2c_addr: int, register: int, data, force=None) -> None:
         """Burst write; the address auto-increments except at FIFO_R_W."""
         data = list(data)
-        if len(data) > _BLOCK_MAX:
-            raise ValueError(f"Data length cannot exceed {_BLOCK_MAX} bytes")
+        if len(data) > rm.BLOCK_MAX_BYTES:
+            raise ValueError(f"Data length cannot exceed {rm.BLOCK_MAX_BYTES} bytes")
         self._transfer(i2c_addr, len(data))
         for i, v in enumerate(data):
             self._write_reg(register if register == rm.FIFO_R_W else (register + i) & 0x7F, v)
