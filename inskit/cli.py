@@ -88,9 +88,16 @@ def _cmd_characterize(args) -> int:
                         "or pass --allow-saturation to analyse it anyway")
     # the analysis modules load after the log so that bad input is reported at once
     from .characterize import characterize
-    from .report.reportfile import write_report
+    from .report.reportfile import check_report_path, write_report
     from .report.tables import format_paper_table, format_quality, format_terms_table
 
+    # output paths are checked before the analysis, which can take minutes on a long log
+    if args.output:
+        check_report_path(args.output)
+    if args.plot:
+        from .report.plot import check_plot_path
+
+        check_plot_path(args.plot)
     sensors = ("gyro", "accel") if args.sensors == "all" else (args.sensors,)
     update, close = _progress_bar(args, "Allan deviation")
     try:

@@ -55,3 +55,28 @@ def _paper_row(kind: str, q_value: float) -> str:
 ])
 def test_paper_table_prints_q_with_its_unit(kind, q_si, cell):
     assert _paper_row(kind, q_si).rstrip().endswith(cell)
+
+
+@pytest.mark.parametrize("option, name", [("-o", "report.json"), ("--plot", "adev.png")])
+def test_cli_output_in_a_missing_directory_is_bad_input(tmp_path, capsys, option, name):
+    # a mistyped output directory is the user's input: exit 2 with the path, before the analysis
+    from inskit.cli import main
+
+    target = tmp_path / "no-such-dir" / name
+    assert main(["characterize", "-q", option, str(target)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("inskit: error: ") and str(target) in err
+    assert "internal error" not in err
+
+
+def test_write_report_onto_a_directory_is_bad_input(tmp_path):
+    from inskit.characterize import characterize
+    from inskit.errors import MissingFileError
+    from inskit.io import bundled_log_path, load
+    from inskit.report.reportfile import write_report
+
+    char = characterize(load(bundled_log_path()), sensors=("gyro",))
+    target = tmp_path / "taken.json"
+    target.mkdir()  # a directory where the file should go: the write itself fails
+    with pytest.raises(MissingFileError, match="taken.json"):
+        write_report(char, target)

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from ..allan.noise import AVAR_BASIS, BI_FACTOR
-from ..errors import InputError
+from ..errors import InputError, MissingFileError
 from ..units import DEG_PER_RAD
 
-__all__ = ["plot_characterization"]
+__all__ = ["check_plot_path", "plot_characterization"]
 
 _COLORS = {"x": "tab:red", "y": "tab:green", "z": "tab:blue"}
 
@@ -22,6 +22,19 @@ def _fit_adev(terms, tau):
         if t.value is not None:
             avar += t.value**2 * AVAR_BASIS[t.name](tau)
     return np.sqrt(avar)
+
+
+def check_plot_path(path) -> Path:
+    """``path`` as a Path if a figure can be saved there (.png/.svg/.pdf, existing directory).
+
+    The CLI calls it before the analysis, so that a mistyped ``--plot`` fails at once.
+    """
+    path = Path(path)
+    if path.suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise InputError(f"plot {path}: unknown suffix {path.suffix!r}; use .png, .svg or .pdf")
+    if not path.parent.is_dir():
+        raise MissingFileError(f"plot {path}: directory {path.parent} does not exist")
+    return path
 
 
 def plot_characterization(char, path, *, title: str | None = None) -> Path:
@@ -36,9 +49,7 @@ def plot_characterization(char, path, *, title: str | None = None) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    path = Path(path)
-    if path.suffix.lower() not in (".png", ".svg", ".pdf"):
-        raise InputError(f"plot {path}: unknown suffix {path.suffix!r}; use .png, .svg or .pdf")
+    path = check_plot_path(path)
     kinds = [k for k in ("gyro", "accel") if any(c.kind == k for c in char.channels)]
     fig, axes = plt.subplots(1, len(kinds), figsize=(6.4 * len(kinds), 5.2), squeeze=False)
     for ax, kind in zip(axes[0], kinds):
@@ -87,6 +98,10 @@ def plot_characterization(char, path, *, title: str | None = None) -> Path:
     fig.suptitle(title or f"Allan deviation: {Path(src).name} ({char.duration_s / 60:.1f} min at "
                  f"{char.sample_rate_hz:.4g} Hz)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    try:
+        fig.savefig(path, dpi=130)
+    except OSError as exc:
+        raise MissingFileError(f"plot {path}: cannot write it ({exc.strerror or exc})") from None
+    finally:
+        plt.close(fig)
     return path

@@ -21,9 +21,10 @@ from ..units import QUOTED_UNITS
 # a key that ends in one of these names its number's unit (tau_s, sample_rate_hz, temp_span_c ...)
 UNIT_SUFFIXES = ("_s", "_hz", "_c", "_rad_s", "_m_s2", "_dps", "_g", "_us", "_ms")
 
-__all__ = ["SCHEMA", "characterization_to_dict", "read_report", "write_report"]
+__all__ = ["SCHEMA", "characterization_to_dict", "check_report_path", "read_report", "write_report"]
 
 SCHEMA = "inskit.characterization/1"
+_SUFFIXES = (".json", ".yaml", ".yml")
 
 
 def _num(x: Any) -> float | int | None:
@@ -193,18 +194,31 @@ def characterization_to_dict(char) -> dict:
     }
 
 
+def check_report_path(path) -> Path:
+    """``path`` as a Path if a report can be written there (known suffix, existing directory).
+
+    The CLI calls it before the analysis, so that a mistyped ``-o`` fails at once, not after it.
+    """
+    path = Path(path)
+    if path.suffix.lower() not in _SUFFIXES:
+        raise InputError(f"report {path}: unknown suffix {path.suffix!r}; use .json, .yaml or .yml")
+    if not path.parent.is_dir():
+        raise MissingFileError(f"report {path}: directory {path.parent} does not exist")
+    return path
+
+
 def write_report(char, path) -> Path:
     """Write the report as JSON (``.json``) or YAML (``.yaml``/``.yml``), chosen by suffix."""
-    path = Path(path)
+    path = check_report_path(path)
     data = characterization_to_dict(char)
-    suffix = path.suffix.lower()
-    if suffix == ".json":
+    if path.suffix.lower() == ".json":
         text = json.dumps(data, indent=2, allow_nan=False) + "\n"
-    elif suffix in (".yaml", ".yml"):
-        text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
     else:
-        raise InputError(f"report {path}: unknown suffix {path.suffix!r}; use .json, .yaml or .yml")
-    path.write_text(text, encoding="utf-8")
+        text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+    try:
+        path.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise MissingFileError(f"report {path}: cannot write it ({exc.strerror or exc})") from None
     return path
 
 
