@@ -186,8 +186,9 @@ def _chain(valid_pos: np.ndarray, valid_len: np.ndarray) -> np.ndarray:
     return path[path < m]
 
 
-def _sequential_chain(b: np.ndarray, cand, ctype, fpos, ftyp, flen) -> np.ndarray:
-    """Plain walk of dfindexer.c, used only when the vectorized fixed point does not settle."""
+def _sequential_chain(b: np.ndarray, cand: np.ndarray) -> np.ndarray:
+    """Plain walk of dfindexer.c, used only when the vectorized fixed point does not settle;
+    indices into ``cand`` (header positions) of the records on the chain."""
     lengths = [0] * 256
     lengths[FMT_TYPE] = FMT_LENGTH
     n = b.shape[0]
@@ -262,7 +263,7 @@ def scan_dataflash(buf) -> DataflashIndex:
             break
         use = new_use
     else:
-        chain_idx = _sequential_chain(b, cand, ctype, fpos, ftyp, flen)
+        chain_idx = _sequential_chain(b, cand)
         on_chain = np.zeros(cand.shape[0], dtype=bool)
         on_chain[chain_idx] = True
         use = on_chain[is_fmt]
