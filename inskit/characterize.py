@@ -14,7 +14,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from . import __version__
-from .allan.deviation import AllanCurve, allan_deviation
+from .allan.deviation import ONE_SIGMA, AllanCurve, allan_deviation
 from .allan.noise import FitResult, NoiseTerms, SlopeRegion, find_regions, fit_terms, graphical_terms, guidance
 from .errors import ConfigError, TooShortError
 from .log import ImuLog, QualityReport, SourceInfo
@@ -100,7 +100,7 @@ def characterize(
     grid: str = "log",
     points_per_decade: int = 10,
     min_clusters: int = 9,
-    confidence: float = 0.6826894921370859,
+    confidence: float = ONE_SIGMA,
     progress: Callable[[int, int], None] | None = None,
 ) -> Characterization:
     """Characterize every channel of a static IMU log with Allan variance.

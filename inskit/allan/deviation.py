@@ -24,12 +24,12 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import ConfigError, InputError, TooShortError
-# the kernel lives in _kernel; its names stay importable from here as before the split
-from ._kernel import _CHUNK, _DOT_PIECE, _sum_sq, _sum_sq_d2  # noqa: F401
+from ._kernel import _CHUNK, _sum_sq_d2
 from .edf import chi2_interval, check_alpha, edf_greenhall, identify_alpha
 
 __all__ = ["AllanCurve", "allan_deviation", "tau_grid"]
 
+#: erf(1/sqrt(2)): the two-sided level of a 1-sigma interval, the default confidence everywhere
 ONE_SIGMA = 0.6826894921370859
 _FINITE_CHUNK = 1 << 20
 
@@ -77,7 +77,7 @@ class AllanCurve:
     percent_error: np.ndarray
     sample_rate_hz: float
     overlapping: bool = True
-    confidence: float = 0.6826894921370859
+    confidence: float = ONE_SIGMA
 
     @property
     def n_channels(self) -> int:
