@@ -41,3 +41,14 @@ def test_raw_lsb_scale_that_is_not_positive_is_refused(tmp_path, bad):
     path.write_bytes(data)
     with pytest.raises(ConfigError, match="raw_gyro_lsb_per_dps"):
         read_tlog(str(path), raw_imu_units="raw", raw_gyro_lsb_per_dps=bad)
+
+
+@pytest.mark.parametrize("sensor", [None, "mpu6050"])
+def test_range_that_is_not_a_number_is_a_config_error(tmp_path, sensor):
+    # Used to escape as a bare ValueError from float(); now the InskitError the CLI reports.
+    from inskit.errors import ConfigError
+
+    path = tmp_path / "deg.csv"
+    path.write_text("gyro_x_deg_s,gyro_y_deg_s,gyro_z_deg_s\n" + "0.1,0.2,0.3\n" * 20)
+    with pytest.raises(ConfigError, match="abc"):
+        read_csv(path, sample_rate_hz=10.0, sensor=sensor, gyro_range_dps="abc")

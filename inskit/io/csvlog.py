@@ -322,8 +322,12 @@ def _channels(data, axes: dict, kind: str, preset, range_value, warns):
             if preset is not None:  # validate against the sensor's ranges
                 (_presets.gyro_lsb_per_rad_s if kind == "gyro" else _presets.accel_lsb_per_m_s2)(
                     preset, range_value)
-            fs = float(range_value) * (RAD_PER_DEG if kind == "gyro" else STANDARD_GRAVITY_M_S2)
-            details[f"{kind}_range_{'dps' if kind == 'gyro' else 'g'}"] = range_value
+            option = f"{kind}_range_{'dps' if kind == 'gyro' else 'g'}"
+            try:
+                fs = float(range_value) * (RAD_PER_DEG if kind == "gyro" else STANDARD_GRAVITY_M_S2)
+            except (TypeError, ValueError):
+                raise ConfigError(f"{option} must be a number, got {range_value!r}") from None
+            details[option] = range_value
     for i, ax in enumerate(_AXES):
         if ax in axes:
             out[:, i] = data[:, axes[ax][0]] * scale

@@ -81,8 +81,12 @@ def load_preset(name: str = "mpu6050") -> dict:
 
 
 def _pick(table: dict, value, what: str, unit: str) -> float:
+    try:
+        wanted = float(value)
+    except (TypeError, ValueError):
+        wanted = math.nan  # matches no range: the error below lists the valid ones
     for k, v in table.items():
-        if float(k) == float(value):
+        if float(k) == wanted:
             return float(v)
     valid = ", ".join(f"{k:g}" if isinstance(k, float) else str(k) for k in table)
     raise ConfigError(f"{what} {value!r} {unit} is not a range of this sensor; valid: {valid}")
