@@ -80,3 +80,22 @@ def test_write_report_onto_a_directory_is_bad_input(tmp_path):
     target.mkdir()  # a directory where the file should go: the write itself fails
     with pytest.raises(MissingFileError, match="taken.json"):
         write_report(char, target)
+
+
+def test_terms_table_of_a_constant_channel_prints_no_nan(tmp_path):
+    # a stuck gyro axis (every sample the same) has ADEV 0 at every tau: no point to check the
+    # model against, which the table says in words instead of "ratio nan at tau nan s"
+    from inskit.characterize import characterize
+    from inskit.io import load
+    from inskit.report.tables import format_terms_table
+
+    rng = np.random.default_rng(3)
+    n = 6000
+    x, z = rng.normal(0, 1e-3, n), rng.normal(0, 1e-3, n)
+    rows = "".join(f"{i / 100:.2f},{x[i]:.6g},0.01,{z[i]:.6g}\n" for i in range(n))
+    path = tmp_path / "stuck.csv"
+    path.write_text("t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s\n" + rows)
+    table = format_terms_table(characterize(load(path)))
+    block = table.split("gyro_y")[1].split("gyro_z")[0]
+    assert "model not checked" in block
+    assert "nan" not in table

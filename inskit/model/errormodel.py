@@ -95,8 +95,9 @@ class ErrorModel:
     def avar(self, tau_s) -> np.ndarray:
         """Closed-form Allan variance: the sum of the terms' variances (REFERENCE 2 table, 3)."""
         tau = np.asarray(tau_s, dtype=float)
-        if np.any(~(tau > 0)):
-            raise InputError("tau_s must be positive")
+        bad = ~(tau > 0)
+        if np.any(bad):
+            raise InputError(f"ErrorModel.avar: tau_s must be positive, got {float(tau[bad].flat[0]):g} s")
         v = (self.white_density**2 * AVAR_BASIS["white"](tau)
              + self.random_walk_density**2 * AVAR_BASIS["random_walk"](tau)
              + self.quantization**2 * AVAR_BASIS["quantization"](tau))

@@ -232,6 +232,8 @@ def read_report(path) -> dict:
         data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
     except (ValueError, yaml.YAMLError, UnicodeDecodeError) as exc:
         raise FormatError(f"report {path}: not valid JSON/YAML ({str(exc).splitlines()[0]})") from None
+    except OSError as exc:  # e.g. no read permission: the user's file, not an internal fault
+        raise MissingFileError(f"report {path}: cannot read it ({exc.strerror or exc})") from None
     if not isinstance(data, dict) or data.get("schema") != SCHEMA:
         found = data.get("schema") if isinstance(data, dict) else type(data).__name__
         raise FormatError(f"report {path}: schema {found!r}, expected {SCHEMA!r}")

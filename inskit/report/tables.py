@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from ..allan.noise import TERM_UNITS
 from ..units import DEG_PER_RAD, QUOTED_UNITS
 
@@ -47,8 +49,12 @@ def format_terms_table(char) -> str:
                        for g in m.gauss_markov) or "none"
         lines.append(f"  model     white {m.white_density:.3g} {m.rate_unit}/sqrt(Hz); GM {gm}; "
                      f"RW {m.random_walk_density:.3g} {TERM_UNITS[m.kind]['random_walk']}")
-        lines.append(f"            worst model/measured ratio {chk.worst_ratio:.3g} at tau "
-                     f"{chk.tau_at_worst_s:.3g} s; inside the intervals at {100 * chk.fraction_within:.0f} % of taus")
+        if math.isfinite(chk.tau_at_worst_s):
+            lines.append(f"            worst model/measured ratio {chk.worst_ratio:.3g} at tau "
+                         f"{chk.tau_at_worst_s:.3g} s; inside the intervals at "
+                         f"{100 * chk.fraction_within:.0f} % of taus")
+        else:  # check_model found no usable point (constant channel): no 'nan at tau nan s'
+            lines.append("            model not checked: the Allan curve has no usable points")
         for g in ch.guidance:
             lines.append(f"  note: {g}")
         lines.append("")
