@@ -52,3 +52,15 @@ def test_range_that_is_not_a_number_is_a_config_error(tmp_path, sensor):
     path.write_text("gyro_x_deg_s,gyro_y_deg_s,gyro_z_deg_s\n" + "0.1,0.2,0.3\n" * 20)
     with pytest.raises(ConfigError, match="abc"):
         read_csv(path, sample_rate_hz=10.0, sensor=sensor, gyro_range_dps="abc")
+
+
+@pytest.mark.parametrize("option", [{"time_unit": ["s"]}, {"sensor": 5}])
+def test_options_of_the_wrong_type_are_config_errors(tmp_path, option):
+    # A list time unit raised TypeError (unhashable) and a numeric sensor AttributeError (.lower).
+    from inskit.errors import ConfigError
+
+    path = tmp_path / "stamped.csv"
+    path.write_text("t_s,gyro_x_deg_s,gyro_y_deg_s,gyro_z_deg_s\n"
+                    + "".join(f"{i * 0.01:.2f},0.1,0.2,0.3\n" for i in range(20)))
+    with pytest.raises(ConfigError):
+        read_csv(path, **option)

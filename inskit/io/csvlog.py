@@ -151,7 +151,7 @@ def read_csv(
     """
     if timestamps not in _TS_KINDS:
         raise ConfigError(f"timestamps must be one of {_TS_KINDS}, got {timestamps!r}")
-    if time_unit not in _TIME_SCALE:
+    if not isinstance(time_unit, str) or time_unit not in _TIME_SCALE:
         raise ConfigError(f"time_unit must be one of {sorted(_TIME_SCALE)}, got {time_unit!r}")
     gyro_unit = _unit(_GYRO_UNITS, gyro_unit, "gyro_unit")
     accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
@@ -232,8 +232,8 @@ def read_csv(
     preset = None
     sensor_name = sensor
     if sensor is not None or need_raw:
+        preset = _presets.load_preset(sensor or "mpu6050")  # ConfigError for a non-name
         sensor_name = (sensor or "mpu6050").lower()
-        preset = _presets.load_preset(sensor_name)
     gyro = accel = temp = None
     gyro_fs = accel_fs = None
     absent: list[str] = []
