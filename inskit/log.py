@@ -49,7 +49,8 @@ class QualityReport:
     samples : int
         Number of samples kept.
     duration_s : float
-        Span of the sample clock [s].
+        Time the kept samples cover, ``samples / sample_rate_hz`` [s]; time lost in gaps is
+        not included (see ``gaps``).
     sample_rate_hz : float
         Rate used for the analysis [Hz].
     rate_source : str
@@ -194,7 +195,7 @@ class ImuLog:
 
     @property
     def duration_s(self) -> float:
-        """Span of the sample clock plus one sample period [s]."""
+        """Time the samples cover, ``samples / sample_rate_hz`` [s] (gaps not included)."""
         return float(self.samples / self.sample_rate_hz) if self.samples else 0.0
 
     @property
