@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, FormatError, InskitError, InputError, MissingFileError
-from ..log import ImuLog, SourceInfo
+from ..log import AXES, ImuLog, SourceInfo
 from ..quality import make_log
 from ..units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
 from . import presets as _presets
@@ -49,7 +49,6 @@ from ._csvparse import (
 
 __all__ = ["read_csv"]
 
-_AXES = ("x", "y", "z")
 _GYRO_SCALE = {"rad/s": 1.0, "deg/s": RAD_PER_DEG}
 _ACCEL_SCALE = {"m/s^2": 1.0, "g": STANDARD_GRAVITY_M_S2, "mg": 1e-3 * STANDARD_GRAVITY_M_S2}
 _TEMP_UNITS = {"c": "c", "degc": "c", "deg_c": "c", "lsb": "lsb"}
@@ -238,14 +237,15 @@ def read_csv(
     gyro_fs = accel_fs = None
     absent: list[str] = []
     if plan.gyro:
-        gyro, gyro_fs, gd = _channels(data, plan.gyro, "gyro", preset, gyro_range_dps, warns)
-        absent += gd.pop("absent_channels", [])
+        gyro, gyro_fs, gd, missing = _channels(data, plan.gyro, "gyro", preset, gyro_range_dps, warns)
+        absent += missing
         details.update(gd)
     else:
         absent += ["gyro_x", "gyro_y", "gyro_z"]
     if plan.accel:
-        accel, accel_fs, ad = _channels(data, plan.accel, "accel", preset, accel_range_g, warns)
-        absent += ad.pop("absent_channels", [])
+        accel, accel_fs, ad, missing = _channels(data, plan.accel, "accel", preset, accel_range_g,
+                                                 warns)
+        absent += missing
         details.update(ad)
     else:
         absent += ["accel_x", "accel_y", "accel_z"]
@@ -296,7 +296,7 @@ def read_csv(
 
 
 def _channels(data, axes: dict, kind: str, preset, range_value, warns):
-    """Three SI columns (absent axes zero), full scale [SI] or None, details."""
+    """Three SI columns (absent axes zero), full scale [SI] or None, details, absent channels."""
     n = data.shape[0]
     out = np.zeros((n, 3))
     units = {u for _, u in axes.values()}
@@ -328,15 +328,14 @@ def _channels(data, axes: dict, kind: str, preset, range_value, warns):
             except (TypeError, ValueError):
                 raise ConfigError(f"{option} must be a number, got {range_value!r}") from None
             details[option] = range_value
-    for i, ax in enumerate(_AXES):
+    for i, ax in enumerate(AXES):
         if ax in axes:
             out[:, i] = data[:, axes[ax][0]] * scale
-    absent = [f"{kind}_{ax}" for ax in _AXES if ax not in axes]
+    # ImuLog holds three axes per sensor; downstream skips the absent ones by name
+    absent = [f"{kind}_{ax}" for ax in AXES if ax not in axes]
     if absent:
-        # ImuLog holds three axes per sensor; downstream can skip these by name
-        details["absent_channels"] = details.get("absent_channels", []) + absent
         warns.append(f"{', '.join(absent)} not in the file: filled with 0, do not analyse")
-    return out, fs, details
+    return out, fs, details, absent
 
 
 def _guess_kind(t: np.ndarray) -> str:
