@@ -44,13 +44,22 @@ def guidance(curve, regions, graphical: NoiseTerms, fit: FitResult) -> tuple[str
         return ("the Allan curve has no usable points; record longer",)
     tau_max = float(tau[ok][-1])
     out = []
+    # a user's tau list may stop well short of what the record allows: then the advice is to
+    # analyse longer taus, not to record longer (the default grid ends near nine clusters)
+    n_last = int(ncl[ok][-1])
+    tau_reach = tau_max * n_last / _MIN_CLUSTERS
+    grid_limited = n_last >= 2 * _MIN_CLUSTERS
 
     def clusters_at(t):
         return int(ncl[int(np.argmin(np.abs(np.log(tau / t))))])
 
     bi = graphical.bias_instability
     if bi.value is None:
-        if "falling" in (bi.reason or "") or "no minimum" in (bi.reason or ""):
+        if grid_limited and ("falling" in (bi.reason or "") or "no minimum" in (bi.reason or "")):
+            out.append(f"The ADEV is still falling at the longest analysed tau ({tau_max:.3g} s), where "
+                       f"the record still holds {n_last} clusters: analyse longer taus (nine clusters "
+                       f"allow up to about {tau_reach:.3g} s) before recording longer.")
+        elif "falling" in (bi.reason or "") or "no minimum" in (bi.reason or ""):
             need = 9 * 2 * tau_max
             out.append(f"The ADEV is still falling at the longest analysed tau ({tau_max:.3g} s): the "
                        f"bias-instability minimum lies beyond it. Record at least {_duration_text(need)} "
@@ -73,6 +82,10 @@ def guidance(curve, regions, graphical: NoiseTerms, fit: FitResult) -> tuple[str
             out.append(f"The +1/2 (random-walk) region reaches {reg.tau_to_s:.3g} s where only {n_end} "
                        f"clusters remain (fewer than 9); K is uncertain. Record at least "
                        f"{_duration_text(need)} (9 x {reg.tau_to_s:.3g} s).")
+    elif grid_limited:
+        out.append(f"No +1/2 (random-walk) region up to {tau_max:.3g} s, so K is not determined; the "
+                   f"record allows taus up to about {tau_reach:.3g} s (nine clusters): analyse those "
+                   "before recording longer.")
     else:
         need = 9 * math.sqrt(10.0) * tau_max
         out.append(f"No +1/2 (random-walk) region up to {tau_max:.3g} s, so K is not determined; if it "
