@@ -323,11 +323,10 @@ class Mpu6050:
         """
         rate = self.sample_rate_hz
         count = self._read_fifo_count()
-        n_whole = min(count, FIFO_SIZE_BYTES) // SAMPLE_BYTES
         data = bytearray()
         resync = False
-        if count < FIFO_SIZE_BYTES:
-            remaining = n_whole * SAMPLE_BYTES
+        if count < FIFO_SIZE_BYTES:  # a full FIFO has overflowed: nothing in it is read
+            remaining = count - count % SAMPLE_BYTES  # whole samples only
             while remaining:
                 length = min(remaining, _CHUNK_BYTES)
                 try:
