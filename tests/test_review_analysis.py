@@ -120,3 +120,11 @@ def test_guidance_on_a_short_user_grid_asks_for_longer_taus_not_a_longer_record(
     text = " ".join(guidance(c, regions, graphical_terms(c, "gyro", regions), fit_terms(c, "gyro")))
     assert "Record at least" not in text and "record at least" not in text
     assert "analyse longer taus" in text and "about 400 s" in text
+
+
+def test_fit_of_a_single_tau_says_so_rather_than_blaming_the_channel():
+    rng = np.random.default_rng(5)
+    curve = allan_deviation(rng.normal(size=5000), 100.0, [1.0])
+    f = fit_terms(curve, "gyro")
+    assert all(t.value is None for t in f.terms)
+    assert all("only one usable tau (1 s)" in t.reason and "constant" not in t.reason for t in f.terms)

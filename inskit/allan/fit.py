@@ -63,10 +63,13 @@ def fit_terms(curve, kind: str) -> FitResult:
     units = _units(kind)
     tau, y, s, _, f = _points(curve)
     if len(tau) < 2:
-        terms = {n: _absent(n, units[n], _NO_POINTS) for n in TERM_NAMES}
+        # one point is a user's single tau, not a dead channel: say which
+        why = _NO_POINTS if len(tau) == 0 else \
+            f"only one usable tau ({tau[0]:.3g} s); the fit needs two or more"
+        terms = {n: _absent(n, units[n], why) for n in TERM_NAMES}
         return FitResult(terms=NoiseTerms(method="fit", **terms), chi2=float("nan"), dof=0,
                          reduced_chi2=float("nan"), tau_from_s=float("nan"), tau_to_s=float("nan"),
-                         dropped=tuple((n, _NO_POINTS) for n in TERM_NAMES))
+                         dropped=tuple((n, why) for n in TERM_NAMES))
     v = np.exp(2.0 * y)
     # relative std of AVAR = 2 * relative std of ADEV = sqrt(2/edf)
     rel_v = 2.0 * s
