@@ -18,7 +18,7 @@ intervals (:func:`check_model`), a bank of GMs one half decade apart in T is fit
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -269,19 +269,18 @@ def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
                          f"{bi.tau_s:.3g} s (T = tau1/{u_star:.4f}, sigma = peak/{peak_ratio:.4f})")
     elif fit.terms.bias_instability.value is not None:
         words.append("bias instability fitted but no interior minimum: GM bank on the bias part")
-    model = ErrorModel(kind=kind, rate_unit=rate_unit, white_density=float(n), gauss_markov=gms,
-                       random_walk_density=float(k), quantization=float(q), basis="; ".join(words))
+    model = replace(base, gauss_markov=gms, basis="; ".join(words))
     need_bank = (bi.value is not None or fit.terms.bias_instability.value is not None)
-    if need_bank and not check_model(model, curve).within:
+    single = check_model(model, curve) if need_bank else None
+    if single is not None and not single.within:
         bank = _gm_bank(tau, adev**2, s_log, base.avar(tau))
         if bank:
-            trial = ErrorModel(kind=kind, rate_unit=rate_unit, white_density=float(n), gauss_markov=bank,
-                               random_walk_density=float(k), quantization=float(q),
-                               basis="; ".join(w for w in words if "Gauss-Markov" not in w
-                                               and "GM bank" not in w) +
-                               f"; {len(bank)} Gauss-Markov terms (T half a decade apart) fitted by "
-                               "non-negative least squares to the bias part of the AVAR, as one GM "
-                               "did not follow the curve within its intervals")
-            if check_model(trial, curve).worst_ratio < check_model(model, curve).worst_ratio:
+            trial = replace(model, gauss_markov=bank,
+                            basis="; ".join(w for w in words if "Gauss-Markov" not in w
+                                            and "GM bank" not in w) +
+                            f"; {len(bank)} Gauss-Markov terms (T half a decade apart) fitted by "
+                            "non-negative least squares to the bias part of the AVAR, as one GM "
+                            "did not follow the curve within its intervals")
+            if check_model(trial, curve).worst_ratio < single.worst_ratio:
                 model = trial
     return model
