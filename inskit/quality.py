@@ -107,6 +107,7 @@ def make_log(
     packet_loss: int | None = None,
     extra_warnings: Sequence[str] = (),
     non_finite_dropped: int = 0,
+    host_t_s=None,
 ) -> ImuLog:
     """Validate samples, apply the time-stamp policy and build an :class:`ImuLog`.
 
@@ -139,12 +140,16 @@ def make_log(
     non_finite_dropped : int
         Samples with NaN or inf that the reader dropped before calling (e.g. corrupted
         messages); reported as ``non_finite``. Non-finite values given here are an error.
+    host_t_s : array_like, shape (n,), optional
+        Host arrival stamps [s] of samples whose ``t_s`` is the sensor's clock (e.g. the record
+        stamps of a .tlog); kept in ``ImuLog.host_t_s`` in place of the raw ``t_s``, with the
+        same samples dropped as the channels.
 
     Returns
     -------
     ImuLog
-        ``t_s`` on the uniform sample clock, raw stamps in ``host_t_s``, segments split at real
-        gaps, and the :class:`QualityReport`.
+        ``t_s`` on the uniform sample clock, the raw (or the given host) stamps in
+        ``host_t_s``, segments split at real gaps, and the :class:`QualityReport`.
 
     Raises
     ------
@@ -164,6 +169,7 @@ def make_log(
     accel = _as_array("accel_m_s2", accel_m_s2, n, 3) if accel_m_s2 is not None else None
     n = n if n is not None else accel.shape[0]
     temp = _as_array("temp_c", temp_c, n, None) if temp_c is not None else None
+    host = _as_array("host_t_s", host_t_s, n, None) if host_t_s is not None else None
     if n < MIN_SAMPLES:
         raise TooShortError(f"the log has {n} sample(s); at least {MIN_SAMPLES} are needed")
     for name, arr in (("gyro_rad_s", gyro), ("accel_m_s2", accel), ("temp_c", temp)):
@@ -195,6 +201,7 @@ def make_log(
         gyro = gyro[tb.keep] if gyro is not None else None
         accel = accel[tb.keep] if accel is not None else None
         temp = temp[tb.keep] if temp is not None else None
+        host = host[tb.keep] if host is not None else None
     n = tb.j.size
     period = tb.period_s
     warnings = [*extra_warnings, *tb.warnings]
@@ -238,5 +245,5 @@ def make_log(
         segments=segments,
         source=source,
         quality=report,
-        host_t_s=tb.host_t_s,
+        host_t_s=tb.host_t_s if host is None else host,
     )

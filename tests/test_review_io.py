@@ -64,3 +64,36 @@ def test_options_of_the_wrong_type_are_config_errors(tmp_path, option):
                     + "".join(f"{i * 0.01:.2f},0.1,0.2,0.3\n" for i in range(20)))
     with pytest.raises(ConfigError):
         read_csv(path, **option)
+
+
+def _tlog_with_a_repeated_frame(tmp_path):
+    """40 RAW_IMU at 50 Hz from ArduPilot, frame 10 delivered twice (same payload, later)."""
+    import mavgen
+
+    w = mavgen.TlogWriter()
+    m = w.mav(1, 1)
+    host0_us = 1_700_000_000_000_000
+    w.send(m.heartbeat_encode(2, 3, 0, 0, 4), host0_us)
+    host_us = []
+    for i in range(40):
+        msg = m.raw_imu_encode(1_000_000 + i * 20_000, 1, 2, -1000, 3, 4, 5, 1, 2, 3, 0, 4250)
+        host_us.append(host0_us + i * 20_000 + 300)
+        w.send(msg, host_us[-1])
+        if i == 10:
+            w.send(msg, host0_us + i * 20_000 + 900)
+    path = tmp_path / "dup.tlog"
+    path.write_bytes(w.getvalue())
+    return str(path), np.array(host_us)
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_tlog_host_stamps_survive_a_dropped_repeat(tmp_path, fast):
+    # The repeat is dropped as a double write; the tlog record stamps of the 40 samples kept must
+    # still be in host_t_s (they used to be replaced by the message's own time_usec).
+    from inskit.io.mavlink import read_tlog
+
+    path, host_us = _tlog_with_a_repeated_frame(tmp_path)
+    log = read_tlog(path, fast=fast)
+    assert log.samples == 40
+    # pymavlink's own conversion of the 8-byte record stamp: us * 1e-6 (same IEEE operation)
+    np.testing.assert_array_equal(log.host_t_s, host_us * 1.0e-6)

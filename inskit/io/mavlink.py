@@ -29,7 +29,7 @@ import logging
 import math
 import os
 from collections import Counter
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -158,14 +158,11 @@ def _finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample
         temp = temp[ok] if temp is not None else None
         host_t_s = host_t_s[ok] if host_t_s is not None else None
     src = SourceInfo(path=path, format=fmt, sensor="unknown", details=details)
-    log = make_log(gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t_s,
-                   sample_rate_hz=sample_rate_hz, rate_source=rate_source,
-                   timestamp_kind="sample-clock", source=src, gyro_full_scale_rad_s=gyro_fs,
-                   accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
-                   extra_warnings=warnings)
-    if host_t_s is not None and log.samples == host_t_s.size:
-        log = replace(log, host_t_s=np.asarray(host_t_s, dtype=np.float64))
-    return log
+    return make_log(gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t_s,
+                    sample_rate_hz=sample_rate_hz, rate_source=rate_source,
+                    timestamp_kind="sample-clock", source=src, gyro_full_scale_rad_s=gyro_fs,
+                    accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
+                    extra_warnings=warnings, host_t_s=host_t_s)
 
 
 # ----------------------------------------------------------------------------------- tlog
