@@ -162,7 +162,7 @@ def _finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample
                     sample_rate_hz=sample_rate_hz, rate_source=rate_source,
                     timestamp_kind="sample-clock", source=src, gyro_full_scale_rad_s=gyro_fs,
                     accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
-                    extra_warnings=warnings, host_t_s=host_t_s)
+                    extra_warnings=warnings, non_finite_dropped=bad, host_t_s=host_t_s)
 
 
 # ----------------------------------------------------------------------------------- tlog
