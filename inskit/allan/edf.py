@@ -17,7 +17,9 @@ import math
 from functools import lru_cache
 
 import numpy as np
-from scipy import stats
+# scipy.special, not scipy.stats: the same quantiles (chi2.ppf is 2 gammaincinv(k/2, q)) without
+# the 0.5 s that importing scipy.stats adds to every run
+from scipy.special import gammaincinv
 
 from ..errors import ConfigError
 
@@ -192,8 +194,8 @@ def chi2_interval(dev: np.ndarray, edf: np.ndarray, confidence: float
     tail = (1.0 - confidence) / 2.0
     ok = edf > 0
     e = np.where(ok, edf, 1.0)
-    low = dev * np.sqrt(e / stats.chi2.ppf(1.0 - tail, e))
-    high = dev * np.sqrt(e / stats.chi2.ppf(tail, e))
+    low = dev * np.sqrt(e / (2.0 * gammaincinv(e / 2.0, 1.0 - tail)))
+    high = dev * np.sqrt(e / (2.0 * gammaincinv(e / 2.0, tail)))
     return np.where(ok, low, np.nan), np.where(ok, high, np.nan)
 
 

@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import norm
+from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), light to import
 
 from ..errors import ConfigError, InputError
 from .advice import guidance  # noqa: F401  (record-length advice lives in allan.advice)
@@ -148,7 +148,7 @@ def _points(curve):
     high = np.asarray(curve.adev_high, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         # half-width of the log interval, scaled to 1 sigma for any confidence level
-        z = norm.ppf(0.5 + 0.5 * float(curve.confidence))
+        z = ndtri(0.5 + 0.5 * float(curve.confidence))
         s_log = (np.log(high) - np.log(low)) / (2.0 * z)
         fallback = 1.0 / np.sqrt(2.0 * np.asarray(curve.edf, dtype=float))
     s_log = np.where(np.isfinite(s_log) & (s_log > 0), s_log, fallback)

@@ -23,7 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import minimize_scalar, nnls
-from scipy.stats import norm
+from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), light to import
 
 from ..allan.noise import AVAR_BASIS, BI_FACTOR
 from ..errors import ConfigError, InputError
@@ -163,7 +163,7 @@ def _usable(curve):
         raise InputError("the model takes a single-channel curve; use curve.channel(i)")
     low, high = np.asarray(curve.adev_low, float), np.asarray(curve.adev_high, float)
     ok = np.isfinite(adev) & (adev > 0) & (tau > 0) & np.isfinite(low) & np.isfinite(high) & (high > low)
-    z = norm.ppf(0.5 + 0.5 * float(curve.confidence))
+    z = ndtri(0.5 + 0.5 * float(curve.confidence))
     s_log = (np.log(high[ok]) - np.log(np.maximum(low[ok], 1e-300))) / (2 * z)
     return tau[ok], adev[ok], low[ok], high[ok], s_log
 
