@@ -19,16 +19,7 @@ import numpy as np
 
 from .errors import InputError, TooShortError
 from .log import AXES, Gap, ImuLog, QualityReport, SourceInfo
-# the policy's constants, importable from here as before the time base had its own module
-from .timebase import (  # noqa: F401
-    DRAIN_FACTOR,
-    ENVELOPE_WINDOW_S,
-    GAP_FACTOR,
-    MIN_STEP,
-    RATE_MISMATCH,
-    split_segments,
-    time_base,
-)
+from .timebase import split_segments, time_base
 
 __all__ = ["MIN_SAMPLES", "SATURATION_FRACTION", "make_log"]
 

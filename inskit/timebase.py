@@ -73,11 +73,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import minimum_filter1d
 
-# the host-arrival envelope lives in _envelope; its names stay importable from here
-from ._envelope import (  # noqa: F401
-    DRAIN_FACTOR, ENVELOPE_WINDOW_S, MIN_STEP, _block_minima, _envelope_steps, _forward_min,
-    _host_arrival, _host_gaps, _initial_period, _regions,
-)
+# the host-arrival envelope lives in _envelope; its constants are part of this module's policy
+from ._envelope import DRAIN_FACTOR, ENVELOPE_WINDOW_S, MIN_STEP, _host_arrival
 from .errors import InputError, TimestampError, TooShortError
 from .log import Gap
 
