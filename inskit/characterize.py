@@ -7,7 +7,6 @@ dataclass, so a user can run the same pipeline from Python and stop at any stage
 from __future__ import annotations
 
 import datetime as _dt
-import logging
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
@@ -21,8 +20,6 @@ from .log import ImuLog, QualityReport, SourceInfo
 from .model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
 
 __all__ = ["ChannelResult", "Characterization", "characterize"]
-
-_log = logging.getLogger(__name__)
 
 #: the smallest span of tau (tau_max / tau_min) on which slope regions can be identified
 MIN_TAU_SPAN = 10.0
