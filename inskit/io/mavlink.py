@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError, FormatError, InskitError, MissingFileError
+from ..errors import ConfigError, FormatError, MissingFileError
 from ..log import ImuLog, SourceInfo
 from ..units import (CDEGC_TO_DEGC, MG_TO_M_S2, MPU6050_ACCEL_LSB_PER_G, MPU6050_GYRO_LSB_PER_DPS,
                      MRAD_TO_RAD, RAD_PER_DEG, STANDARD_GRAVITY_M_S2)
@@ -205,8 +205,6 @@ def _scan_tlog(path: str, progress=None) -> _TlogScan:
         while True:
             try:
                 m = mf.recv_msg()
-            except InskitError:
-                raise
             except Exception as e:  # a frame pymavlink cannot unpack: stop, keep what we have
                 scan.stopped = f"parsing stopped at byte {mf.f.tell()} ({type(e).__name__}: {e})"
                 break

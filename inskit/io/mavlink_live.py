@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from ..errors import ConfigError, DeviceError, DeviceTimeoutError, InskitError, MissingFileError
+from ..errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileError
 from .tlog_fast import RADIO_SOURCE as _RADIO_SOURCE  # SiK radio frames: own sequence
 
 __all__ = ["IMU_MESSAGE_TYPES", "RecordSummary", "record_mavlink"]
@@ -163,8 +163,6 @@ def _open(connect: str, baud: int) -> Any:
     try:
         # retries=0: one connection attempt (pymavlink prints and sleeps between retries).
         conn = mavutil.mavlink_connection(connect, baud=baud, retries=0, autoreconnect=False)
-    except InskitError:
-        raise
     except ValueError as exc:
         raise ConfigError(f"bad connection string {connect!r}: {exc} (use udpin:HOST:PORT, "
                           f"tcp:HOST:PORT, tcpin:HOST:PORT or a serial device)") from None
