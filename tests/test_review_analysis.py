@@ -29,6 +29,8 @@ def test_model_from_a_user_grid_under_half_a_decade():
     assert g.bias_instability.value is not None or f.terms.bias_instability.value is not None
     model = model_from_terms(g, f, curve, "gyro")
     assert isinstance(model, ErrorModel)
+    if not model.gauss_markov:  # the basis must not claim a GM bank that is not there
+        assert "GM bank" not in model.basis and "Gauss-Markov terms" not in model.basis
     assert np.all(np.isfinite(model.adev(curve.tau_s)))
     check_model(model, curve)
 

@@ -268,7 +268,9 @@ def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
             words.append(f"one Gauss-Markov peak-matched to the bias part of the minimum at tau1 = "
                          f"{bi.tau_s:.3g} s (T = tau1/{u_star:.4f}, sigma = peak/{peak_ratio:.4f})")
     elif fit.terms.bias_instability.value is not None:
-        words.append("bias instability fitted but no interior minimum: GM bank on the bias part")
+        # stays in the basis only if no GM bank replaces the model below (it said "GM bank" even
+        # when none could be fitted)
+        words.append("bias instability fitted but no interior minimum to peak-match a Gauss-Markov to")
     model = replace(base, gauss_markov=gms, basis="; ".join(words))
     need_bank = (bi.value is not None or fit.terms.bias_instability.value is not None)
     single = check_model(model, curve) if need_bank else None
