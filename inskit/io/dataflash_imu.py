@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import mmap
 import re
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -220,14 +221,21 @@ def _open(path, fast, progress) -> _Log:
     return log
 
 
-def dataflash_sources(path: str, fast: bool = True):
-    """ImuSource list of a DataFlash log (system and component are 0)."""
+@contextmanager
+def _damage_is_format_error(path: str):
+    """A damaged FMT can give a message odd columns or sizes: a FormatError, not a traceback."""
     try:
-        return [s for s, _ in _sources(_open(path, fast, None))]
+        yield
     except InskitError:
         raise
     except (KeyError, IndexError, ValueError, TypeError, OverflowError) as e:
         raise FormatError(f"{path}: damaged DataFlash log ({type(e).__name__}: {e})") from None
+
+
+def dataflash_sources(path: str, fast: bool = True):
+    """ImuSource list of a DataFlash log (system and component are 0)."""
+    with _damage_is_format_error(path):
+        return [s for s, _ in _sources(_open(path, fast, None))]
 
 
 def _normalize(message):
@@ -244,13 +252,8 @@ def _normalize(message):
 
 def dataflash_imu(path, *, message, imu, fast, progress, select, finish):
     """Read the chosen DataFlash IMU stream into an ImuLog (see ``read_dataflash``)."""
-    try:
+    with _damage_is_format_error(path):
         return _dataflash_imu(path, message, imu, fast, progress, select, finish)
-    except InskitError:
-        raise
-    except (KeyError, IndexError, ValueError, TypeError, OverflowError) as e:
-        # a damaged FMT can give a message odd columns or sizes; say so instead of a traceback
-        raise FormatError(f"{path}: damaged DataFlash log ({type(e).__name__}: {e})") from None
 
 
 def _dataflash_imu(path, message, imu, fast, progress, select, finish):
