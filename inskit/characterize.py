@@ -14,7 +14,8 @@ import numpy as np
 
 from . import __version__
 from .allan.deviation import ONE_SIGMA, AllanCurve, allan_deviation
-from .allan.noise import FitResult, NoiseTerms, SlopeRegion, find_regions, fit_terms, graphical_terms, guidance
+from .allan.noise import (RATE_UNITS, FitResult, NoiseTerms, SlopeRegion, find_regions, fit_terms,
+                          graphical_terms, guidance)
 from .errors import ConfigError, TooShortError
 from .log import ImuLog, QualityReport, SourceInfo
 from .model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
@@ -127,10 +128,10 @@ def characterize(
         raise ConfigError(f"unknown sensor(s) {sorted(bad)}; choose from gyro, accel")
     absent = set(log.absent_channels)
     blocks = []
-    for kind, unit, data in (("gyro", "rad/s", log.gyro_rad_s), ("accel", "m/s^2", log.accel_m_s2)):
+    for kind, data in (("gyro", log.gyro_rad_s), ("accel", log.accel_m_s2)):
         axes = [i for i, ax in enumerate("xyz") if f"{kind}_{ax}" not in absent]
         if kind in sensors and data is not None and axes:
-            blocks.append((kind, unit, data[:, axes], [("xyz")[i] for i in axes]))
+            blocks.append((kind, RATE_UNITS[kind], data[:, axes], [("xyz")[i] for i in axes]))
     if not blocks:
         raise ConfigError(f"the log has none of the asked sensors {list(sensors)}")
 

@@ -27,11 +27,14 @@ from ..errors import ConfigError, InputError
 from .advice import guidance  # noqa: F401  (record-length advice lives in allan.advice)
 
 __all__ = [
-    "AVAR_BASIS", "BI_FACTOR", "FitResult", "NoiseTerms", "SlopeRegion", "TERM_NAMES", "TERM_UNITS", "TermEstimate",
+    "AVAR_BASIS", "BI_FACTOR", "FitResult", "NoiseTerms", "RATE_UNITS", "SlopeRegion", "TERM_NAMES",
+    "TERM_UNITS", "TermEstimate",
     "find_regions", "fit_terms", "graphical_terms", "guidance",
 ]
 
 TERM_NAMES = ("quantization", "white", "bias_instability", "random_walk", "ramp")
+#: the SI rate unit of each sensor kind (the unit of its ADEV and of bias instability)
+RATE_UNITS = {"gyro": "rad/s", "accel": "m/s^2"}
 TERM_UNITS = {
     "gyro": {"quantization": "rad", "white": "rad/s/sqrt(Hz)", "bias_instability": "rad/s",
              "random_walk": "rad/s^2/sqrt(Hz)", "ramp": "rad/s^2"},

@@ -25,7 +25,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar, nnls
 from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), light to import
 
-from ..allan.noise import AVAR_BASIS, BI_FACTOR
+from ..allan.noise import AVAR_BASIS, BI_FACTOR, RATE_UNITS
 from ..errors import ConfigError, InputError
 
 __all__ = ["ErrorModel", "GaussMarkov", "ModelCheck", "avar_gauss_markov", "check_model",
@@ -236,9 +236,9 @@ def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
         Single channel, ADEV in rad/s (gyro) or m/s^2 (accel).
     kind : {"gyro", "accel"}
     """
-    if kind not in ("gyro", "accel"):
+    if kind not in RATE_UNITS:
         raise ConfigError(f"unknown sensor kind {kind!r}; choose from 'gyro', 'accel'")
-    rate_unit = "rad/s" if kind == "gyro" else "m/s^2"
+    rate_unit = RATE_UNITS[kind]
     tau, adev, _, _, s_log = _usable(curve)
     if len(tau) == 0:
         return ErrorModel(kind=kind, rate_unit=rate_unit, white_density=0.0, gauss_markov=(),

@@ -118,7 +118,7 @@ def _model(model) -> dict:
     units = TERM_UNITS[model.kind]
     return {
         "basis": model.basis,
-        "white_density": _q(model.white_density, f"{rate}/sqrt(Hz)"),
+        "white_density": _q(model.white_density, units["white"]),
         "gauss_markov": [
             {"sigma": _q(gm.sigma, rate), "correlation_time_s": _num(gm.correlation_time_s)}
             for gm in model.gauss_markov

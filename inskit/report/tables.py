@@ -47,7 +47,7 @@ def format_terms_table(char) -> str:
         m, chk = ch.model, ch.check
         gm = ", ".join(f"sigma {g.sigma:.3g} {m.rate_unit} tau_c {g.correlation_time_s:.3g} s"
                        for g in m.gauss_markov) or "none"
-        lines.append(f"  model     white {m.white_density:.3g} {m.rate_unit}/sqrt(Hz); GM {gm}; "
+        lines.append(f"  model     white {m.white_density:.3g} {TERM_UNITS[m.kind]['white']}; GM {gm}; "
                      f"RW {m.random_walk_density:.3g} {TERM_UNITS[m.kind]['random_walk']}")
         if math.isfinite(chk.tau_at_worst_s):
             lines.append(f"            worst model/measured ratio {chk.worst_ratio:.3g} at tau "
