@@ -107,7 +107,7 @@ def characterize(
     ----------
     log : ImuLog
         A static recording (SI units).
-    sensors : sequence of {"gyro", "accel"}
+    sensors : {"gyro", "accel"} or sequence of them
         Which sensors to analyse (those present in the log).
     overlapping : bool
         Fully overlapping estimator (default) or the reference paper's non-overlapping one.
@@ -123,6 +123,8 @@ def characterize(
     -------
     Characterization
     """
+    if isinstance(sensors, str):  # sensors="gyro" meant one sensor, not the letters g, y, r, o
+        sensors = (sensors,)
     bad = set(sensors) - {"gyro", "accel"}
     if bad:
         raise ConfigError(f"unknown sensor(s) {sorted(bad)}; choose from gyro, accel")

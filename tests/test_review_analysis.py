@@ -130,3 +130,12 @@ def test_fit_of_a_single_tau_says_so_rather_than_blaming_the_channel():
     f = fit_terms(curve, "gyro")
     assert all(t.value is None for t in f.terms)
     assert all("only one usable tau (1 s)" in t.reason and "constant" not in t.reason for t in f.terms)
+
+
+def test_characterize_takes_one_sensor_name_as_a_string():
+    # sensors="gyro" used to fail with "unknown sensor(s) ['g', 'o', 'r', 'y']"
+    from inskit.characterize import characterize
+    from inskit.io import bundled_log_path, load
+
+    char = characterize(load(bundled_log_path()), sensors="gyro")
+    assert [c.name for c in char.channels] == ["gyro_x", "gyro_y", "gyro_z"]
