@@ -224,11 +224,11 @@ def find_regions(curve) -> tuple[SlopeRegion, ...]:
 
     Each point is labelled with the nominal slope nearest its local slope (weighted fit over
     +-0.2 decade of tau) when that is within 1/4 of it and known to 1/4 (1 sigma; noisy long-tau
-    points stay unlabelled); runs of at least
-    three adjacent points with the same label form a region, whose slope is then fitted (weighted least squares of ln ADEV on
-    ln tau, weights from the confidence intervals) and the region kept if that slope is within 1/4
-    of the nominal and known to 1/8 (so that slopes 1/2 apart are told apart at 2 sigma). IEEE Std 952-1997 Annex C; the reference
-    paper reports e.g. "-0.4974 for tau up to 0.228 s".
+    points stay unlabelled); runs of at least three adjacent points with the same label form a
+    region, whose slope is then fitted (weighted least squares of ln ADEV on ln tau, weights from
+    the confidence intervals) and the region kept if that slope is within 1/4 of the nominal and
+    known to 1/8 (so that slopes 1/2 apart are told apart at 2 sigma). IEEE Std 952-1997 Annex C;
+    the reference paper reports e.g. "-0.4974 for tau up to 0.228 s".
 
     Parameters
     ----------
