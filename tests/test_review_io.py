@@ -117,3 +117,23 @@ def test_tlog_messages_dropped_as_non_finite_are_counted(tmp_path, fast):
     path.write_bytes(w.getvalue())
     log = read_tlog(str(path), fast=fast)
     assert log.samples == 28 and log.quality.non_finite == 2
+
+
+def test_recorder_host_rate_is_unbiased_by_fifo_resyncs(tmp_path, caplog):
+    # Failed FIFO reads (2 % of transfers) force dozens of resyncs. The samples a failed read got
+    # before the reset used to be counted against the wrong host span, biasing clock_ratio by
+    # about 10 %. Bound: the host-timed count of each gap-free segment is exact within one sample
+    # (unknown phase of the chip's clock), so the ratio is within segments / samples.
+    import logging
+
+    from inskit.io.mpu6050_emulator import EmulatedMpu6050, VirtualClock
+    from inskit.io.mpu6050_record import record_mpu6050
+
+    caplog.set_level(logging.ERROR, logger="inskit.io.mpu6050")  # one warning per resync
+    clock = VirtualClock()
+    emu = EmulatedMpu6050(clock=clock, seed=5, error_probability=0.02, clock_error_ppm=3000.0)
+    s = record_mpu6050(emu, tmp_path / "r.csv", sample_rate_hz=100.0, duration_s=60.0,
+                       clock=clock)
+    assert s.resyncs > 20
+    segments = s.resyncs + s.overflows + 1
+    assert s.clock_ratio == pytest.approx(1.003, abs=segments / s.samples)

@@ -225,17 +225,24 @@ def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSumm
                 next_poll_s = max(next_poll_s + poll_s, clock.monotonic())
                 clock.sleep(next_poll_s - clock.monotonic())
                 block = mpu.read_samples()
-                if block.gap_samples or block.overflow or mpu.fifo_reset_host_t_s != seg_start_s:
+                # The chip's clock against the host's: the samples of each gap-free segment, from
+                # a FIFO reset to the last read that emptied the FIFO, over that host time.
+                if mpu.fifo_reset_host_t_s != seg_start_s:
+                    # reset in this call: an overflow (nothing kept) or a resync after a failed
+                    # read (only part of the FIFO read), so the segment ends at the read before
                     rate_samples += seg_samples
                     rate_span_s += seg_last_s - seg_start_s
                     seg_samples, seg_start_s = 0, mpu.fifo_reset_host_t_s
                     seg_last_s = seg_start_s
-                    if block.gap_samples:
-                        if gaps and gaps[-1][0] == writer.rows:  # two gaps with no row between
-                            gaps[-1] = (writer.rows, gaps[-1][1] + block.gap_samples)
-                        else:
-                            gaps.append((writer.rows, block.gap_samples))
-                        slot += block.gap_samples
+                elif block.samples:
+                    seg_samples += block.samples
+                    seg_last_s = block.host_t_s
+                if block.gap_samples:
+                    if gaps and gaps[-1][0] == writer.rows:  # two gaps with no row between
+                        gaps[-1] = (writer.rows, gaps[-1][1] + block.gap_samples)
+                    else:
+                        gaps.append((writer.rows, block.gap_samples))
+                    slot += block.gap_samples
                 n = block.samples
                 if target is not None:
                     n = max(0, min(n, target - slot))
@@ -244,8 +251,6 @@ def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSumm
                     writer.write_columns(t_s, block.gyro_rad_s[:n], block.accel_m_s2[:n],
                                          block.temp_c[:n])
                     slot += n
-                    seg_samples += block.samples
-                    seg_last_s = block.host_t_s
                 else:
                     writer.maybe_flush()
                 if progress is not None:
