@@ -137,3 +137,16 @@ def test_recorder_host_rate_is_unbiased_by_fifo_resyncs(tmp_path, caplog):
     assert s.resyncs > 20
     segments = s.resyncs + s.overflows + 1
     assert s.clock_ratio == pytest.approx(1.003, abs=segments / s.samples)
+
+
+@pytest.mark.parametrize("option", [{"address": "0x68"}, {"address": 0x80}, {"max_retries": "3"},
+                                    {"max_retries": -1}])
+def test_driver_options_of_the_wrong_kind_are_config_errors(option):
+    # A string address raised ValueError from int() and a string max_retries TypeError from <.
+    from inskit.errors import ConfigError
+    from inskit.io.mpu6050 import Mpu6050
+    from inskit.io.mpu6050_emulator import EmulatedMpu6050
+
+    emu = EmulatedMpu6050()
+    with pytest.raises(ConfigError):
+        Mpu6050(emu, clock=emu.clock, **option)

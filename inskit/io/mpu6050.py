@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import math
+import operator
 import time
 from dataclasses import dataclass
 from typing import Callable, TypeVar
@@ -126,12 +127,10 @@ class Mpu6050:
     """
 
     def __init__(self, bus, address: int = 0x68, *, clock=None, max_retries: int = 3) -> None:
-        if max_retries < 0:
-            raise ConfigError(f"max_retries must be >= 0, got {max_retries}")
         self.bus = bus
-        self.address = int(address)
+        self.address = _whole(address, "I2C address", 0, 0x7F, "a 7-bit integer such as 0x68")
         self.clock = clock if clock is not None else time
-        self.max_retries = int(max_retries)
+        self.max_retries = _whole(max_retries, "max_retries", 0, None, "an integer >= 0")
         self.retries = 0
         self.overflows = 0
         self.resyncs = 0
@@ -432,6 +431,17 @@ class Mpu6050:
             self.bus.write_byte_data(self.address, PWR_MGMT_1, PWR_SLEEP | CLKSEL_PLL_XGYRO)
         except OSError:
             pass
+
+
+def _whole(value, what: str, low: int, high: int | None, expected: str) -> int:
+    """``value`` as an int in ``[low, high]``; ConfigError otherwise (also for "0x68" strings)."""
+    try:
+        v = operator.index(value)
+    except TypeError:
+        v = None
+    if v is None or isinstance(value, bool) or v < low or (high is not None and v > high):
+        raise ConfigError(f"{what} must be {expected}, got {value!r}")
+    return v
 
 
 def __getattr__(name: str):
