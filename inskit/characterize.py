@@ -16,7 +16,7 @@ from . import __version__
 from .allan.deviation import ONE_SIGMA, AllanCurve, allan_deviation
 from .allan.noise import (RATE_UNITS, FitResult, NoiseTerms, SlopeRegion, find_regions, fit_terms,
                           graphical_terms, guidance)
-from .errors import ConfigError, TooShortError
+from .errors import ConfigError, InputError, TooShortError
 from .log import ImuLog, QualityReport, SourceInfo
 from .model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
 
@@ -99,6 +99,7 @@ def characterize(
     points_per_decade: int = 10,
     min_clusters: int = 9,
     confidence: float = ONE_SIGMA,
+    allow_saturation: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> Characterization:
     """Characterize every channel of a static IMU log with Allan variance.
@@ -116,6 +117,9 @@ def characterize(
         clusters (the paper's eq. 8).
     grid, points_per_decade, min_clusters, confidence
         Passed to :func:`inskit.allan_deviation`.
+    allow_saturation : bool
+        Analyse a log whose quality report counts samples at full scale (refused by default:
+        clipped samples give wrong Allan values).
     progress : callable(done, total), optional
         Called as Allan taus complete (summed over sensors).
 
@@ -123,6 +127,13 @@ def characterize(
     -------
     Characterization
     """
+    sat = {k: v for k, v in log.quality.saturated.items() if v} if log.quality is not None else {}
+    if sat and not allow_saturation:
+        raise InputError(
+            f"{log.source.path or 'log'}: samples at full scale "
+            f"({', '.join(f'{k}: {v}' for k, v in sat.items())}); a saturated static log gives wrong "
+            "Allan values. Re-record with a larger range, or pass --allow-saturation "
+            "(allow_saturation=True) to analyse it anyway")
     if isinstance(sensors, str):  # sensors="gyro" meant one sensor, not the letters g, y, r, o
         sensors = (sensors,)
     bad = set(sensors) - {"gyro", "accel"}

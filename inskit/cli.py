@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from . import __version__
-from .errors import ConfigError, InputError, InskitError
+from .errors import ConfigError, InskitError
 
 EXIT_OK, EXIT_FAULT, EXIT_INPUT = 0, 1, 2
 
@@ -80,12 +80,6 @@ def _cmd_characterize(args) -> int:
     t0 = time.perf_counter()
     log = load(path, **_load_options(args))
     t_read = time.perf_counter() - t0
-    if log.quality is not None:
-        sat = {k: v for k, v in log.quality.saturated.items() if v}
-        if sat and not args.allow_saturation:
-            raise InputError(f"{path}: samples at full scale ({', '.join(f'{k}: {v}' for k, v in sat.items())}); "
-                        "a saturated static log gives wrong Allan values. Re-record with a larger range, "
-                        "or pass --allow-saturation to analyse it anyway")
     # the analysis modules load after the log so that bad input is reported at once
     from .characterize import characterize
     from .report.reportfile import check_report_path, write_report
@@ -104,7 +98,8 @@ def _cmd_characterize(args) -> int:
         char = characterize(
             log, sensors=sensors, overlapping=not args.non_overlapping, tau_s=args.tau_s,
             grid=args.grid, points_per_decade=args.points_per_decade,
-            min_clusters=args.min_clusters, confidence=args.confidence, progress=update,
+            min_clusters=args.min_clusters, confidence=args.confidence,
+            allow_saturation=args.allow_saturation, progress=update,
         )
     finally:
         close()
