@@ -13,10 +13,6 @@ _SHOWN = ("white", "bias_instability", "random_walk")
 _LABEL = {"white": "N", "bias_instability": "B", "random_walk": "K", "quantization": "Q", "ramp": "R"}
 
 
-def _fmt(v: float | None) -> str:
-    return "-" if v is None else f"{v:.4g}"
-
-
 def _cell(term, kind: str, which: int) -> str:
     """One term in a quoted unit (which=0) or in SI (which=-1), with its 1-sigma uncertainty."""
     if term.value is None:
