@@ -20,8 +20,6 @@ from .noise import (
 
 __all__ = ["fit_terms"]
 
-# the regressor of each term's squared coefficient in AVAR (the name predates AVAR_BASIS)
-_BASIS = AVAR_BASIS
 
 
 def _wnnls(design, v, sigma_v):
@@ -73,7 +71,7 @@ def fit_terms(curve, kind: str) -> FitResult:
     v = np.exp(2.0 * y)
     # relative std of AVAR = 2 * relative std of ADEV = sqrt(2/edf)
     rel_v = 2.0 * s
-    full = np.column_stack([_BASIS[n](tau) for n in TERM_NAMES])
+    full = np.column_stack([AVAR_BASIS[n](tau) for n in TERM_NAMES])
     active = list(range(len(TERM_NAMES)))
     dropped: list[tuple[str, str]] = []
 

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from ..allan.noise import AVAR_BASIS, BI_FACTOR
-from ..errors import InputError, MissingFileError
+from ..errors import MissingFileError
+from .reportfile import check_output_path
 from ..units import DEG_PER_RAD
 
 __all__ = ["check_plot_path", "plot_characterization"]
@@ -29,12 +30,7 @@ def check_plot_path(path) -> Path:
 
     The CLI calls it before the analysis, so that a mistyped ``--plot`` fails at once.
     """
-    path = Path(path)
-    if path.suffix.lower() not in (".png", ".svg", ".pdf"):
-        raise InputError(f"plot {path}: unknown suffix {path.suffix!r}; use .png, .svg or .pdf")
-    if not path.parent.is_dir():
-        raise MissingFileError(f"plot {path}: directory {path.parent} does not exist")
-    return path
+    return check_output_path(path, "plot", (".png", ".svg", ".pdf"))
 
 
 def plot_characterization(char, path, *, title: str | None = None) -> Path:

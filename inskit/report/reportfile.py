@@ -199,11 +199,18 @@ def check_report_path(path) -> Path:
 
     The CLI calls it before the analysis, so that a mistyped ``-o`` fails at once, not after it.
     """
+    return check_output_path(path, "report", _SUFFIXES)
+
+
+def check_output_path(path, what: str, suffixes) -> Path:
+    """``path`` as a Path if its suffix is one of ``suffixes`` and its directory exists; else the
+    InputError / MissingFileError that names ``what`` (``"report"``, ``"plot"``) and the path."""
     path = Path(path)
-    if path.suffix.lower() not in _SUFFIXES:
-        raise InputError(f"report {path}: unknown suffix {path.suffix!r}; use .json, .yaml or .yml")
+    if path.suffix.lower() not in suffixes:
+        raise InputError(f"{what} {path}: unknown suffix {path.suffix!r}; use {', '.join(suffixes[:-1])} "
+                         f"or {suffixes[-1]}")
     if not path.parent.is_dir():
-        raise MissingFileError(f"report {path}: directory {path.parent} does not exist")
+        raise MissingFileError(f"{what} {path}: directory {path.parent} does not exist")
     return path
 
 
