@@ -48,7 +48,7 @@ def main() -> None:
         make_csv(path, a.hours, a.rate_hz)
         print(f"generated {path} in {time.perf_counter() - t:.1f} s")
 
-    import inskit.characterize as ic
+    import inskit.characterization as ic
     from inskit.allan.deviation import allan_deviation
     from inskit.io import load
     from inskit.report.plot import plot_characterization

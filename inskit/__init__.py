@@ -19,8 +19,8 @@ __version__ = "0.1.0"
 # reads CSV never pays for pymavlink or matplotlib.
 _EXPORTS = {
     "AllanCurve": ".allan.deviation",
-    "Characterization": ".characterize",
-    "ChannelResult": ".characterize",
+    "Characterization": ".characterization",
+    "ChannelResult": ".characterization",
     "ErrorModel": ".model.errormodel",
     "FitResult": ".allan.noise",
     "GaussMarkov": ".model.errormodel",
@@ -29,7 +29,7 @@ _EXPORTS = {
     "NoiseTerms": ".allan.noise",
     "QualityReport": ".log",
     "allan_deviation": ".allan.deviation",
-    "characterize": ".characterize",
+    "characterize": ".characterization",
     "check_model": ".model.errormodel",
     "find_regions": ".allan.noise",
     "fit_terms": ".allan.noise",

@@ -18,7 +18,7 @@ import pytest
 
 import synth
 from inskit import units
-from inskit.characterize import characterize
+from inskit.characterization import characterize
 from inskit.log import ImuLog, SourceInfo
 from inskit.report.tables import format_paper_table
 

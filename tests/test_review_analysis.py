@@ -72,7 +72,7 @@ def test_cli_output_in_a_missing_directory_is_bad_input(tmp_path, capsys, option
 
 
 def test_write_report_onto_a_directory_is_bad_input(tmp_path):
-    from inskit.characterize import characterize
+    from inskit.characterization import characterize
     from inskit.errors import MissingFileError
     from inskit.io import bundled_log_path, load
     from inskit.report.reportfile import write_report
@@ -87,7 +87,7 @@ def test_write_report_onto_a_directory_is_bad_input(tmp_path):
 def test_terms_table_of_a_constant_channel_prints_no_nan(tmp_path):
     # a stuck gyro axis (every sample the same) has ADEV 0 at every tau: no point to check the
     # model against, which the table says in words instead of "ratio nan at tau nan s"
-    from inskit.characterize import characterize
+    from inskit.characterization import characterize
     from inskit.io import load
     from inskit.report.tables import format_terms_table
 
@@ -134,7 +134,7 @@ def test_fit_of_a_single_tau_says_so_rather_than_blaming_the_channel():
 
 def test_characterize_takes_one_sensor_name_as_a_string():
     # sensors="gyro" used to fail with "unknown sensor(s) ['g', 'o', 'r', 'y']"
-    from inskit.characterize import characterize
+    from inskit.characterization import characterize
     from inskit.io import bundled_log_path, load
 
     char = characterize(load(bundled_log_path()), sensors="gyro")

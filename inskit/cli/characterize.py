@@ -1,0 +1,139 @@
+"""``inskit characterize``: Allan deviation, noise terms and the error model of a static log."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from ..errors import ConfigError
+from ._common import EXIT_OK, positive_floats, progress_bar
+
+
+def register(sub) -> None:
+    c = sub.add_parser("characterize", help="Allan-variance characterization of a static IMU log",
+                       description="Allan deviation, noise terms (graphical IEEE 952 read-off and a "
+                       "weighted fit), and the error model of every gyro and accelerometer axis.")
+    c.add_argument("log", nargs="?", type=Path,
+                   help="CSV, .tlog or DataFlash .bin log (default: the bundled real MPU6050 log)")
+    c.add_argument("-o", "--output", type=Path, help="write the report to FILE.json or FILE.yaml")
+    c.add_argument("--plot", type=Path, help="write the Allan deviation plot to FILE.png|.svg|.pdf")
+    c.add_argument("--paper", action="store_true",
+                   help="print the reference paper's table (slope and region, N, B with tau1, K)")
+    c.add_argument("--sensors", choices=("all", "gyro", "accel"), default="all")
+    c.add_argument("--non-overlapping", action="store_true",
+                   help="use the paper's non-overlapping estimator (its eq. 6) instead of the overlapping one")
+    c.add_argument("--grid", choices=("log", "octave", "all"), default="log", help="tau grid (default log)")
+    c.add_argument("--points-per-decade", type=int, default=10)
+    c.add_argument("--min-clusters", type=int, default=9,
+                   help="largest tau keeps at least this many clusters (paper eq. 8: 9)")
+    c.add_argument("--tau-s", type=positive_floats, help="comma-separated averaging times [s] instead of a grid")
+    c.add_argument("--confidence", type=float, default=0.6826894921370859,
+                   help="two-sided confidence level of the intervals (default 0.683, 1 sigma)")
+    c.add_argument("--allow-saturation", action="store_true", help="analyse a log with saturated samples")
+    g = c.add_argument_group("reading options")
+    g.add_argument("--sample-rate-hz", type=float, help="sample rate when the log has no time column")
+    g.add_argument("--sensor", help="sensor preset for raw counts (e.g. mpu6050)")
+    g.add_argument("--gyro-range-dps", type=int, help="gyro full scale of raw counts (250/500/1000/2000)")
+    g.add_argument("--accel-range-g", type=int, help="accel full scale of raw counts (2/4/8/16)")
+    g.add_argument("--gyro-unit", choices=("rad/s", "deg/s", "lsb"))
+    g.add_argument("--accel-unit", choices=("m/s^2", "g", "lsb"))
+    g.add_argument("--temp-unit", help="temperature unit of a CSV column (e.g. degC)")
+    g.add_argument("--time-unit", choices=("s", "ms", "us"))
+    g.add_argument("--timestamps", choices=("host-arrival", "sample-clock", "ignore"),
+                   help="what a CSV's time column is (default: detected; 'ignore' uses --sample-rate-hz)")
+    g.add_argument("--delimiter", help="CSV delimiter (default: sniffed)")
+    g.add_argument("--columns", help="column map, e.g. t_s=time,gyro_x=GyroX,accel_x=AccX")
+    g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log")
+    g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log (e.g. RAW_IMU, IMU, GYR)")
+    g.add_argument("--raw-imu-units", choices=("ardupilot", "raw"),
+                   help="what a tlog's RAW_IMU holds: ArduPilot's mG and mrad/s (its default), or "
+                   "sensor counts (MPU6050 +-250 deg/s, +-2 g scales)")
+    c.add_argument("--timing", action="store_true", help="print how long each stage took")
+    c.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no source summary")
+    c.set_defaults(func=run)
+
+
+def _column_map(text: str | None) -> dict | None:
+    if not text:
+        return None
+    out = {}
+    for item in text.split(","):
+        if "=" not in item:
+            raise ConfigError(f"--columns: expected NAME=COLUMN pairs like gyro_x=GyroX, got {item!r}")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def _load_options(args) -> dict:
+    opts = {}
+    for name in ("sample_rate_hz", "sensor", "gyro_range_dps", "accel_range_g", "gyro_unit",
+                 "accel_unit", "temp_unit", "time_unit", "timestamps", "delimiter", "imu", "message",
+                 "raw_imu_units"):
+        v = getattr(args, name, None)
+        if v is not None:
+            opts[name] = v
+    cols = _column_map(getattr(args, "columns", None))
+    if cols:
+        opts["columns"] = cols
+    return opts
+
+
+
+def run(args) -> int:
+    from ..io import bundled_log_path, load
+
+    path = args.log
+    if path is None:
+        path = bundled_log_path()
+        print(f"no LOG given: analysing the bundled real MPU6050 log {path.name} "
+              f"(7.5 min at rest, 100 Hz; see {path.parent.parent / 'PROVENANCE.md'})", file=sys.stderr)
+    t0 = time.perf_counter()
+    log = load(path, **_load_options(args))
+    t_read = time.perf_counter() - t0
+    # the analysis modules load after the log so that bad input is reported at once
+    from ..characterization import characterize
+    from ..report.reportfile import check_report_path, write_report
+    from ..report.tables import format_paper_table, format_quality, format_terms_table
+
+    # output paths are checked before the analysis, which can take minutes on a long log
+    if args.output:
+        check_report_path(args.output)
+    if args.plot:
+        from ..report.plot import check_plot_path
+
+        check_plot_path(args.plot)
+    sensors = ("gyro", "accel") if args.sensors == "all" else (args.sensors,)
+    update, close = progress_bar(args, "Allan deviation")
+    try:
+        char = characterize(
+            log, sensors=sensors, overlapping=not args.non_overlapping, tau_s=args.tau_s,
+            grid=args.grid, points_per_decade=args.points_per_decade,
+            min_clusters=args.min_clusters, confidence=args.confidence,
+            allow_saturation=args.allow_saturation, progress=update,
+        )
+    finally:
+        close()
+    t_char = time.perf_counter() - t0 - t_read
+    out = sys.stdout
+    if not args.quiet:
+        out.write(format_quality(char))
+        out.write("\n")
+    # warnings go to stderr even with --quiet: they change how to read the numbers
+    for w in (*(char.quality.warnings if char.quality is not None else ()), *char.warnings):
+        print(f"inskit: warning: {w}", file=sys.stderr)
+    out.write(format_paper_table(char) if args.paper else format_terms_table(char))
+    if args.output:
+        write_report(char, args.output)
+        print(f"report written to {args.output}", file=sys.stderr)
+    if args.plot:
+        from ..report.plot import plot_characterization
+
+        plot_characterization(char, args.plot)
+        print(f"plot written to {args.plot}", file=sys.stderr)
+    if args.timing:
+        t_all = time.perf_counter() - t0
+        print(f"timing: read {t_read:.2f} s, characterize {t_char:.2f} s, "
+              f"write+plot {t_all - t_read - t_char:.2f} s, total {t_all:.2f} s", file=sys.stderr)
+    return EXIT_OK

@@ -1,0 +1,105 @@
+"""``inskit record``: record a static log from a live MAVLink link or an MPU6050 on I2C."""
+
+from __future__ import annotations
+
+import signal
+import sys
+from pathlib import Path
+
+from ..errors import ConfigError
+from ._common import EXIT_OK, Parser, int_auto, status_line
+
+
+def register(sub) -> None:
+    r = sub.add_parser("record", help="record a static log from a live source",
+                       description="Record IMU samples from a live MAVLink link or an MPU6050 on I2C.")
+    rsub = r.add_subparsers(dest="source", metavar="SOURCE", parser_class=Parser)
+    m = rsub.add_parser("mavlink", help="record a MAVLink IMU stream to a .tlog",
+                        description="Wait for a heartbeat, ask for the IMU stream, write a standard "
+                        "tlog incrementally; Ctrl-C or SIGTERM closes it with everything received.")
+    m.add_argument("--connect", required=True,
+                   help="udpin:0.0.0.0:14550, udpout:HOST:PORT, tcp:HOST:PORT, or a serial device")
+    m.add_argument("--baud", type=int, default=57600, help="serial baud rate (default 57600)")
+    m.add_argument("--duration-s", type=float, help="stop after this many seconds (default: until Ctrl-C)")
+    m.add_argument("--imu-rate-hz", type=float, default=200.0, help="IMU message rate to ask for")
+    m.add_argument("--heartbeat-timeout-s", type=float, default=10.0)
+    m.add_argument("--out", required=True, type=Path, help="output FILE.tlog")
+    m.add_argument("-q", "--quiet", action="store_true")
+    m.set_defaults(func=run_mavlink)
+    i = rsub.add_parser("mpu6050", help="record an MPU6050 on I2C to the canonical CSV",
+                        description="Configure the chip, read it through its FIFO, and write the "
+                        "canonical CSV incrementally (a kill loses at most the last second).")
+    i.add_argument("--bus", default="1", help="I2C bus number N (/dev/i2c-N) or device path (default 1)")
+    i.add_argument("--address", type=int_auto, default=0x68, help="I2C address (default 0x68)")
+    i.add_argument("--sample-rate-hz", type=float, default=50.0)
+    i.add_argument("--gyro-range-dps", type=int, default=250, choices=(250, 500, 1000, 2000))
+    i.add_argument("--accel-range-g", type=int, default=2, choices=(2, 4, 8, 16))
+    i.add_argument("--dlpf-hz", type=int, default=42, help="gyro digital low-pass bandwidth in Hz: 256 (DLPF off, 8 kHz), 188, 98, 42, 20, 10, 5 (default 42)")
+    i.add_argument("--duration-s", type=float, help="stop after this many seconds (default: until Ctrl-C)")
+    i.add_argument("--out", required=True, type=Path, help="output FILE.csv")
+    i.add_argument("--emulate", action="store_true",
+                   help="record from the built-in emulated MPU6050 on a virtual clock (a dry run; needs --duration-s)")
+    i.add_argument("-q", "--quiet", action="store_true")
+    i.set_defaults(func=run_mpu6050)
+
+
+def _sigterm_as_interrupt() -> None:
+    """SIGTERM ends a recording the way Ctrl-C does: the recorder closes its file and returns."""
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, handler)
+
+
+def run_mavlink(args) -> int:
+    from ..io.mavlink_live import record_mavlink
+
+    _sigterm_as_interrupt()
+
+    progress, done = status_line(args, lambda st: f"{st.get('frames', 0)} frames, "
+                                  f"{st.get('rate_hz', 0.0):.1f} Hz, lost {st.get('lost', 0)}")
+
+    try:
+        summary = record_mavlink(
+            args.connect, args.out, baud=args.baud, duration_s=args.duration_s,
+            imu_rate_hz=args.imu_rate_hz, heartbeat_timeout_s=args.heartbeat_timeout_s,
+            progress=progress,
+        )
+    finally:
+        done()
+    how = "interrupted; kept" if summary.interrupted else "recorded"
+    imu = ", ".join(f"{k} {v}" for k, v in summary.imu_messages.items()) or "no IMU messages"
+    print(f"{how} {summary.frames} frames in {summary.duration_s:.1f} s to {summary.out_path} "
+          f"({imu}; lost {summary.lost}, corrupted {summary.corrupted}; stream: {summary.stream_request})")
+    return EXIT_OK
+
+
+def run_mpu6050(args) -> int:
+    from ..io.mpu6050 import record_mpu6050
+
+    _sigterm_as_interrupt()
+
+    progress, done = status_line(args, lambda st: f"{st.get('samples', 0)} samples, "
+                                  f"{st.get('elapsed_s', 0.0):.0f} s, gaps {st.get('gaps', 0)}, "
+                                  f"overflows {st.get('overflows', 0)}")
+
+    bus = int(args.bus) if args.bus.isdigit() else args.bus
+    if args.emulate:
+        from ..io.mpu6050_emulator import EmulatedMpu6050
+
+        if args.duration_s is None:
+            raise ConfigError("--emulate runs on a virtual clock as fast as the CPU allows: give --duration-s")
+        bus = EmulatedMpu6050(seed=0)
+    try:
+        summary = record_mpu6050(
+            bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
+            gyro_range_dps=args.gyro_range_dps, accel_range_g=args.accel_range_g,
+            dlpf_hz=args.dlpf_hz, duration_s=args.duration_s, progress=progress,
+        )
+    finally:
+        done()
+    how = "interrupted; kept" if summary.interrupted else "recorded"
+    print(f"{how} {summary.samples} samples in {summary.duration_s:.1f} s to {summary.out_path} "
+          f"(gaps {len(summary.gaps)}, FIFO overflows {summary.overflows}, I2C retries {summary.retries})")
+    return EXIT_OK
