@@ -16,6 +16,7 @@ __all__ = [
     "InputError",
     "InskitError",
     "MissingFileError",
+    "OutputError",
     "TimestampError",
     "TooShortError",
 ]
@@ -31,6 +32,10 @@ class InputError(InskitError, ValueError):
 
 class MissingFileError(InskitError, FileNotFoundError):
     """A file named by the user does not exist or cannot be opened."""
+
+
+class OutputError(InskitError, OSError):
+    """An output file or directory cannot be written (permission, missing directory, full disk)."""
 
 
 class FormatError(InputError):

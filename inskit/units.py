@@ -103,3 +103,14 @@ QUOTED_UNITS = {
         "ramp": [("ug/s", MICRO_G_PER_M_S2)],
     },
 }
+
+
+def per_sample_std(density_per_sqrt_hz, rate_hz):
+    """Standard deviation of one sample of white noise of density N taken at ``rate_hz``.
+
+    inskit's densities follow IEEE Std 952 (two-sided PSD S = N^2, ADEV N/sqrt(tau); see
+    ``docs/conventions.md``): averaging white noise over one period 1/f leaves a std of
+    N * sqrt(f). The same expression gives a random walk's per-step std K * sqrt(dt) with
+    ``rate_hz = 1/dt`` inverted: use ``density * sqrt(dt)`` there.
+    """
+    return density_per_sqrt_hz * math.sqrt(rate_hz)
