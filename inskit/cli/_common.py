@@ -18,33 +18,38 @@ class Parser(argparse.ArgumentParser):
 
 
 def progress_bar(args, desc: str):
-    """A tqdm bar on stderr, silent when stderr is not a terminal or with --quiet."""
+    """A tqdm bar on stderr for :class:`inskit.progress.Progress` events; silent when stderr is
+    not a terminal or with --quiet. Returns (callback, close)."""
     if getattr(args, "quiet", False) or not sys.stderr.isatty():
         return None, lambda: None
     from tqdm import tqdm
 
-    bar = tqdm(total=0, desc=desc, unit="tau", file=sys.stderr, leave=False)
+    bar = tqdm(total=0, desc=desc, file=sys.stderr, leave=False)
 
-    def update(done: int, total: int) -> None:
-        if bar.total != total:
-            bar.total = total
-        bar.n = done
+    def update(event) -> None:
+        if event.total is not None and bar.total != event.total:
+            bar.total = event.total
+        bar.unit = event.unit
+        if event.stage and event.stage != bar.desc:
+            bar.set_description_str(event.stage, refresh=False)
+        bar.n = event.done
         bar.refresh()
 
     return update, bar.close
 
 
 def status_line(args, render):
-    """A one-line live status on stderr, redrawn at most twice a second, only on a terminal."""
-    if args.quiet or not sys.stderr.isatty():
-        return (lambda stats: None), (lambda: None)
+    """A one-line live status on stderr for open-ended jobs (recordings), redrawn at most twice a
+    second, only on a terminal. ``render(event)`` turns a Progress into the line."""
+    if getattr(args, "quiet", False) or not sys.stderr.isatty():
+        return (lambda event: None), (lambda: None)
     last = [0.0, False]
 
-    def update(stats: dict) -> None:
+    def update(event) -> None:
         now = time.monotonic()
         if now - last[0] >= 0.5:
             last[0], last[1] = now, True
-            print("\r\033[K" + render(stats), end="", file=sys.stderr, flush=True)
+            print("\r\033[K" + render(event), end="", file=sys.stderr, flush=True)
 
     def done() -> None:
         if last[1]:
