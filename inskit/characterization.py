@@ -19,6 +19,7 @@ from .allan.noise import (RATE_UNITS, FitResult, NoiseTerms, SlopeRegion, find_r
 from .errors import ConfigError, InputError, TooShortError
 from .log import ImuLog, QualityReport, SourceInfo
 from .model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
+from .statistics import ChannelStats, channel_statistics
 
 __all__ = ["ChannelResult", "Characterization", "characterize"]
 
@@ -52,6 +53,8 @@ class ChannelResult:
         How well the model's closed-form ADEV follows the measured curve.
     guidance : tuple of str
         Advice (e.g. how long to record to resolve bias instability).
+    statistics : ChannelStats
+        Mean (turn-on bias of the recording), std, min, max of the samples analysed.
     """
 
     name: str
@@ -64,6 +67,7 @@ class ChannelResult:
     model: ErrorModel
     check: ModelCheck
     guidance: tuple[str, ...]
+    statistics: ChannelStats | None = None
 
 
 @dataclass(frozen=True)
@@ -194,6 +198,7 @@ def characterize(
             results.append(ChannelResult(
                 name=f"{kind}_{axis}", kind=kind, unit=unit, curve=curve, regions=regions,
                 graphical=graphical, fit=fit, model=model, check=check, guidance=advice,
+                statistics=channel_statistics(data[:, i]),
             ))
     return Characterization(
         source=log.source,

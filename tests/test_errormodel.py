@@ -23,8 +23,8 @@ FS = 100.0
 
 
 def _model(n=0.0, gms=(), k=0.0, q=0.0):
-    return ErrorModel(kind="gyro", rate_unit="rad/s", white_density=n, gauss_markov=tuple(gms),
-                      random_walk_density=k, quantization=q, basis="test")
+    return ErrorModel(kind="gyro", rate_unit="rad/s", white_si_per_sqrt_hz=n, gauss_markov=tuple(gms),
+                      random_walk_si_per_s_per_sqrt_hz=k, quantization_si_s=q, basis="test")
 
 
 def _gm_avar_mp(tau, sigma, tc):
@@ -37,11 +37,11 @@ def _gm_avar_mp(tau, sigma, tc):
 def test_adev_equals_closed_forms():
     tau = np.logspace(-3, 4, 30)
     n, k, q = 3e-3, 2e-5, 1e-4
-    gm = GaussMarkov(sigma=5e-3, correlation_time_s=20.0)
+    gm = GaussMarkov(sigma_si=5e-3, correlation_time_s=20.0)
     np.testing.assert_allclose(_model(n=n).adev(tau), n / np.sqrt(tau), rtol=1e-12)
     np.testing.assert_allclose(_model(k=k).adev(tau), k * np.sqrt(tau / 3), rtol=1e-12)
     np.testing.assert_allclose(_model(q=q).adev(tau), math.sqrt(3) * q / tau, rtol=1e-12)
-    gm_exact = np.array([_gm_avar_mp(t, gm.sigma, gm.correlation_time_s) for t in tau])
+    gm_exact = np.array([_gm_avar_mp(t, gm.sigma_si, gm.correlation_time_s) for t in tau])
     np.testing.assert_allclose(_model(gms=[gm]).avar(tau), gm_exact, rtol=1e-6)
     # independent terms add in variance
     total = n**2 / tau + k**2 * tau / 3 + 3 * q**2 / tau**2 + gm_exact
@@ -65,14 +65,14 @@ def test_gm_peak_constants_match_reference():
 
 
 def test_state_space_gm_variance_and_white_feedthrough():
-    gms = (GaussMarkov(sigma=2e-3, correlation_time_s=5.0), GaussMarkov(sigma=7e-4, correlation_time_s=300.0))
+    gms = (GaussMarkov(sigma_si=2e-3, correlation_time_s=5.0), GaussMarkov(sigma_si=7e-4, correlation_time_s=300.0))
     sys = _model(n=4e-3, gms=gms).state_space()
     assert isinstance(sys, control.StateSpace)
     a, b, c, d = (np.asarray(x) for x in (sys.A, sys.B, sys.C, sys.D))
     assert a.shape == (2, 2) and b.shape == (2, 3)
     # steady state: A P + P A' + B B' = 0; the output variance of the GM part is sum sigma_i^2
     p = control.lyap(a, b @ b.T)
-    assert (c @ p @ c.T).item() == pytest.approx(sum(g.sigma**2 for g in gms), rel=1e-10)
+    assert (c @ p @ c.T).item() == pytest.approx(sum(g.sigma_si**2 for g in gms), rel=1e-10)
     assert d[0, 0] == pytest.approx(4e-3) and np.all(d[0, 1:] == 0)
     # a random walk adds an integrator driven by K
     sys_rw = _model(n=4e-3, gms=gms[:1], k=1e-5).state_space()
@@ -123,14 +123,14 @@ def test_model_from_terms_follows_white_gm(white_gm_curve):
     assert m.kind == "gyro" and m.rate_unit == "rad/s" and m.basis
     # white density from the fit: 1 % covers its Monte Carlo scatter (0.1-0.3 %) and the GM's
     # -1/2 tail (2 sigma^2 T / tau) that the five-term fit partly takes for white
-    assert m.white_density == pytest.approx(5e-3, rel=0.05)
+    assert m.white_si_per_sqrt_hz == pytest.approx(5e-3, rel=0.05)
     assert len(m.gauss_markov) >= 1
     chk = check_model(m, c)
     assert chk.within, chk
     # the GM part carries the bias variance: sum sigma_i^2 within a factor 2 of 2e-3^2 (a single
     # 2-h record sees ~240 correlation times: the variance estimate scatters by ~10 %; the
     # peak-matching/bank split adds more)
-    var = sum(gm.sigma**2 for gm in m.gauss_markov)
+    var = sum(gm.sigma_si**2 for gm in m.gauss_markov)
     assert 0.5 * 2e-3**2 < var < 2.0 * 2e-3**2
 
 
@@ -142,7 +142,7 @@ def test_constant_channel_gives_empty_model():
                       n_clusters=np.full(10, 100), percent_error=np.full(10, 0.07), sample_rate_hz=100.0)
     g, f = graphical_terms(flat, "accel"), fit_terms(flat, "accel")
     m = model_from_terms(g, f, flat, "accel")
-    assert m.white_density == 0 and m.gauss_markov == () and m.rate_unit == "m/s^2"
+    assert m.white_si_per_sqrt_hz == 0 and m.gauss_markov == () and m.rate_unit == "m/s^2"
     chk = check_model(m, flat)
     assert not chk.within and math.isnan(chk.worst_ratio)
 

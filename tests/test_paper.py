@@ -112,8 +112,8 @@ def test_paper_units(paper_x):
 def test_paper_model_follows_curve(paper_x):
     curve, _, g, f = paper_x
     model = model_from_terms(g, f, curve, "gyro")
-    assert model.white_density == pytest.approx(N_RAD, rel=0.01)
-    assert model.random_walk_density == 0.0
+    assert model.white_si_per_sqrt_hz == pytest.approx(N_RAD, rel=0.01)
+    assert model.random_walk_si_per_s_per_sqrt_hz == 0.0
     chk = check_model(model, curve)
     assert chk.within, chk
     # one GM cannot hold a flat region two decades long; the bank follows it (Monte Carlo worst

@@ -73,14 +73,14 @@ def test_cli_output_in_a_missing_directory_is_bad_input(tmp_path, capsys, option
 
 def test_write_report_onto_a_directory_is_bad_input(tmp_path):
     from inskit.characterization import characterize
-    from inskit.errors import MissingFileError
+    from inskit.errors import OutputError
     from inskit.io import bundled_log_path, load
     from inskit.report.reportfile import write_report
 
     char = characterize(load(bundled_log_path()), sensors=("gyro",))
     target = tmp_path / "taken.json"
-    target.mkdir()  # a directory where the file should go: the write itself fails
-    with pytest.raises(MissingFileError, match="taken.json"):
+    target.mkdir()  # a directory where the file should go: an output problem, not a missing file
+    with pytest.raises(OutputError, match="taken.json"):
         write_report(char, target)
 
 

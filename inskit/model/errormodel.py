@@ -25,19 +25,49 @@ import numpy as np
 from scipy.optimize import minimize_scalar, nnls
 from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), light to import
 
-from ..allan.noise import AVAR_BASIS, BI_FACTOR, RATE_UNITS
+from ..allan.noise import AVAR_BASIS, BI_FACTOR, RATE_UNITS, TERM_UNITS
 from ..errors import ConfigError, InputError
 
-__all__ = ["ErrorModel", "GaussMarkov", "ModelCheck", "avar_gauss_markov", "check_model",
+__all__ = ["BASIS_CODES", "ErrorModel", "GaussMarkov", "ModelCheck", "avar_gauss_markov", "check_model",
            "gm_peak_constants", "model_from_terms"]
 
 
 @dataclass(frozen=True)
 class GaussMarkov:
-    """First-order Gauss-Markov bias: stationary std ``sigma`` (rate unit), correlation time [s]."""
+    """First-order Gauss-Markov bias b' = -b/T + q w (w unit white noise).
 
-    sigma: float
+    Attributes
+    ----------
+    sigma_si : float
+        Stationary standard deviation, in the channel's SI rate unit (rad/s or m/s^2).
+    correlation_time_s : float
+        Correlation time T [s].
+    """
+
+    sigma_si: float
     correlation_time_s: float
+
+    @property
+    def driving_density_si(self) -> float:
+        """q = sigma sqrt(2/T) [rate unit/sqrt(s)], the density of the white noise driving the GM
+        (stationary variance q^2 T / 2 = sigma^2; docs/theory.md, Gauss-Markov process)."""
+        return self.sigma_si * math.sqrt(2.0 / self.correlation_time_s)
+
+    def to_dict(self, rate_unit: str) -> dict:
+        return {"sigma": {"value": _num(self.sigma_si), "unit": rate_unit},
+                "correlation_time_s": _num(self.correlation_time_s)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "GaussMarkov":
+        return cls(sigma_si=float(d["sigma"]["value"]), correlation_time_s=float(d["correlation_time_s"]))
+
+
+def _num(x):
+    """A finite float for a report, None for NaN/inf (JSON has no NaN)."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
 def avar_gauss_markov(tau_s, sigma: float, correlation_time_s: float) -> np.ndarray:
@@ -67,30 +97,120 @@ def gm_peak_constants() -> tuple[float, float]:
     return u, math.sqrt(-res.fun)
 
 
+#: how each part of a model was derived (machine codes; the words are in ``ErrorModel.basis``)
+BASIS_CODES = ("white_fit", "white_graphical", "no_white", "random_walk_fit", "random_walk_graphical",
+               "no_random_walk", "quantization_fit", "quantization_graphical", "gm_peak_matched",
+               "gm_bank", "bias_unmatched", "no_curve")
+
+
 @dataclass(frozen=True)
 class ErrorModel:
-    """The per-channel error model for a filter (units: ``rate_unit`` is rad/s or m/s^2).
+    """The per-channel error model for a filter: white + Gauss-Markov biases + random walk.
+
+    Names ending in ``_si`` are in the channel's SI rate unit ``rate_unit`` (rad/s for a gyro,
+    m/s^2 for an accelerometer); densities follow IEEE Std 952 (two-sided, docs/conventions.md).
 
     Attributes
     ----------
-    white_density : float
-        N [rate unit/sqrt(Hz)] (ADEV N/sqrt(tau)).
+    kind : {"gyro", "accel"}
+    rate_unit : str
+        ``"rad/s"`` or ``"m/s^2"``.
+    white_si_per_sqrt_hz : float
+        N [rate unit/sqrt(Hz)]: ADEV N/sqrt(tau) (angle/velocity random walk).
     gauss_markov : tuple of GaussMarkov
-    random_walk_density : float
-        K [rate unit/s/sqrt(Hz)] (ADEV K sqrt(tau/3)); 0 if absent.
-    quantization : float
-        Q [angle or velocity unit] (ADEV sqrt(3) Q / tau); 0 if none. Not in :meth:`state_space`.
+        First-order Gauss-Markov biases (bias instability), possibly a bank.
+    random_walk_si_per_s_per_sqrt_hz : float
+        K [rate unit/s/sqrt(Hz)]: ADEV K sqrt(tau/3) (rate/acceleration random walk); 0 if absent.
+    quantization_si_s : float
+        Q [rate unit * s, i.e. rad or m/s]: ADEV sqrt(3) Q/tau; 0 if none. White *angle* noise,
+        so not a state of :meth:`state_space`.
     basis : str
         How the numbers were derived, in words.
+    basis_codes : tuple of str
+        The same as machine codes (:data:`BASIS_CODES`), for code that branches on it.
+    tau_min_s, tau_max_s : float
+        The tau range [s] of the curve the model was derived from; outside it the model is an
+        extrapolation (NaN when unknown).
     """
 
     kind: str
     rate_unit: str
-    white_density: float
+    white_si_per_sqrt_hz: float
     gauss_markov: tuple[GaussMarkov, ...]
-    random_walk_density: float
-    quantization: float
-    basis: str
+    random_walk_si_per_s_per_sqrt_hz: float
+    quantization_si_s: float
+    basis: str = ""
+    basis_codes: tuple[str, ...] = ()
+    tau_min_s: float = math.nan
+    tau_max_s: float = math.nan
+
+    def __eq__(self, other: object) -> bool:  # NaN tau bounds must not make a model unequal to itself
+        if type(other) is not type(self):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def _key(self) -> tuple:
+        nan = lambda x: "nan" if math.isnan(x) else x  # noqa: E731
+        return (self.kind, self.rate_unit, self.white_si_per_sqrt_hz, self.gauss_markov,
+                self.random_walk_si_per_s_per_sqrt_hz, self.quantization_si_s, self.basis,
+                self.basis_codes, nan(self.tau_min_s), nan(self.tau_max_s))
+
+    @property
+    def units(self) -> dict:
+        """Unit of each coefficient: white, gauss_markov sigma, random_walk, quantization."""
+        u = TERM_UNITS[self.kind]
+        return {"white": u["white"], "gauss_markov_sigma": self.rate_unit,
+                "random_walk": u["random_walk"], "quantization": u["quantization"]}
+
+    def to_dict(self) -> dict:
+        """The report's ``channels.<name>.model`` block; every number with its unit."""
+        u = self.units
+        return {
+            "kind": self.kind,
+            "rate_unit": self.rate_unit,
+            "basis": self.basis,
+            "basis_codes": list(self.basis_codes),
+            "white_density": {"value": _num(self.white_si_per_sqrt_hz), "unit": u["white"]},
+            "gauss_markov": [gm.to_dict(self.rate_unit) for gm in self.gauss_markov],
+            "random_walk_density": {"value": _num(self.random_walk_si_per_s_per_sqrt_hz),
+                                    "unit": u["random_walk"]},
+            "quantization": {"value": _num(self.quantization_si_s), "unit": u["quantization"]},
+            "tau_min_s": _num(self.tau_min_s),
+            "tau_max_s": _num(self.tau_max_s),
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict, *, kind: str | None = None, where: str = "model") -> "ErrorModel":
+        """Inverse of :meth:`to_dict`. ``kind`` is needed for reports written before ``kind`` was
+        in the block (it is the channel's kind); units in the block are checked, not assumed."""
+        try:
+            kind = d.get("kind", kind)
+            if kind not in RATE_UNITS:
+                raise InputError(f"{where}: unknown sensor kind {kind!r}")
+            u = TERM_UNITS[kind]
+            for key, unit in (("white_density", u["white"]), ("random_walk_density", u["random_walk"]),
+                              ("quantization", u["quantization"])):
+                if d[key]["unit"] != unit:
+                    raise InputError(f"{where}: {key} is in {d[key]['unit']!r}, expected {unit!r}")
+            for gm in d["gauss_markov"]:
+                if gm["sigma"]["unit"] != RATE_UNITS[kind]:
+                    raise InputError(f"{where}: gauss_markov sigma in {gm['sigma']['unit']!r}, "
+                                     f"expected {RATE_UNITS[kind]!r}")
+            val = lambda key: float(d[key]["value"] or 0.0)  # noqa: E731  (null = absent = 0)
+            bound = lambda key: math.nan if d.get(key) is None else float(d[key])  # noqa: E731
+            return cls(kind=kind, rate_unit=RATE_UNITS[kind], white_si_per_sqrt_hz=val("white_density"),
+                       gauss_markov=tuple(GaussMarkov.from_dict(g) for g in d["gauss_markov"]),
+                       random_walk_si_per_s_per_sqrt_hz=val("random_walk_density"),
+                       quantization_si_s=val("quantization"), basis=str(d.get("basis", "")),
+                       basis_codes=tuple(d.get("basis_codes", ())), tau_min_s=bound("tau_min_s"),
+                       tau_max_s=bound("tau_max_s"))
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            if isinstance(exc, InputError):
+                raise
+            raise InputError(f"{where}: malformed model block ({type(exc).__name__}: {exc})") from None
 
     def avar(self, tau_s) -> np.ndarray:
         """Closed-form Allan variance: the sum of the terms' variances (REFERENCE 2 table, 3)."""
@@ -98,11 +218,11 @@ class ErrorModel:
         bad = ~(tau > 0)
         if np.any(bad):
             raise InputError(f"ErrorModel.avar: tau_s must be positive, got {float(tau[bad].flat[0]):g} s")
-        v = (self.white_density**2 * AVAR_BASIS["white"](tau)
-             + self.random_walk_density**2 * AVAR_BASIS["random_walk"](tau)
-             + self.quantization**2 * AVAR_BASIS["quantization"](tau))
+        v = (self.white_si_per_sqrt_hz**2 * AVAR_BASIS["white"](tau)
+             + self.random_walk_si_per_s_per_sqrt_hz**2 * AVAR_BASIS["random_walk"](tau)
+             + self.quantization_si_s**2 * AVAR_BASIS["quantization"](tau))
         for gm in self.gauss_markov:
-            v = v + avar_gauss_markov(tau, gm.sigma, gm.correlation_time_s)
+            v = v + avar_gauss_markov(tau, gm.sigma_si, gm.correlation_time_s)
         return v
 
     def adev(self, tau_s) -> np.ndarray:
@@ -117,18 +237,18 @@ class ErrorModel:
         is not a proper finite-dimensional rate process).
         """
         gms = self.gauss_markov
-        nx = len(gms) + (1 if self.random_walk_density > 0 else 0)
+        nx = len(gms) + (1 if self.random_walk_si_per_s_per_sqrt_hz > 0 else 0)
         nu = 1 + nx
         a = np.zeros((nx, nx))
         b = np.zeros((nx, nu))
         c = np.ones((1, nx))
         d = np.zeros((1, nu))
-        d[0, 0] = self.white_density
+        d[0, 0] = self.white_si_per_sqrt_hz
         for i, gm in enumerate(gms):
             a[i, i] = -1.0 / gm.correlation_time_s
-            b[i, 1 + i] = gm.sigma * math.sqrt(2.0 / gm.correlation_time_s)
-        if self.random_walk_density > 0:
-            b[nx - 1, nu - 1] = self.random_walk_density
+            b[i, 1 + i] = gm.driving_density_si
+        if self.random_walk_si_per_s_per_sqrt_hz > 0:
+            b[nx - 1, nu - 1] = self.random_walk_si_per_s_per_sqrt_hz
         import control  # imported here: python-control costs ~0.4 s at start-up
 
         return control.ss(a, b, c, d)
@@ -215,7 +335,7 @@ def _gm_bank(tau, avar, s_log, fixed_avar):
         sig = 2 * s_log * np.maximum(model, 1e-300)
         coef, _ = nnls(design / sig[:, None], (avar - fixed_avar) / sig)
         model = fixed_avar + design @ coef
-    return tuple(GaussMarkov(sigma=float(math.sqrt(c)), correlation_time_s=float(t))
+    return tuple(GaussMarkov(sigma_si=float(math.sqrt(c)), correlation_time_s=float(t))
                  for c, t in zip(coef, ts) if c > 0)
 
 
@@ -235,25 +355,36 @@ def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
     curve : AllanCurve
         Single channel, ADEV in rad/s (gyro) or m/s^2 (accel).
     kind : {"gyro", "accel"}
+
+    Returns
+    -------
+    ErrorModel
+        With ``basis_codes`` saying how each part was derived and ``tau_min_s``/``tau_max_s`` the
+        usable tau range of ``curve``.
     """
     if kind not in RATE_UNITS:
         raise ConfigError(f"unknown sensor kind {kind!r}; choose from 'gyro', 'accel'")
     rate_unit = RATE_UNITS[kind]
     tau, adev, _, _, s_log = _usable(curve)
     if len(tau) == 0:
-        return ErrorModel(kind=kind, rate_unit=rate_unit, white_density=0.0, gauss_markov=(),
-                          random_walk_density=0.0, quantization=0.0,
-                          basis="no usable Allan curve (constant or empty channel?): no model")
+        return ErrorModel(kind=kind, rate_unit=rate_unit, white_si_per_sqrt_hz=0.0, gauss_markov=(),
+                          random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0,
+                          basis="no usable Allan curve (constant or empty channel?): no model",
+                          basis_codes=("no_curve",))
     n, n_src = _pick(fit.terms.white, graphical.white)
     k, k_src = _pick(fit.terms.random_walk, graphical.random_walk)
     q, q_src = _pick(fit.terms.quantization, graphical.quantization)
     n, k, q = n or 0.0, k or 0.0, q or 0.0
-    words = [f"white N from the {n_src}" if n_src else "no white term",
-             f"random walk K from the {k_src}" if k_src else "no random walk (K = 0)"]
+    # (code, words) pairs: the words are for people, the codes for code (no phrase matching)
+    parts = [(f"white_{n_src}", f"white N from the {n_src}") if n_src else ("no_white", "no white term"),
+             (f"random_walk_{k_src}", f"random walk K from the {k_src}") if k_src
+             else ("no_random_walk", "no random walk (K = 0)")]
     if q_src:
-        words.append(f"quantization Q from the {q_src} (not in the state space)")
-    base = ErrorModel(kind=kind, rate_unit=rate_unit, white_density=float(n), gauss_markov=(),
-                      random_walk_density=float(k), quantization=float(q), basis="")
+        parts.append((f"quantization_{q_src}", f"quantization Q from the {q_src} (not in the state space)"))
+    base = ErrorModel(kind=kind, rate_unit=rate_unit, white_si_per_sqrt_hz=float(n), gauss_markov=(),
+                      random_walk_si_per_s_per_sqrt_hz=float(k), quantization_si_s=float(q),
+                      tau_min_s=float(tau[0]), tau_max_s=float(tau[-1]))
+    gm_part = None
     gms: tuple[GaussMarkov, ...] = ()
     bi = graphical.bias_instability
     if bi.value is not None:
@@ -263,26 +394,29 @@ def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
         if bias_part <= 0 and fit.terms.bias_instability.value is not None:
             bias_part = (BI_FACTOR * fit.terms.bias_instability.value) ** 2
         if bias_part > 0:
-            gms = (GaussMarkov(sigma=float(math.sqrt(bias_part) / peak_ratio),
+            gms = (GaussMarkov(sigma_si=float(math.sqrt(bias_part) / peak_ratio),
                                correlation_time_s=float(bi.tau_s / u_star)),)
-            words.append(f"one Gauss-Markov peak-matched to the bias part of the minimum at tau1 = "
-                         f"{bi.tau_s:.3g} s (T = tau1/{u_star:.4f}, sigma = peak/{peak_ratio:.4f})")
+            gm_part = ("gm_peak_matched",
+                       f"one Gauss-Markov peak-matched to the bias part of the minimum at tau1 = "
+                       f"{bi.tau_s:.3g} s (T = tau1/{u_star:.4f}, sigma = peak/{peak_ratio:.4f})")
     elif fit.terms.bias_instability.value is not None:
-        # stays in the basis only if no GM bank replaces the model below (it said "GM bank" even
-        # when none could be fitted)
-        words.append("bias instability fitted but no interior minimum to peak-match a Gauss-Markov to")
-    model = replace(base, gauss_markov=gms, basis="; ".join(words))
+        gm_part = ("bias_unmatched", "bias instability fitted but no interior minimum to peak-match a "
+                   "Gauss-Markov to")
+
+    def build(gm_terms, bias_part_words):
+        ps = parts + ([bias_part_words] if bias_part_words else [])
+        return replace(base, gauss_markov=gm_terms, basis="; ".join(w for _, w in ps),
+                       basis_codes=tuple(c for c, _ in ps))
+
+    model = build(gms, gm_part)
     need_bank = (bi.value is not None or fit.terms.bias_instability.value is not None)
     single = check_model(model, curve) if need_bank else None
     if single is not None and not single.within:
         bank = _gm_bank(tau, adev**2, s_log, base.avar(tau))
         if bank:
-            trial = replace(model, gauss_markov=bank,
-                            basis="; ".join(w for w in words if "Gauss-Markov" not in w
-                                            and "GM bank" not in w) +
-                            f"; {len(bank)} Gauss-Markov terms (T half a decade apart) fitted by "
-                            "non-negative least squares to the bias part of the AVAR, as one GM "
-                            "did not follow the curve within its intervals")
+            trial = build(bank, ("gm_bank", f"{len(bank)} Gauss-Markov terms (T half a decade apart) "
+                                 "fitted by non-negative least squares to the bias part of the AVAR, "
+                                 "as one GM did not follow the curve within its intervals"))
             if check_model(trial, curve).worst_ratio < single.worst_ratio:
                 model = trial
     return model

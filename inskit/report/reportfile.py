@@ -6,22 +6,20 @@ as ``tau_s`` does). The later commands (``export-ekf-config``, ``simulate``, ``v
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from ..errors import FormatError, InputError, MissingFileError
-from ..allan.noise import TERM_UNITS
-from ..units import QUOTED_UNITS
+from ..units import QUOTED_UNITS, STANDARD_GRAVITY_M_S2
+from ..docfile import check_output_path, dumps, read_document, write_text
 
 # a key that ends in one of these names its number's unit (tau_s, sample_rate_hz, temp_span_c ...)
 UNIT_SUFFIXES = ("_s", "_hz", "_c", "_rad_s", "_m_s2", "_dps", "_g", "_us", "_ms")
 
-__all__ = ["SCHEMA", "characterization_to_dict", "check_report_path", "read_report", "write_report"]
+__all__ = ["SCHEMA", "characterization_to_dict", "check_output_path", "check_report_path", "read_report",
+           "write_report"]
 
 SCHEMA = "inskit.characterization/1"
 _SUFFIXES = (".json", ".yaml", ".yml")
@@ -113,19 +111,16 @@ def _quality(q) -> dict | None:
     }
 
 
-def _model(model) -> dict:
-    rate = model.rate_unit
-    units = TERM_UNITS[model.kind]
-    return {
-        "basis": model.basis,
-        "white_density": _q(model.white_density, units["white"]),
-        "gauss_markov": [
-            {"sigma": _q(gm.sigma, rate), "correlation_time_s": _num(gm.correlation_time_s)}
-            for gm in model.gauss_markov
-        ],
-        "random_walk_density": _q(model.random_walk_density, units["random_walk"]),
-        "quantization": _q(model.quantization, units["quantization"]),
-    }
+def _statistics(char) -> dict:
+    """Top-level statistics: the accelerometer's mean specific-force vector and its norm (at rest
+    it should be one g: the gravity check), when all three accel axes were analysed."""
+    st = {ch.name: ch.statistics for ch in char.channels if ch.statistics is not None}
+    if not all(f"accel_{a}" in st for a in "xyz"):
+        return {}
+    mean = [st[f"accel_{a}"].mean_si for a in "xyz"]
+    return {"accel_mean": {"value": [_num(v) for v in mean], "unit": "m/s^2"},
+            "accel_mean_norm": {"value": _num(math.sqrt(sum(v * v for v in mean))), "unit": "m/s^2"},
+            "standard_gravity": {"value": STANDARD_GRAVITY_M_S2, "unit": "m/s^2"}}
 
 
 def characterization_to_dict(char) -> dict:
@@ -164,7 +159,8 @@ def characterization_to_dict(char) -> dict:
                 "tau_to_s": _num(ch.fit.tau_to_s),
                 "dropped": [{"term": t, "reason": r} for t, r in ch.fit.dropped],
             },
-            "model": _model(ch.model),
+            "statistics": None if ch.statistics is None else ch.statistics.to_dict(ch.unit),
+            "model": ch.model.to_dict(),
             "model_check": {
                 "worst_ratio": _num(ch.check.worst_ratio),
                 "tau_at_worst_s": _num(ch.check.tau_at_worst_s),
@@ -190,6 +186,7 @@ def characterization_to_dict(char) -> dict:
         },
         "options": char.options,
         "warnings": list(char.warnings),
+        "statistics": _statistics(char),
         "channels": channels,
     }
 
@@ -202,46 +199,21 @@ def check_report_path(path) -> Path:
     return check_output_path(path, "report", _SUFFIXES)
 
 
-def check_output_path(path, what: str, suffixes) -> Path:
-    """``path`` as a Path if its suffix is one of ``suffixes`` and its directory exists; else the
-    InputError / MissingFileError that names ``what`` (``"report"``, ``"plot"``) and the path."""
-    path = Path(path)
-    if path.suffix.lower() not in suffixes:
-        raise InputError(f"{what} {path}: unknown suffix {path.suffix!r}; use {', '.join(suffixes[:-1])} "
-                         f"or {suffixes[-1]}")
-    if not path.parent.is_dir():
-        raise MissingFileError(f"{what} {path}: directory {path.parent} does not exist")
-    return path
-
-
 def write_report(char, path) -> Path:
-    """Write the report as JSON (``.json``) or YAML (``.yaml``/``.yml``), chosen by suffix."""
+    """Write the report as JSON (``.json``) or YAML (``.yaml``/``.yml``), chosen by suffix.
+
+    Raises
+    ------
+    InputError
+        Unknown suffix.
+    OutputError
+        The directory is missing or the file cannot be written (permission, full disk).
+    """
     path = check_report_path(path)
-    data = characterization_to_dict(char)
-    if path.suffix.lower() == ".json":
-        text = json.dumps(data, indent=2, allow_nan=False) + "\n"
-    else:
-        text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
-    try:
-        path.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise MissingFileError(f"report {path}: cannot write it ({exc.strerror or exc})") from None
-    return path
+    return write_text(dumps(characterization_to_dict(char), path.suffix), path, "report")
 
 
 def read_report(path) -> dict:
-    """Read a report written by :func:`write_report` and check its schema."""
-    path = Path(path)
-    if not path.is_file():
-        raise MissingFileError(f"report {path}: no such file")
-    try:
-        text = path.read_text(encoding="utf-8")
-        data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
-    except (ValueError, yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise FormatError(f"report {path}: not valid JSON/YAML ({str(exc).splitlines()[0]})") from None
-    except OSError as exc:  # e.g. no read permission: the user's file, not an internal fault
-        raise MissingFileError(f"report {path}: cannot read it ({exc.strerror or exc})") from None
-    if not isinstance(data, dict) or data.get("schema") != SCHEMA:
-        found = data.get("schema") if isinstance(data, dict) else type(data).__name__
-        raise FormatError(f"report {path}: schema {found!r}, expected {SCHEMA!r}")
-    return data
+    """Read a report written by :func:`write_report` and check its schema (a dict; for the
+    model use :func:`inskit.load_model`)."""
+    return read_document(path, "report", SCHEMA)

@@ -41,10 +41,10 @@ def format_terms_table(char) -> str:
                 si = _cell(t, ch.kind, -1) if t.value is not None else (t.reason or "")
                 lines.append(f"  {label:<9} {_LABEL[t.name]} {quoted:<34} {si}{at}")
         m, chk = ch.model, ch.check
-        gm = ", ".join(f"sigma {g.sigma:.3g} {m.rate_unit} tau_c {g.correlation_time_s:.3g} s"
+        gm = ", ".join(f"sigma {g.sigma_si:.3g} {m.rate_unit} tau_c {g.correlation_time_s:.3g} s"
                        for g in m.gauss_markov) or "none"
-        lines.append(f"  model     white {m.white_density:.3g} {TERM_UNITS[m.kind]['white']}; GM {gm}; "
-                     f"RW {m.random_walk_density:.3g} {TERM_UNITS[m.kind]['random_walk']}")
+        lines.append(f"  model     white {m.white_si_per_sqrt_hz:.3g} {TERM_UNITS[m.kind]['white']}; GM {gm}; "
+                     f"RW {m.random_walk_si_per_s_per_sqrt_hz:.3g} {TERM_UNITS[m.kind]['random_walk']}")
         if math.isfinite(chk.tau_at_worst_s):
             lines.append(f"            worst model/measured ratio {chk.worst_ratio:.3g} at tau "
                          f"{chk.tau_at_worst_s:.3g} s; inside the intervals at "

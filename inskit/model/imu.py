@@ -1,0 +1,220 @@
+"""The IMU-level error model: one :class:`ErrorModel` per channel, with the facts a filter needs.
+
+This is the seam between a characterization and everything that uses it (EKF export, drift
+simulation, validation): :meth:`ImuErrorModel.from_characterization` builds it from a run,
+:func:`load_model` from a report file, and both give the same numbers to the last bit (the report
+stores floats with round-trip precision).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Iterator, Mapping
+
+import numpy as np
+
+from .. import __version__
+from ..docfile import read_document
+from ..errors import InputError
+from ..statistics import ChannelStats
+from .errormodel import ErrorModel
+
+__all__ = ["CHANNEL_NAMES", "REPORT_SCHEMA", "ImuErrorModel", "load_model"]
+
+#: the schema of the characterization report this module reads (and the report module writes)
+REPORT_SCHEMA = "inskit.characterization/1"
+CHANNEL_NAMES = ("gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z")
+
+
+def _ro(d) -> Mapping:
+    return MappingProxyType(dict(d))
+
+
+@dataclass(frozen=True)
+class ImuErrorModel:
+    """Error models of an IMU's channels and the facts about the recording they came from.
+
+    Attributes
+    ----------
+    channels : Mapping[str, ErrorModel]
+        By channel name (``gyro_x`` ... ``accel_z``), only those characterized; read-only.
+    statistics : Mapping[str, ChannelStats]
+        Sample statistics of the same channels (the mean is the turn-on bias of that recording).
+    sample_rate_hz : float
+        Sample rate of the characterized log [Hz].
+    sensor : str
+        Sensor name or preset (``"mpu6050"``), ``"unknown"`` when the source did not say.
+    gyro_range_dps, accel_range_g : float or None
+        Full-scale ranges when known [deg/s], [g] (as quoted; SI conversions are the reader's).
+    source_path : str
+        The log that was characterized.
+    report_path : str or None
+        The report file this model was read from (None when built in memory).
+    inskit_version : str
+        The inskit version that made the characterization.
+    """
+
+    channels: Mapping[str, ErrorModel]
+    statistics: Mapping[str, ChannelStats]
+    sample_rate_hz: float
+    sensor: str = "unknown"
+    gyro_range_dps: float | None = None
+    accel_range_g: float | None = None
+    source_path: str = ""
+    report_path: str | None = None
+    inskit_version: str = __version__
+    _order: tuple[str, ...] = field(default=(), repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "channels", _ro(self.channels))
+        object.__setattr__(self, "statistics", _ro(self.statistics))
+        bad = [n for n in self.channels if n not in CHANNEL_NAMES]
+        if bad:
+            raise InputError(f"ImuErrorModel: unknown channel name(s) {bad}; use {list(CHANNEL_NAMES)}")
+        if not (self.sample_rate_hz > 0 and math.isfinite(self.sample_rate_hz)):
+            raise InputError(f"ImuErrorModel: sample_rate_hz must be positive, got {self.sample_rate_hz}")
+        object.__setattr__(self, "_order", tuple(n for n in CHANNEL_NAMES if n in self.channels))
+
+    # -- mapping-like access ------------------------------------------------------------------
+    def __getitem__(self, name: str) -> ErrorModel:
+        try:
+            return self.channels[name]
+        except KeyError:
+            raise KeyError(f"no model for channel {name!r}; have {list(self._order)}") from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.channels
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._order)
+
+    def __len__(self) -> int:
+        return len(self._order)
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def _key(self) -> tuple:
+        return (tuple(self.channels.items()), tuple(sorted(self.statistics.items())), self.sample_rate_hz,
+                self.sensor, self.gyro_range_dps, self.accel_range_g, self.source_path,
+                self.report_path, self.inskit_version)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Channel names present, in the order gyro x, y, z, accel x, y, z."""
+        return self._order
+
+    def kind(self, kind: str) -> tuple[ErrorModel | None, ErrorModel | None, ErrorModel | None]:
+        """The x, y, z models of ``"gyro"`` or ``"accel"`` (None for an axis not characterized)."""
+        return tuple(self.channels.get(f"{kind}_{ax}") for ax in "xyz")  # type: ignore[return-value]
+
+    @property
+    def accel_mean_m_s2(self) -> np.ndarray | None:
+        """Mean specific force [m/s^2] of the recording (x, y, z), None unless all three axes."""
+        st = [self.statistics.get(f"accel_{ax}") for ax in "xyz"]
+        if any(s is None for s in st):
+            return None
+        return np.array([s.mean_si for s in st])
+
+    # -- construction ---------------------------------------------------------------------------
+    @classmethod
+    def from_characterization(cls, char, report_path: str | None = None) -> "ImuErrorModel":
+        """From a :class:`inskit.characterization.Characterization` (in memory)."""
+        details = char.source.details or {}
+        return cls(
+            channels={ch.name: ch.model for ch in char.channels},
+            statistics={ch.name: ch.statistics for ch in char.channels},
+            sample_rate_hz=float(char.sample_rate_hz),
+            sensor=char.source.sensor,
+            gyro_range_dps=_opt_float(details.get("gyro_range_dps")),
+            accel_range_g=_opt_float(details.get("accel_range_g")),
+            source_path=char.source.path,
+            report_path=None if report_path is None else str(report_path),
+            inskit_version=char.inskit_version,
+        )
+
+    def to_dict(self) -> dict:
+        """The model blocks of a report: ``channels.<name>.model`` and ``.statistics``, plus the
+        facts that sit in the report's ``source`` (rate, sensor, ranges)."""
+        return {
+            "sensor": self.sensor,
+            "sample_rate_hz": self.sample_rate_hz,
+            "gyro_range_dps": self.gyro_range_dps,
+            "accel_range_g": self.accel_range_g,
+            "source_path": self.source_path,
+            "inskit_version": self.inskit_version,
+            "channels": {n: {"model": self.channels[n].to_dict(),
+                             "statistics": self.statistics[n].to_dict(self.channels[n].rate_unit)}
+                         for n in self._order if n in self.statistics},
+        }
+
+    @classmethod
+    def from_dict(cls, report: dict, report_path: str | None = None) -> "ImuErrorModel":
+        """From a characterization report (as read from JSON/YAML; schema checked)."""
+        where = f"report {report_path}" if report_path else "report"
+        if not isinstance(report, dict) or report.get("schema") != REPORT_SCHEMA:
+            found = report.get("schema") if isinstance(report, dict) else type(report).__name__
+            raise InputError(f"{where}: schema {found!r}, expected {REPORT_SCHEMA!r}")
+        try:
+            src = report["source"]
+            chans = report["channels"]
+            details = src.get("details") or {}
+            models, stats = {}, {}
+            for name, block in chans.items():
+                models[name] = ErrorModel.from_dict(block["model"], kind=block.get("kind"),
+                                                    where=f"{where}: channels.{name}.model")
+                if "statistics" in block:
+                    stats[name] = ChannelStats.from_dict(block["statistics"])
+            return cls(channels=models, statistics=stats, sample_rate_hz=float(src["sample_rate_hz"]),
+                       sensor=str(src.get("sensor", "unknown")),
+                       gyro_range_dps=_opt_float(details.get("gyro_range_dps")),
+                       accel_range_g=_opt_float(details.get("accel_range_g")),
+                       source_path=str(src.get("path", "")), report_path=report_path,
+                       inskit_version=str(report.get("inskit_version", "")))
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            if isinstance(exc, InputError):
+                raise
+            raise InputError(f"{where}: malformed report ({type(exc).__name__}: {exc})") from None
+
+
+def _opt_float(v) -> float | None:
+    """A range from the report's source details (numbers there may be kept as their text)."""
+    if v is None:
+        return None
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def load_model(path) -> ImuErrorModel:
+    """Read a characterization report (``inskit characterize -o``, JSON or YAML) as a model.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The report file.
+
+    Returns
+    -------
+    ImuErrorModel
+        Its ``report_path`` is ``path``.
+
+    Raises
+    ------
+    MissingFileError
+        No such file, or it cannot be read.
+    FormatError
+        Not JSON/YAML, or a report of another schema or version.
+    InputError
+        A report whose model blocks are malformed.
+    """
+    data = read_document(path, "report", REPORT_SCHEMA)
+    return ImuErrorModel.from_dict(data, report_path=str(path))

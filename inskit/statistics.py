@@ -1,0 +1,60 @@
+"""Sample statistics of a recording's channels: what a filter needs at start-up.
+
+The mean of a static recording is the turn-on bias of that run (plus gravity for an
+accelerometer); its spread and extremes tell how far the raw samples stray. They go into the
+report beside the noise model, so an EKF's initial covariance can come from the data.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ChannelStats", "channel_statistics"]
+
+
+@dataclass(frozen=True)
+class ChannelStats:
+    """Statistics of one channel over the samples analysed, in the channel's SI unit ("_si").
+
+    Attributes
+    ----------
+    mean_si, std_si, min_si, max_si : float
+        Sample mean, sample standard deviation (ddof = 1), minimum and maximum.
+    samples : int
+        Number of samples they were computed from.
+    """
+
+    mean_si: float
+    std_si: float
+    min_si: float
+    max_si: float
+    samples: int
+
+    def to_dict(self, unit: str) -> dict:
+        q = lambda v: {"value": float(v) if math.isfinite(v) else None, "unit": unit}  # noqa: E731
+        return {"mean": q(self.mean_si), "std": q(self.std_si), "min": q(self.min_si),
+                "max": q(self.max_si), "samples": int(self.samples)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ChannelStats":
+        v = lambda k: math.nan if d[k]["value"] is None else float(d[k]["value"])  # noqa: E731
+        return cls(mean_si=v("mean"), std_si=v("std"), min_si=v("min"), max_si=v("max"),
+                   samples=int(d["samples"]))
+
+
+def channel_statistics(values) -> ChannelStats:
+    """Mean, std (ddof = 1), min and max of one channel's finite samples.
+
+    The mean is accumulated in float64 with pairwise summation (numpy's), so a day at 1 kHz
+    loses no digits that matter for a bias.
+    """
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return ChannelStats(math.nan, math.nan, math.nan, math.nan, 0)
+    std = float(np.std(x, ddof=1)) if x.size > 1 else math.nan
+    return ChannelStats(mean_si=float(np.mean(x)), std_si=std, min_si=float(np.min(x)),
+                        max_si=float(np.max(x)), samples=int(x.size))
