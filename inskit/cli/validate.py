@@ -1,0 +1,81 @@
+"""``inskit validate``: does a static log drift as its error model predicts?"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ._common import EXIT_OK, EXIT_VERDICT, positive_floats
+
+
+def register(sub) -> None:
+    v = sub.add_parser("validate", help="check a model's predicted attitude drift against a static log",
+                       description="Replay a filter's start-up in many independent windows of a static "
+                       "log (bias estimated over --calibration-s, then the gyro integrated) and compare "
+                       "the attitude errors with the model's predicted drift. Exit 0 on a pass, 3 on a "
+                       "failing verdict, 2 on bad input.")
+    v.add_argument("log", type=Path, help="static log (CSV, .tlog, DataFlash .bin)")
+    v.add_argument("--model", required=True, type=Path, help="characterization report (JSON/YAML)")
+    v.add_argument("--calibration-s", type=float, default=60.0,
+                   help="start-up bias estimate of each window [s] (default 60)")
+    v.add_argument("--horizons-s", type=positive_floats,
+                   help="comma-separated integration times [s] (default: 6, log-spaced from 1 s)")
+    v.add_argument("--min-windows", type=int, default=4,
+                   help="fewest independent windows per horizon (default 4)")
+    v.add_argument("--significance", type=float, default=0.01,
+                   help="false-rejection rate of the verdict (default 0.01)")
+    v.add_argument("-o", "--output", type=Path, help="write the report to FILE.json or FILE.yaml")
+    v.add_argument("--plot", type=Path, help="write the figure to FILE.png|.svg|.pdf")
+    g = v.add_argument_group("reading options")
+    g.add_argument("--sample-rate-hz", type=float, help="sample rate when the log has no time column")
+    g.add_argument("--sensor", help="sensor preset for raw counts (e.g. mpu6050)")
+    g.add_argument("--gyro-range-dps", type=int, help="gyro full scale of raw counts")
+    g.add_argument("--timestamps", choices=("host-arrival", "sample-clock", "ignore"))
+    g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log")
+    g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log")
+    v.add_argument("-q", "--quiet", action="store_true", help="print the verdict line only")
+    v.set_defaults(func=run)
+
+
+def _format(result) -> str:
+    lines = [f"{'horizon [s]':>11} {'windows':>7} {'ratio':>7} {'interval':>17} {'p':>9}  ok"]
+    for h in result.horizons:
+        t = h.test
+        lines.append(f"{h.horizon_s:11.3g} {h.windows:7d} {t.ratio:7.3f} "
+                     f"[{t.low:6.3f}, {t.high:6.3f}] {t.p_value:9.2g}  {'yes' if h.accepted else 'NO'}")
+    return "\n".join(lines) + "\n"
+
+
+def run(args) -> int:
+    from ..io import load
+    from ..model.imu import load_model
+    from .characterize import _load_options
+
+    model = load_model(args.model)
+    log = load(args.log, **_load_options(args))
+    from ..validate import validate_drift, write_validation
+    from ..docfile import check_output_path
+
+    if args.output:
+        check_output_path(args.output, "validation report")
+    if args.plot:
+        from ..validate.plot import check_plot_path
+
+        check_plot_path(args.plot)
+    result = validate_drift(log, model, calibration_s=args.calibration_s, horizons_s=args.horizons_s,
+                            min_windows=args.min_windows, significance=args.significance)
+    if not args.quiet:
+        sys.stdout.write(_format(result))
+    for w in result.warnings:
+        print(f"inskit: warning: {w}", file=sys.stderr)
+    print(f"verdict: {result.verdict} (p = {result.p_value:.3g}, significance {result.significance:g}, "
+          f"{len(result.horizons)} horizons, calibration {result.calibration_s:g} s)")
+    if args.output:
+        write_validation(result, args.output)
+        print(f"report written to {args.output}", file=sys.stderr)
+    if args.plot:
+        from ..validate.plot import plot_validation
+
+        plot_validation(result, args.plot)
+        print(f"plot written to {args.plot}", file=sys.stderr)
+    return EXIT_OK if result.passed else EXIT_VERDICT

@@ -1,0 +1,268 @@
+"""Does a static log drift as its error model predicts? (``inskit validate``)
+
+Each independent window of the log replays a filter's start-up: the gyro bias is estimated over
+``calibration_s`` at rest, then the bias-corrected rates are integrated for a horizon h. The
+attitude errors at h, over windows and axes, are compared with the predicted drift sigma(h) of the
+model *including the error of that bias estimate* (:mod:`inskit.sim`), by the variance ratio of
+:mod:`.statistic` at a set of horizons. The verdict is ``pass`` when no horizon rejects the model at
+the Bonferroni level ``significance / J``; see ``docs/drift.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._frozen import ValueEquality
+from ..errors import ConfigError, InputError, TooShortError
+from ._sim import predicted_sigma_rad
+from .static import find_motion
+from .statistic import RatioTest, variance_ratio_test
+from .windows import count_windows, window_errors
+
+__all__ = ["DriftValidation", "HorizonResult", "validate_drift"]
+
+AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class HorizonResult:
+    """The windows integrated to one horizon and their test.
+
+    Attributes
+    ----------
+    horizon_s : float
+        Integration time after the calibration [s].
+    windows : int
+        Independent windows (calibration + horizon, no sample shared).
+    test : RatioTest
+        Measured over predicted variance, pooled over axes, with its interval.
+    predicted_sigma_rad : tuple of float
+        Predicted attitude-error std per axis [rad].
+    measured_rms_rad : tuple of float
+        RMS of the measured errors per axis over the windows [rad].
+    accepted : bool
+        The model is not rejected at this horizon (p-value >= significance / J).
+    """
+
+    horizon_s: float
+    windows: int
+    test: RatioTest
+    predicted_sigma_rad: tuple[float, ...]
+    measured_rms_rad: tuple[float, ...]
+    accepted: bool
+
+
+@dataclass(frozen=True, eq=False)
+class DriftValidation(ValueEquality):
+    """Result of :func:`validate_drift`.
+
+    Attributes
+    ----------
+    verdict : str
+        ``"pass"`` or ``"fail"``.
+    p_value : float
+        Family p-value, min(1, J min_j p_j) (Bonferroni over the J horizons) [1].
+    significance : float
+        The verdict fails when ``p_value < significance``.
+    axes : tuple of str
+        Gyro channels validated (``gyro_x``...).
+    horizons : tuple of HorizonResult
+    calibration_s : float
+        Length of each window's start-up bias estimate [s].
+    sample_rate_hz, duration_s : float
+        Of the log [Hz], [s].
+    curve_time_s, curve_sigma_rad : ndarray
+        The predicted sigma(t) on a fine grid [s], shape (k,), and [rad], shape (k, axes): the band of
+        the plot.
+    window_errors_rad : tuple of ndarray
+        Per horizon, the measured errors, shape (windows, axes) [rad].
+    log_path, model_path : str
+    warnings : tuple of str
+    """
+
+    verdict: str
+    p_value: float
+    significance: float
+    axes: tuple[str, ...]
+    horizons: tuple[HorizonResult, ...]
+    calibration_s: float
+    sample_rate_hz: float
+    duration_s: float
+    curve_time_s: np.ndarray
+    curve_sigma_rad: np.ndarray
+    window_errors_rad: tuple[np.ndarray, ...]
+    log_path: str = ""
+    model_path: str = ""
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def passed(self) -> bool:
+        """True on a ``pass`` verdict."""
+        return self.verdict == "pass"
+
+
+def _where(log) -> str:
+    return log.source.path or "log"
+
+
+def _gyro_axes(log, model) -> tuple[list[int], dict]:
+    if log.gyro_rad_s is None:
+        raise InputError(f"{_where(log)}: the log has no gyro samples; drift validation integrates "
+                         "the gyro")
+    absent = set(log.absent_channels)
+    present = [i for i, a in enumerate(AXES) if f"gyro_{a}" not in absent]
+    if not present:
+        raise InputError(f"{_where(log)}: the log has no gyro samples (all gyro axes absent); drift "
+                         "validation integrates the gyro")
+    names = set(model.names)
+    axes = [i for i in present if f"gyro_{AXES[i]}" in names]
+    if not axes:
+        raise InputError(f"the model ({model.report_path or 'in memory'}) has no gyro channel for the "
+                         f"log's axes {[f'gyro_{AXES[i]}' for i in present]}")
+    return axes, {i: model[f"gyro_{AXES[i]}"] for i in axes}
+
+
+def _default_horizons(segments, rate_hz: float, calibration_n: int, min_windows: int,
+                      count: int) -> np.ndarray:
+    """Log-spaced horizons [samples] from 1 s to the longest that leaves ``min_windows`` windows."""
+    lo = max(int(round(rate_hz)), 10)
+    if count_windows(segments, calibration_n + lo) < min_windows:
+        return np.empty(0, dtype=int)
+    # the longest horizon with enough windows, by bisection: the count falls as blocks lengthen
+    hi, top = lo, max(b - a for a, b in segments)
+    while top - hi > 1:
+        mid = (hi + top) // 2
+        if count_windows(segments, calibration_n + mid) >= min_windows:
+            hi = mid
+        else:
+            top = mid
+    return np.unique(np.round(np.geomspace(lo, hi, count)).astype(int))
+
+
+def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, horizon_count: int = 6,
+                   min_windows: int = 4, significance: float = 0.01, confidence: float = 0.95,
+                   check_static: bool = True) -> DriftValidation:
+    """Compare the attitude drift of a static log with the drift its error model predicts.
+
+    Parameters
+    ----------
+    log : ImuLog
+        A static recording with gyro samples [rad/s].
+    model : ImuErrorModel
+        The error model (e.g. ``inskit.load_model("report.json")``); its gyro channels are used.
+    calibration_s : float
+        Start-up bias estimate of each window: the mean rate over this long [s].
+    horizons_s : sequence of float, optional
+        Integration times after the calibration [s]; default ``horizon_count`` log-spaced from 1 s
+        to the longest that leaves ``min_windows`` independent windows, and no longer than the
+        longest averaging time the model was fitted on (``tau_max_s``: beyond it the prediction is
+        an extrapolation; given horizons past it are kept, with a warning).
+    horizon_count : int
+        Number of default horizons.
+    min_windows : int
+        Fewest independent windows a horizon may rest on.
+    significance : float
+        Family-wise false-rejection rate of the verdict (Bonferroni over horizons).
+    confidence : float
+        Level of each horizon's interval of the variance ratio (reported, not the verdict).
+    check_static : bool
+        Refuse a log that moves (:func:`inskit.validate.static.find_motion`).
+
+    Returns
+    -------
+    DriftValidation
+
+    Raises
+    ------
+    InputError
+        No gyro in the log or the model; the log moves.
+    TooShortError
+        The calibration window is longer than the log, or too few windows fit.
+    ConfigError
+        A parameter out of range.
+    """
+    if not (isinstance(calibration_s, (int, float)) and math.isfinite(calibration_s) and calibration_s > 0):
+        raise ConfigError(f"calibration must be a positive number of seconds, got {calibration_s!r}")
+    if not 0 < significance < 1 or not 0 < confidence < 1:
+        raise ConfigError("significance and confidence must lie strictly between 0 and 1")
+    if min_windows < 1:
+        raise ConfigError(f"min_windows must be at least 1, got {min_windows}")
+    axes, models = _gyro_axes(log, model)
+    fs = float(log.sample_rate_hz)
+    cal_n = int(round(calibration_s * fs))
+    longest = max(b - a for a, b in log.segments)
+    if cal_n < 2:
+        raise ConfigError(f"calibration of {calibration_s} s is under two samples at {fs:g} Hz")
+    if cal_n >= longest:
+        raise TooShortError(
+            f"{_where(log)}: the calibration window ({calibration_s:g} s) is not shorter than the log's "
+            f"longest gap-free stretch ({longest / fs:.3g} s); give a shorter --calibration-s")
+    warnings: list[str] = []
+    if check_static:
+        motion = find_motion(log, models)
+        if motion is not None:
+            raise InputError(
+                f"{_where(log)}: not a static log: gyro_{motion.axis} departs from its median by "
+                f"{motion.departure_rad_s:.3g} rad/s at t = {motion.t_s:.1f} s, over 50 x the model's "
+                f"noise floor ({motion.threshold_rad_s:.3g} rad/s); drift validation needs the sensor at rest")
+    names = tuple(f"gyro_{AXES[i]}" for i in axes)
+    if horizons_s is None:
+        hor_n = _default_horizons(log.segments, fs, cal_n, min_windows, horizon_count)
+        # by default the horizons stay inside the tau range the model was fitted on: beyond it the
+        # prediction extrapolates the model, and a verdict there would judge the extrapolation
+        taus = [model[n].tau_max_s for n in names if math.isfinite(model[n].tau_max_s)]
+        if hor_n.size and taus and hor_n[-1] > min(taus) * fs:
+            top = max(int(min(taus) * fs), hor_n[0])
+            hor_n = np.unique(np.round(np.geomspace(hor_n[0], top, horizon_count)).astype(int))
+        if hor_n.size == 0:
+            need = min_windows * (cal_n + max(int(round(fs)), 10))
+            raise TooShortError(
+                f"{_where(log)}: too short to validate with a {calibration_s:g} s calibration: "
+                f"{min_windows} independent windows of calibration + 1 s need {need / fs:.4g} s of "
+                f"gap-free log, it has {longest / fs:.4g} s in its longest stretch; give a shorter "
+                "--calibration-s or a longer log")
+    else:
+        hor_n = np.unique(np.round(np.asarray(horizons_s, dtype=float) * fs).astype(int))
+        if hor_n.size == 0 or hor_n[0] < 1:
+            raise ConfigError(f"horizons must be at least one sample ({1 / fs:g} s) long")
+        short = [n / fs for n in hor_n if count_windows(log.segments, cal_n + n) < min_windows]
+        if short:
+            raise TooShortError(f"{_where(log)}: horizons {', '.join(f'{h:g}' for h in short)} s leave "
+                                f"fewer than {min_windows} independent windows after a "
+                                f"{calibration_s:g} s calibration")
+    for name in names:
+        tau_max = getattr(model[name], "tau_max_s", None)
+        if tau_max is not None and math.isfinite(tau_max) and hor_n[-1] / fs > tau_max:
+            warnings.append(f"{name}: horizons up to {hor_n[-1] / fs:.3g} s reach past the longest "
+                            f"averaging time the model was fitted on ({tau_max:.3g} s): there the "
+                            "prediction extrapolates the model")
+    cal_s = cal_n / fs
+    results, errors = [], []
+    pvals = []
+    for n in hor_n:
+        h = n / fs
+        theta = window_errors(log.gyro_rad_s[:, axes], log.segments, fs, cal_n, int(n))
+        sigma = np.array([float(predicted_sigma_rad(models[i], [h], cal_s, fs)[0]) for i in axes])
+        z2 = (theta / sigma) ** 2
+        test = variance_ratio_test(float(z2.sum()), int(z2.size), confidence)
+        pvals.append(test.p_value)
+        results.append((h, theta.shape[0], test, sigma, np.sqrt(np.mean(theta**2, axis=0))))
+        errors.append(theta)
+    level = significance / len(hor_n)
+    horizons = tuple(HorizonResult(horizon_s=float(h), windows=int(m), test=t,
+                                   predicted_sigma_rad=tuple(float(s) for s in sig),
+                                   measured_rms_rad=tuple(float(r) for r in rms),
+                                   accepted=bool(t.p_value >= level))
+                     for h, m, t, sig, rms in results)
+    p_family = min(1.0, len(hor_n) * min(pvals))
+    t_curve = np.geomspace(max(1.0 / fs, hor_n[0] / fs / 3), hor_n[-1] / fs * 1.5, 80)
+    curve = np.column_stack([predicted_sigma_rad(models[i], t_curve, cal_s, fs) for i in axes])
+    return DriftValidation(
+        verdict="pass" if p_family >= significance else "fail", p_value=float(p_family),
+        significance=float(significance), axes=names, horizons=horizons, calibration_s=float(cal_s),
+        sample_rate_hz=fs, duration_s=float(log.duration_s), curve_time_s=t_curve,
+        curve_sigma_rad=curve, window_errors_rad=tuple(errors), log_path=log.source.path,
+        model_path=str(getattr(model, "report_path", "") or ""), warnings=tuple(warnings))

@@ -1,0 +1,72 @@
+"""The validation figure: measured drift of the windows against the predicted band, per axis."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..docfile import check_output_path
+from ..errors import OutputError
+from ..units import DEG_PER_RAD
+
+__all__ = ["check_plot_path", "plot_validation"]
+
+PLOT_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def check_plot_path(path) -> Path:
+    """``path`` as a Path if a figure can be saved there (checked before the work starts)."""
+    return check_output_path(path, "plot", PLOT_SUFFIXES)
+
+
+def plot_validation(result, path) -> Path:
+    """Draw a :class:`~inskit.validate.drift.DriftValidation` and save it (PNG, SVG or PDF).
+
+    Per gyro axis, in degrees against the horizon: the predicted sigma(t) with its 1- and 2-sigma
+    band, each window's |error| (dots), and the RMS over the windows with the interval of
+    sqrt(variance ratio) at the report's confidence (bars). The title carries the verdict.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = check_plot_path(path)
+    n = len(result.axes)
+    fig, axs = plt.subplots(1, n, figsize=(4.6 * n, 4.4), squeeze=False, sharey=True)
+    t = result.curve_time_s
+    hs = np.array([h.horizon_s for h in result.horizons])
+    for i, (ax, name) in enumerate(zip(axs[0], result.axes)):
+        s = result.curve_sigma_rad[:, i] * DEG_PER_RAD
+        ax.fill_between(t, 0 * s + s.min() * 1e-3, 2 * s, color="tab:blue", alpha=0.12, lw=0,
+                        label="predicted 2 sigma")
+        ax.fill_between(t, 0 * s + s.min() * 1e-3, s, color="tab:blue", alpha=0.22, lw=0,
+                        label="predicted 1 sigma")
+        ax.plot(t, s, color="tab:blue", lw=1.2)
+        for h, err in zip(hs, result.window_errors_rad):
+            ax.plot(np.full(err.shape[0], h), np.abs(err[:, i]) * DEG_PER_RAD, ".", ms=2.5,
+                    color="0.45", alpha=0.6)
+        rms = np.array([h.measured_rms_rad[i] for h in result.horizons]) * DEG_PER_RAD
+        lo = rms * np.sqrt([h.test.low / h.test.ratio if h.test.ratio > 0 else 1.0 for h in result.horizons])
+        hi = rms * np.sqrt([h.test.high / h.test.ratio if h.test.ratio > 0 else 1.0 for h in result.horizons])
+        ax.errorbar(hs, rms, yerr=np.vstack([rms - lo, hi - rms]), fmt="o", color="tab:red", ms=4,
+                    capsize=2, label="measured RMS")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_ylim(bottom=max(s.min() * 0.3, 1e-9))
+        ax.set_xlabel("time after calibration [s]")
+        ax.set_title(name)
+        ax.grid(True, which="both", alpha=0.3)
+    axs[0][0].set_ylabel("attitude error [deg]")
+    axs[0][0].legend(fontsize=8, loc="upper left")
+    fig.suptitle(f"drift validation: {result.verdict} (p = {result.p_value:.3g}, "
+                 f"calibration {result.calibration_s:g} s)")
+    fig.tight_layout()
+    try:
+        fig.savefig(path, dpi=110)
+    except OSError as exc:
+        raise OutputError(f"plot {path}: cannot write it ({exc.strerror or exc})") from None
+    finally:
+        plt.close(fig)
+    return path
