@@ -1,5 +1,9 @@
 """Seeded synthetic rate noise for the tests, with the closed-form ADEV each should have.
 
+White, Gauss-Markov, random-walk and quantization noise come from inskit's one generator
+(:class:`inskit.sim.noise.NoiseGenerator`); flicker and the ramp are test-only shapes that are
+not terms of an error model, so they stay here.
+
 All generators return rate samples (the channel's unit per s, e.g. rad/s) at ``fs_hz``. Densities
 are the two-sided ones of IEEE Std 952-1997 Annex C (white rate of density N has ADEV N/sqrt(tau)),
 see REFERENCE.md section 2.
@@ -10,26 +14,37 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import lfilter
 from scipy.special import sici
+
+from inskit.model.errormodel import ErrorModel, GaussMarkov
+from inskit.sim.noise import NoiseGenerator
+
+
+def _channel(white=0.0, gauss_markov=(), random_walk=0.0, quantization=0.0) -> ErrorModel:
+    return ErrorModel(kind="gyro", rate_unit="rad/s", white_si_per_sqrt_hz=float(white),
+                      gauss_markov=tuple(GaussMarkov(sigma_si=float(s), correlation_time_s=float(t))
+                                         for s, t in gauss_markov),
+                      random_walk_si_per_s_per_sqrt_hz=float(random_walk), quantization_si_s=float(quantization))
+
+
+def _draw(n: int, fs_hz: float, rng: np.random.Generator, **terms) -> np.ndarray:
+    """One channel's rate samples from inskit's own noise generator (inskit.sim.noise)."""
+    return NoiseGenerator([_channel(**terms)], fs_hz, runs=1, rng=rng).rates(n)[0, 0]
 
 
 def white(n: int, fs_hz: float, density: float, rng: np.random.Generator) -> np.ndarray:
     """White rate noise of density N: per-sample std N sqrt(fs) (REFERENCE 6: N = sigma sqrt(dt))."""
-    return density * math.sqrt(fs_hz) * rng.standard_normal(n)
+    return _draw(n, fs_hz, rng, white=density)
 
 
 def random_walk(n: int, fs_hz: float, k: float, rng: np.random.Generator) -> np.ndarray:
-    """Rate random walk: b_k = b_{k-1} + K sqrt(dt) w_k (Kalibr discretization, REFERENCE 5)."""
-    return np.cumsum(k / math.sqrt(fs_hz) * rng.standard_normal(n))
+    """Rate random walk of density K, each sample the exact mean of the walk over its period."""
+    return _draw(n, fs_hz, rng, random_walk=k)
 
 
 def gauss_markov(n: int, fs_hz: float, sigma: float, tc_s: float, rng: np.random.Generator) -> np.ndarray:
-    """Stationary first-order Gauss-Markov, exact AR(1): b' = e^-dt/T b + sigma sqrt(1-e^-2dt/T) w."""
-    phi = math.exp(-1.0 / (fs_hz * tc_s))
-    w = sigma * math.sqrt(1.0 - phi * phi) * rng.standard_normal(n)
-    w[0] = sigma * rng.standard_normal()  # start in the stationary distribution
-    return lfilter([1.0], [1.0, -phi], w)
+    """Stationary first-order Gauss-Markov (exact [angle, bias] discretization), mean rate per period."""
+    return _draw(n, fs_hz, rng, gauss_markov=[(sigma, tc_s)])
 
 
 def flicker(n: int, fs_hz: float, b: float, rng: np.random.Generator) -> np.ndarray:
@@ -49,8 +64,7 @@ def flicker(n: int, fs_hz: float, b: float, rng: np.random.Generator) -> np.ndar
 
 def quantization(n: int, fs_hz: float, q: float, rng: np.random.Generator) -> np.ndarray:
     """Rate from white angle noise of std Q: AVAR = 3 Q^2 / tau^2 (REFERENCE 2, discrete consequence)."""
-    theta = q * rng.standard_normal(n + 1)
-    return np.diff(theta) * fs_hz
+    return _draw(n, fs_hz, rng, quantization=q)
 
 
 def ramp(n: int, fs_hz: float, r: float) -> np.ndarray:
