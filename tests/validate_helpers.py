@@ -1,0 +1,60 @@
+"""Shared pieces of the validation tests: models with known terms and seeded static logs drawn
+from them by inskit's one noise generator (:class:`inskit.sim.noise.NoiseGenerator`)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from inskit.log import ImuLog, SourceInfo
+from inskit.model.errormodel import ErrorModel, GaussMarkov
+from inskit.model.imu import ImuErrorModel
+
+#: a real MPU6050's angle random walk (the bundled 7.5-min log's fit, ~0.0075 deg/s/sqrt(Hz))
+N_RAD_S = 1.3e-4
+#: bias instability as one Gauss-Markov: 1e-4 rad/s (0.006 deg/s), T = 30 s (typical MEMS)
+GM_SIGMA_RAD_S, GM_T_S = 1.0e-4, 30.0
+
+
+def gyro_channel(white=N_RAD_S, gm=((GM_SIGMA_RAD_S, GM_T_S),), tau_max_s=float("nan")) -> ErrorModel:
+    return ErrorModel(kind="gyro", rate_unit="rad/s", white_si_per_sqrt_hz=float(white),
+                      gauss_markov=tuple(GaussMarkov(sigma_si=float(s), correlation_time_s=float(t))
+                                         for s, t in gm),
+                      random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0,
+                      tau_max_s=tau_max_s)
+
+
+def imu_model(channel: ErrorModel, rate_hz: float = 100.0) -> ImuErrorModel:
+    return ImuErrorModel(channels={f"gyro_{a}": channel for a in "xyz"}, statistics={},
+                         sample_rate_hz=rate_hz, sensor="mpu6050")
+
+
+def scaled(model: ImuErrorModel, white: float = 1.0, bias: float = 1.0) -> ImuErrorModel:
+    """The model with N times ``white`` and every Gauss-Markov sigma times ``bias``."""
+    ch = {k: dataclasses.replace(v, white_si_per_sqrt_hz=v.white_si_per_sqrt_hz * white,
+                                 gauss_markov=tuple(dataclasses.replace(g, sigma_si=g.sigma_si * bias)
+                                                    for g in v.gauss_markov))
+          for k, v in model.channels.items()}
+    return dataclasses.replace(model, channels=ch)
+
+
+def static_log(channel: ErrorModel, duration_s: float, seed: int, rate_hz: float = 100.0,
+               bias_rad_s=(0.01, -0.02, 0.005)) -> ImuLog:
+    """A static gyro log: a constant turn-on bias plus the model's noise on each axis."""
+    from inskit.sim.noise import NoiseGenerator
+
+    n = int(round(duration_s * rate_hz))
+    gen = NoiseGenerator([channel] * 3, rate_hz, runs=1, rng=seed)
+    g = gen.rates(n)[:, 0, :].T + np.asarray(bias_rad_s)
+    acc = np.tile([0.0, 0.0, 9.80665], (n, 1))
+    return ImuLog(t_s=np.arange(n) / rate_hz, sample_rate_hz=rate_hz, gyro_rad_s=g, accel_m_s2=acc,
+                  source=SourceInfo(path=f"synthetic-seed{seed}", format="array"))
+
+
+def cut(log: ImuLog, a: int, b: int) -> ImuLog:
+    """Samples [a, b) of a gap-free log as a log of its own."""
+    return ImuLog(t_s=log.t_s[a:b] - log.t_s[a], sample_rate_hz=log.sample_rate_hz,
+                  gyro_rad_s=None if log.gyro_rad_s is None else log.gyro_rad_s[a:b],
+                  accel_m_s2=None if log.accel_m_s2 is None else log.accel_m_s2[a:b],
+                  source=log.source, quality=None)
