@@ -58,3 +58,18 @@ def cut(log: ImuLog, a: int, b: int) -> ImuLog:
                   gyro_rad_s=None if log.gyro_rad_s is None else log.gyro_rad_s[a:b],
                   accel_m_s2=None if log.accel_m_s2 is None else log.accel_m_s2[a:b],
                   source=log.source, quality=None)
+
+
+def write_csv(log: ImuLog, path, columns=None) -> None:
+    """The log as a canonical CSV (gyro and/or accel columns as present)."""
+    from inskit.io.csvwriter import CanonicalCsvWriter
+
+    cols, data = ["t_s"], [log.t_s]
+    if log.gyro_rad_s is not None:
+        cols += ["gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s"]
+        data.append(log.gyro_rad_s)
+    if log.accel_m_s2 is not None:
+        cols += ["accel_x_m_s2", "accel_y_m_s2", "accel_z_m_s2"]
+        data.append(log.accel_m_s2)
+    with CanonicalCsvWriter(path, columns or cols) as w:
+        w.write_columns(*data)
