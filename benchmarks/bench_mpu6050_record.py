@@ -18,8 +18,8 @@ import time
 import numpy as np
 from scipy import stats
 
-from inskit.io.mpu6050_emulator import EmulatedMpu6050, NoiseSpec, VirtualClock
-from inskit.io.mpu6050_record import record_mpu6050
+from inskit.io.mpu6050.emulator import EmulatedMpu6050, NoiseSpec, VirtualClock
+from inskit.io.mpu6050.recorder import record_mpu6050
 
 
 def main() -> None:

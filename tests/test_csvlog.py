@@ -18,7 +18,7 @@ import pytest
 from inskit.errors import (ConfigError, FormatError, InputError, InskitError, MissingFileError,
                            TimestampError, TooShortError)
 from inskit.io import bundled_log_path, load
-from inskit.io.csvlog import read_csv
+from inskit.io.csv import read_csv
 from inskit.io.presets import (accel_lsb_per_m_s2, gyro_lsb_per_rad_s, known_presets,
                                load_preset)
 

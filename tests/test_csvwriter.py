@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from inskit.errors import InputError, MissingFileError
-from inskit.io.csvwriter import CANONICAL_COLUMNS, CanonicalCsvWriter
+from inskit.io.csv.writer import CANONICAL_COLUMNS, CanonicalCsvWriter
 
 # ARCHITECTURE.md section 4, written out here rather than imported
 HEADER = ["t_s", "gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s",
@@ -88,7 +88,7 @@ def test_keyboard_interrupt_inside_with_keeps_all_rows(tmp_path):
 
 CHILD = textwrap.dedent("""
     import sys, time
-    from inskit.io.csvwriter import CanonicalCsvWriter
+    from inskit.io.csv.writer import CanonicalCsvWriter
     w = CanonicalCsvWriter(sys.argv[1], ["i", "t"])
     i = 0
     while True:

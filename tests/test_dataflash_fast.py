@@ -15,8 +15,8 @@ import pytest
 from pymavlink import DFReader, dfindexer
 
 import mavgen
-from inskit.io import dataflash_fast
-from inskit.io.dataflash_fast import decode_records, scan_dataflash
+from inskit.io.mavlink import dataflash_fast
+from inskit.io.mavlink.dataflash_fast import decode_records, scan_dataflash
 
 TEST_BIN = os.path.join(os.path.dirname(__file__), "data", "pymavlink", "test.BIN")
 needs_c_indexer = pytest.mark.skipif(not dfindexer.available,

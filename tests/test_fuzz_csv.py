@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from inskit.errors import InskitError
 from inskit.io import load
-from inskit.io.csvlog import read_csv
+from inskit.io.csv import read_csv
 from inskit.log import ImuLog
 
 DATA = Path(__file__).parent / "data"

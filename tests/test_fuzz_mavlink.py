@@ -91,7 +91,7 @@ def test_damaged_dataflash(cut, ops, fast, message):
 @given(cut=st.floats(0.2, 1), ops=edits)
 def test_vectorized_dataflash_walk_equals_sequential_walk(cut, ops):
     # the numpy fixed point must be the byte-by-byte walk of pymavlink master's dfindexer.c
-    from inskit.io import dataflash_fast
+    from inskit.io.mavlink import dataflash_fast
 
     bad = _damage(BIN, cut, ops)
     vec = dataflash_fast.scan_dataflash(bad)

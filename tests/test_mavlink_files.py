@@ -277,7 +277,7 @@ def test_fast_tlog_path_identical_to_pymavlink(tmp_path):
     b, _ = mavgen.make_tlog(n=60, messages=("RAW_IMU",), system=4, v1=True, seed=2,
                             host_start_us=1_700_000_010_000_000)
     path = _write(tmp_path, "f.tlog", a + b)
-    from inskit.io.mavlink import _scan_tlog, _tlog_sources
+    from inskit.io.mavlink.tlog import _scan_tlog, _tlog_sources
 
     assert list_imu_sources(path) == _tlog_sources(_scan_tlog(path))  # fast == pymavlink scan
     for message, imu, system in (("RAW_IMU", 0, 1), ("RAW_IMU", 1, 1), ("SCALED_IMU3", None, None),
@@ -300,7 +300,7 @@ def test_fast_tlog_path_identical_to_pymavlink(tmp_path):
 def test_crc_x25_matches_pymavlink():
     from pymavlink.mavutil import x25crc
 
-    from inskit.io.tlog_fast import crc_x25
+    from inskit.io.mavlink.tlog_fast import crc_x25
 
     rng = np.random.default_rng(4)
     rows = rng.integers(0, 256, (20, 31), dtype=np.uint8)

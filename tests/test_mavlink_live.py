@@ -24,7 +24,7 @@ import pytest
 from pymavlink import mavutil
 
 from inskit.errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileError
-from inskit.io.mavlink_live import _TlogWriter, record_mavlink
+from inskit.io.mavlink.live import _TlogWriter, record_mavlink
 
 HERE = Path(__file__).resolve().parent
 SENDER = HERE / "mav_sender.py"
@@ -36,7 +36,7 @@ def _term(*_):
     raise KeyboardInterrupt
 signal.signal(signal.SIGTERM, _term)
 from inskit.errors import InskitError
-from inskit.io.mavlink_live import record_mavlink
+from inskit.io.mavlink.live import record_mavlink
 kw = json.loads(sys.argv[1])
 def progress(stats):
     print(json.dumps(stats), file=sys.stderr, flush=True)
@@ -475,7 +475,7 @@ def _heartbeat():
 
 
 def _recorder(tmp_path, rate_hz=100.0):
-    from inskit.io.mavlink_live import _Recorder
+    from inskit.io.mavlink.live import _Recorder
 
     rec = _Recorder(_FakeConn(), _TlogWriter(str(tmp_path / "f.tlog")), rate_hz)
     (hb,) = _frames(_heartbeat(), sysid=7, compid=3)

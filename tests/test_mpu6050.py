@@ -18,8 +18,8 @@ from scipy import stats
 
 from inskit.errors import ConfigError, DeviceError
 from inskit.io.mpu6050 import Mpu6050
-from inskit.io.mpu6050_emulator import EmulatedMpu6050, EmulatorViolation, NoiseSpec, VirtualClock
-from inskit.io.mpu6050_record import RecordingError, record_mpu6050
+from inskit.io.mpu6050.emulator import EmulatedMpu6050, EmulatorViolation, NoiseSpec, VirtualClock
+from inskit.io.mpu6050.recorder import RecordingError, record_mpu6050
 
 # ---- datasheet facts (REFERENCE.md section 7) -------------------------------------------------
 PWR_MGMT_1, WHO_AM_I, SMPLRT_DIV, CONFIG = 0x6B, 0x75, 0x19, 0x1A
@@ -566,8 +566,8 @@ def test_emulator_bus_rules():
 
 
 def test_recording_reads_back_through_the_csv_reader_with_its_gap(tmp_path):
-    # integration: the canonical-CSV reader (inskit.io.csvlog) sees the recorder's gap from t_s
-    csvlog = pytest.importorskip("inskit.io.csvlog")
+    # integration: the canonical-CSV reader (inskit.io.csv.reader) sees the recorder's gap from t_s
+    csvlog = pytest.importorskip("inskit.io.csv.reader")
     clock = VirtualClock(stalls=[(20.0, 3.0)])
     path = tmp_path / "rec.csv"
     s = record_mpu6050(EmulatedMpu6050(clock=clock, seed=1), path, duration_s=60.0, clock=clock)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from inskit.errors import TimestampError
-from inskit.io.csvlog import read_csv
+from inskit.io.csv import read_csv
 from inskit.log import SourceInfo
 from inskit.quality import make_log
 
@@ -126,8 +126,8 @@ def test_recorder_host_rate_is_unbiased_by_fifo_resyncs(tmp_path, caplog):
     # (unknown phase of the chip's clock), so the ratio is within segments / samples.
     import logging
 
-    from inskit.io.mpu6050_emulator import EmulatedMpu6050, VirtualClock
-    from inskit.io.mpu6050_record import record_mpu6050
+    from inskit.io.mpu6050.emulator import EmulatedMpu6050, VirtualClock
+    from inskit.io.mpu6050.recorder import record_mpu6050
 
     caplog.set_level(logging.ERROR, logger="inskit.io.mpu6050")  # one warning per resync
     clock = VirtualClock()
@@ -145,7 +145,7 @@ def test_driver_options_of_the_wrong_kind_are_config_errors(option):
     # A string address raised ValueError from int() and a string max_retries TypeError from <.
     from inskit.errors import ConfigError
     from inskit.io.mpu6050 import Mpu6050
-    from inskit.io.mpu6050_emulator import EmulatedMpu6050
+    from inskit.io.mpu6050.emulator import EmulatedMpu6050
 
     emu = EmulatedMpu6050()
     with pytest.raises(ConfigError):

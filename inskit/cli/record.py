@@ -53,7 +53,7 @@ def _sigterm_as_interrupt() -> None:
 
 
 def run_mavlink(args) -> int:
-    from ..io.mavlink_live import record_mavlink
+    from ..io.mavlink.live import record_mavlink
 
     _sigterm_as_interrupt()
 
@@ -76,7 +76,7 @@ def run_mavlink(args) -> int:
 
 
 def run_mpu6050(args) -> int:
-    from ..io.mpu6050 import record_mpu6050
+    from ..io.mpu6050.recorder import record_mpu6050
 
     _sigterm_as_interrupt()
 
@@ -86,7 +86,7 @@ def run_mpu6050(args) -> int:
 
     bus = int(args.bus) if args.bus.isdigit() else args.bus
     if args.emulate:
-        from ..io.mpu6050_emulator import EmulatedMpu6050
+        from ..io.mpu6050.emulator import EmulatedMpu6050
 
         if args.duration_s is None:
             raise ConfigError("--emulate runs on a virtual clock as fast as the CPU allows: give --duration-s")

@@ -13,34 +13,11 @@ from pathlib import Path
 
 from ..errors import ConfigError, FormatError, MissingFileError
 from ..log import ImuLog
+from .detect import log_kind
 
 __all__ = ["bundled_log_path", "load"]
 
-_TEXT_SUFFIXES = (".csv", ".txt", ".tsv", ".dat", ".log")
 _BUNDLED = ("data", "tomisuarez2-ImuCalibration", "static-7.5min-100hz-raw.csv")
-# DataFlash logs start with a FMT message: head bytes 0xA3 0x95, then message type 0x80 (FMT)
-_DATAFLASH_HEAD = b"\xa3\x95\x80"
-
-
-def _sniff(path: str) -> str | None:
-    try:
-        with open(path, "rb") as f:
-            head = f.read(4096)
-    except OSError as exc:
-        raise MissingFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    if head.startswith(_DATAFLASH_HEAD):
-        return "dataflash"
-    if head and b"\x00" not in head:
-        try:
-            head.decode("utf-8")
-        except UnicodeDecodeError:
-            # a cut multi-byte character at the end of the head is still text
-            try:
-                head[:-3].decode("utf-8")
-            except UnicodeDecodeError:
-                return None
-        return "text"
-    return None
 
 
 def load(path, **options) -> ImuLog:
@@ -49,10 +26,11 @@ def load(path, **options) -> ImuLog:
     Parameters
     ----------
     path : str or os.PathLike
-        ``.csv`` ``.txt`` ``.tsv`` (delimited text, :func:`inskit.io.csvlog.read_csv`),
-        ``.tlog`` (MAVLink telemetry, ``inskit.io.mavlink.read_tlog``), ``.bin`` / ``.BIN``
-        (ArduPilot DataFlash, ``inskit.io.mavlink.read_dataflash``). Other names are sniffed:
-        DataFlash by its FMT header, text by being UTF-8 without NUL bytes.
+        ``.csv`` ``.txt`` ``.tsv`` ``.dat`` (delimited text, :func:`inskit.io.csv.read_csv`),
+        ``.tlog`` (MAVLink telemetry, :func:`inskit.io.mavlink.read_tlog`), ``.bin`` / ``.BIN``
+        (ArduPilot DataFlash, :func:`inskit.io.mavlink.read_dataflash`). Other names (``.log``
+        included) are sniffed by :func:`inskit.io.detect.log_kind`: DataFlash by its record
+        header, text by being UTF-8 without NUL bytes, a tlog by a MAVLink frame after its stamp.
     **options
         Passed to the reader (see each reader's parameters).
 
@@ -75,25 +53,16 @@ def load(path, **options) -> ImuLog:
     if p.is_dir():
         raise MissingFileError(f"{name}: is a directory, not a log file")
     suffix = p.suffix.lower()
-    kind = None
-    if suffix in _TEXT_SUFFIXES:
-        kind = "text"
-    elif suffix == ".tlog":
-        kind = "tlog"
-    elif suffix == ".bin":
-        kind = "dataflash"
-    else:
-        kind = _sniff(name)
+    kind = log_kind(name)
     if kind == "text":
-        from .csvlog import read_csv
+        from .csv.reader import read_csv
 
         return _call(read_csv, name, "delimited text", options)
     if kind in ("tlog", "dataflash"):
-        try:
-            from . import mavlink
-        except ImportError as exc:
-            raise FormatError(f"{name}: the MAVLink reader is not available ({exc})") from None
-        reader = mavlink.read_tlog if kind == "tlog" else mavlink.read_dataflash
+        if kind == "tlog":
+            from .mavlink.tlog import read_tlog as reader
+        else:
+            from .mavlink.dataflash import read_dataflash as reader
         return _call(reader, name, "MAVLink .tlog" if kind == "tlog" else "DataFlash .bin", options)
     raise FormatError(
         f"{name}: unknown log format (suffix {suffix or 'none'!r}); supported: delimited text "

@@ -1,6 +1,6 @@
 """IMU streams of an ArduPilot DataFlash log: discovery, unit handling, conversion to SI.
 
-Decoding is either the vectorized :mod:`inskit.io.dataflash_fast` or pymavlink's ``DFReader``;
+Decoding is either the vectorized :mod:`inskit.io.mavlink.dataflash_fast` or pymavlink's ``DFReader``;
 both give the same column arrays (bitwise), and everything here works on those columns.
 
 Sources (REFERENCE.md section 8, ArduPilot ``LogStructure.h``):
@@ -19,20 +19,20 @@ microseconds, gyro rad/s, accel m/s/s, temperature degC.
 from __future__ import annotations
 
 import mmap
-import re
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import FormatError, InskitError
-from ..units import RAD_PER_DEG
+from ...errors import FormatError, InskitError
+from ...log import ImuLog
+from ...units import RAD_PER_DEG
 from .dataflash_fast import DataflashFormat, decode_records, scan_dataflash
+from .messages import DATAFLASH_NAME_RE as _NAME_RE
+from .messages import DATAFLASH_RANK as _RANK
+from .sources import ImuSource, check_path, finish, mean_rate, select
 
-__all__ = ["dataflash_imu", "dataflash_sources"]
-
-_RANK = {"IMU": 0, "GYR": 1, "ACC": 2, "ISB_GYR": 3, "ISB_ACC": 4}
-_NAME_RE = re.compile(r"(IMU|GYR|ACC)(\d?)")
+__all__ = ["dataflash_sources", "read_dataflash"]
 _UNIT_FACTORS = {
     "time": {"s": 1.0},
     "gyro": {"rad/s": 1.0, "deg/s": RAD_PER_DEG},
@@ -174,8 +174,6 @@ class _Spec:
 
 
 def _sources(log: _Log):
-    from .mavlink import ImuSource, _mean_rate
-
     out = []
     for name, fmt in sorted(log.formats.items()):
         m = _NAME_RE.fullmatch(name)
@@ -196,7 +194,7 @@ def _sources(log: _Log):
             groups = [(int(digit) - 1 if digit else 0, None)]
         for inst, mask in groups:
             tt = t if mask is None else t[mask]
-            out.append((ImuSource(base, inst, 0, 0, int(tt.size), _mean_rate(tt)),
+            out.append((ImuSource(base, inst, 0, 0, int(tt.size), mean_rate(tt)),
                         _Spec(name, base, inst, mask)))
     if "ISBH" in log.formats and "ISBD" in log.formats:
         try:
@@ -232,8 +230,10 @@ def _damage_is_format_error(path: str):
         raise FormatError(f"{path}: damaged DataFlash log ({type(e).__name__}: {e})") from None
 
 
-def dataflash_sources(path: str, fast: bool = True):
-    """ImuSource list of a DataFlash log (system and component are 0)."""
+def dataflash_sources(path, fast: bool = True) -> list[ImuSource]:
+    """The IMU streams of a DataFlash log (system and component 0), in the order a default
+    choice uses."""
+    path = check_path(path)
     with _damage_is_format_error(path):
         return [s for s, _ in _sources(_open(path, fast, None))]
 
@@ -250,13 +250,35 @@ def _normalize(message):
     return msg, None
 
 
-def dataflash_imu(path, *, message, imu, fast, progress, select, finish):
-    """Read the chosen DataFlash IMU stream into an ImuLog (see ``read_dataflash``)."""
+def read_dataflash(path, *, message=None, imu=None, fast=True, progress=None) -> ImuLog:
+    """Read one IMU stream from an ArduPilot DataFlash log (.bin).
+
+    Parameters
+    ----------
+    path : str or path-like
+    message : str, optional
+        ``IMU`` (also the old names ``IMU2``, ``IMU3``), ``GYR`` / ``ACC`` (high-rate raw samples
+        with SampleUS stamps; gyro-only / accel-only logs), ``ISB_GYR`` / ``ISB_ACC`` (ISBH/ISBD
+        batch sampler).
+    imu : int, optional
+        Instance (0 = first IMU).
+    fast : bool
+        Use the vectorized reader (:mod:`inskit.io.mavlink.dataflash_fast`, values identical to
+        pymavlink); ``False`` decodes through pymavlink's DFReader.
+    progress : callable, optional
+        Called with a percentage (int 0-100).
+
+    Returns
+    -------
+    ImuLog
+        Gyro [rad/s] and/or accel [m/s^2], temperature [deg C] (IMU), sample-clock ``t_s`` [s].
+    """
+    path = check_path(path)
     with _damage_is_format_error(path):
-        return _dataflash_imu(path, message, imu, fast, progress, select, finish)
+        return _read(path, message, imu, fast, progress)
 
 
-def _dataflash_imu(path, message, imu, fast, progress, select, finish):
+def _read(path, message, imu, fast, progress):
     log = _open(path, fast, progress)
     pairs = _sources(log)
     if not pairs:
@@ -279,7 +301,7 @@ def _dataflash_imu(path, message, imu, fast, progress, select, finish):
                "instance": spec.instance, "decoder": "inskit-fast" if fast else "pymavlink",
                "skipped_bytes": log.skipped_bytes}
     if batch:
-        return _batch(log, spec, path, details, warns, finish)
+        return _batch(log, spec, path, details, warns)
     fmt = log.formats[spec.name]
     cols = log.columns(spec.name)
     sel = (lambda a: a) if spec.rows is None else (lambda a: a[spec.rows])
@@ -297,7 +319,7 @@ def _dataflash_imu(path, message, imu, fast, progress, select, finish):
     return finish(path=path, fmt="dataflash", details=details, t_s=t_s, warnings=warns, **kw)
 
 
-def _batch(log, spec, path, details, warns, finish):
+def _batch(log, spec, path, details, warns):
     h = log.columns("ISBH")
     d = log.columns("ISBD")
     t_parts, v_parts = [], []

@@ -20,17 +20,12 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from ..errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileError
-from .tlog_fast import RADIO_SOURCE as _RADIO_SOURCE  # SiK radio frames: own sequence
+from ...errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileError
+from .messages import LIVE_REQUESTED_IMU, RADIO_SOURCE, TLOG_IMU_MESSAGES
 
-__all__ = ["IMU_MESSAGE_TYPES", "RecordSummary", "record_mavlink"]
+__all__ = ["RecordSummary", "record_mavlink"]
 
 _log = logging.getLogger(__name__)
-
-#: Message types counted in :attr:`RecordSummary.imu_messages` (MAVLink common.xml ids).
-IMU_MESSAGE_TYPES = ("RAW_IMU", "SCALED_IMU", "SCALED_IMU2", "SCALED_IMU3", "HIGHRES_IMU")
-# Asked for with SET_MESSAGE_INTERVAL, in this order: (name, MAVLink message id).
-_REQUESTED_IMU = (("RAW_IMU", 27), ("SCALED_IMU", 26), ("HIGHRES_IMU", 105))
 
 _ACK_WAIT_S = 0.5  # per attempt; the MAVLink command protocol retries an unanswered command
 _ACK_ATTEMPTS = 2
@@ -206,7 +201,7 @@ class _Recorder:
         self.target: tuple[int, int] | None = None
         # stream request state
         self.phase = "wait_heartbeat"  # -> "interval" -> "done" | "data_stream" -> "done"
-        self.todo = list(_REQUESTED_IMU)
+        self.todo = list(LIVE_REQUESTED_IMU)
         self.attempt = 0
         self.sent_at = 0.0
         self.answers: list[tuple[str, str]] = []
@@ -224,12 +219,12 @@ class _Recorder:
         self.writer.add(buf, now_unix_s)
         self.frames += 1
         hdr = _frame_header(buf)
-        if hdr is not None and hdr[1:] != _RADIO_SOURCE:
+        if hdr is not None and hdr[1:] != RADIO_SOURCE:
             seq, key = hdr[0], hdr[1:]
             if key in self.last_seq:
                 self.lost += (seq - self.last_seq[key] - 1) % 256
             self.last_seq[key] = seq
-        if mtype in IMU_MESSAGE_TYPES:
+        if mtype in TLOG_IMU_MESSAGES:  # counted in RecordSummary.imu_messages
             self.imu[mtype] = self.imu.get(mtype, 0) + 1
         elif mtype == "HEARTBEAT" and self.target is None:
             if self.conn.probably_vehicle_heartbeat(msg):

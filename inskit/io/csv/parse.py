@@ -1,4 +1,4 @@
-"""Low-level parsing of delimited-text IMU logs for :mod:`inskit.io.csvlog`.
+"""Low-level parsing of delimited-text IMU logs for :mod:`inskit.io.csv.reader`.
 
 Delimiter sniffing, the header and its preamble, the column plan (which column holds what,
 in which unit), the one-pass numeric parse with :func:`numpy.fromstring` and, when that
@@ -12,7 +12,7 @@ import warnings as _warnings
 
 import numpy as np
 
-from ..errors import ConfigError, FormatError
+from ...errors import ConfigError, FormatError
 
 _TIME_SCALE = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
 # unit spellings accepted in column names and options

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .messages import IMU_MESSAGE_IDS, MAV_AUTOPILOT_INVALID, RADIO_SOURCE, SCALED_INSTANCE
+
 __all__ = ["TlogArrays", "crc_x25", "read_clean_tlog", "scan_tlog_fast", "tlog_contents"]
 
 MAGIC_V1 = 0xFE
@@ -168,13 +170,6 @@ def _crc_ok(b, arr: TlogArrays, mod) -> bool:
     return True
 
 
-_IMU_IDS = {"SCALED_IMU": 26, "RAW_IMU": 27, "HIGHRES_IMU": 105, "SCALED_IMU2": 116,
-            "SCALED_IMU3": 129}
-#: IMU instance of each SCALED_IMU message (common.xml: SCALED_IMU2/3 carry IMU 2 and 3)
-SCALED_INSTANCE = {"SCALED_IMU": 0, "SCALED_IMU2": 1, "SCALED_IMU3": 2}
-#: (system, component) of SiK radio status frames, which carry their own sequence
-RADIO_SOURCE = (ord("3"), ord("D"))
-MAV_AUTOPILOT_INVALID = 8
 
 
 def tlog_contents(arr: TlogArrays, mod):
@@ -211,7 +206,7 @@ def tlog_contents(arr: TlogArrays, mod):
             if int(ap) != MAV_AUTOPILOT_INVALID:
                 autopilot.setdefault(int(sysid), int(ap))
     rows = {}
-    for name, mid in _IMU_IDS.items():
+    for name, mid in IMU_MESSAGE_IDS.items():
         sel = arr.msgid == mid
         if not sel.any():
             continue

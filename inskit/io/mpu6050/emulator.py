@@ -2,8 +2,8 @@
 
 Try the recorder without hardware, and test the driver that runs on a real bus::
 
-    from inskit.io.mpu6050_emulator import EmulatedMpu6050, VirtualClock
-    from inskit.io.mpu6050_record import record_mpu6050
+    from inskit.io.mpu6050 import EmulatedMpu6050, VirtualClock
+    from inskit.io.mpu6050 import record_mpu6050
     clock = VirtualClock()
     summary = record_mpu6050(EmulatedMpu6050(clock=clock, seed=1), "static.csv",
                              duration_s=600, clock=clock)
@@ -36,7 +36,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..units import (
+from ...units import (
     DEG_PER_RAD,
     MPU6050_ACCEL_LSB_PER_G,
     MPU6050_GYRO_LSB_PER_DPS,
@@ -45,7 +45,7 @@ from ..units import (
     RAD_PER_DEG,
     STANDARD_GRAVITY_M_S2,
 )
-from . import mpu6050_regs as rm
+from . import registers as rm
 
 __all__ = ["EmulatedMpu6050", "EmulatorViolation", "NoiseSpec", "VirtualClock"]
 

@@ -27,9 +27,10 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import ConfigError, DeviceError
-from .csvwriter import CANONICAL_COLUMNS, CanonicalCsvWriter
-from .mpu6050 import FIFO_SIZE_BYTES, SAMPLE_BYTES, Mpu6050
+from ...errors import ConfigError, DeviceError
+from ..csv.writer import CANONICAL_COLUMNS, CanonicalCsvWriter
+from .driver import Mpu6050
+from .registers import FIFO_SIZE_BYTES, SAMPLE_BYTES
 
 __all__ = ["RecordSummary", "RecordingError", "open_i2c_bus", "record_mpu6050"]
 
@@ -151,7 +152,7 @@ def record_mpu6050(
     bus : int, str or bus object
         I2C bus number or device path (opens ``smbus2.SMBus(bus)``, closed at the end), or an
         object with smbus2.SMBus's methods (left open), e.g.
-        :class:`~inskit.io.mpu6050_emulator.EmulatedMpu6050`.
+        :class:`~inskit.io.mpu6050.emulator.EmulatedMpu6050`.
     out_path : str or os.PathLike
         CSV to write (columns ``t_s, gyro_*_rad_s, accel_*_m_s2, temp_c``); replaced if it exists.
     address, sample_rate_hz, gyro_range_dps, accel_range_g, dlpf_hz

@@ -14,7 +14,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..errors import InputError, MissingFileError
+from ...errors import InputError, MissingFileError
 
 __all__ = ["CANONICAL_COLUMNS", "CanonicalCsvWriter"]
 

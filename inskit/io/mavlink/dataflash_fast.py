@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import FormatError
+from ...errors import FormatError
 
 __all__ = ["DataflashFormat", "DataflashIndex", "decode_records", "scan_dataflash"]
 

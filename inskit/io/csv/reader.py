@@ -29,12 +29,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, FormatError, InskitError, InputError, MissingFileError
-from ..log import AXES, ImuLog, SourceInfo
-from ..quality import make_log
-from ..units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
-from . import presets as _presets
-from ._csvparse import (
+from ...errors import ConfigError, FormatError, InskitError, InputError, MissingFileError
+from ...log import AXES, ImuLog, SourceInfo
+from ...quality import make_log
+from ...units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
+from .. import presets as _presets
+from .parse import (
     _ACCEL_UNITS,
     _GYRO_UNITS,
     _MAX_PREAMBLE,

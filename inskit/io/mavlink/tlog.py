@@ -33,72 +33,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError, FormatError, MissingFileError
-from ..log import ImuLog, SourceInfo
-from ..units import (CDEGC_TO_DEGC, MG_TO_M_S2, MPU6050_ACCEL_LSB_PER_G, MPU6050_GYRO_LSB_PER_DPS,
+from ...errors import ConfigError, FormatError
+from ...log import ImuLog
+from ...units import (CDEGC_TO_DEGC, MG_TO_M_S2, MPU6050_ACCEL_LSB_PER_G, MPU6050_GYRO_LSB_PER_DPS,
                      MRAD_TO_RAD, RAD_PER_DEG, STANDARD_GRAVITY_M_S2)
 # shared with the vectorized reader, which must classify frames exactly as this one does
-from .tlog_fast import MAV_AUTOPILOT_INVALID, RADIO_SOURCE as _RADIO_SOURCE
-from .tlog_fast import SCALED_INSTANCE as _SCALED_INSTANCE
+from .messages import (MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_INVALID, RADIO_SOURCE, SCALED_INSTANCE,
+                       TLOG_IMU_MESSAGES, TLOG_RANK)
+from .sources import ImuSource, check_path, finish, mean_rate, select
+from .tlog_fast import read_clean_tlog
 
-__all__ = ["ImuSource", "list_imu_sources", "read_dataflash", "read_mavlink_log", "read_tlog"]
+__all__ = ["read_tlog", "tlog_sources"]
 
 _log = logging.getLogger(__name__)
 
-MAV_AUTOPILOT_ARDUPILOTMEGA = 3
-TLOG_IMU_MESSAGES = ("HIGHRES_IMU", "SCALED_IMU", "RAW_IMU", "SCALED_IMU2", "SCALED_IMU3")
-_TLOG_RANK = {m: i for i, m in enumerate(TLOG_IMU_MESSAGES)}
-
-
-@dataclass(frozen=True)
-class ImuSource:
-    """One IMU stream found in a log.
-
-    Attributes
-    ----------
-    message : str
-        Message type (``RAW_IMU``, ``SCALED_IMU2``, ``HIGHRES_IMU``...; DataFlash ``IMU``, ``GYR``,
-        ``ACC``, ``ISB_GYR``, ``ISB_ACC`` for the batch sampler).
-    instance : int
-        IMU instance (0 = first IMU).
-    system, component : int
-        MAVLink source ids (0 for DataFlash).
-    count : int
-        Messages (DataFlash batches: samples).
-    rate_hz : float
-        Mean rate from the message time stamps [Hz] (batch sampler: the logged sample rate).
-    """
-
-    message: str
-    instance: int
-    system: int
-    component: int
-    count: int
-    rate_hz: float
-
-    def describe(self) -> str:
-        """One-line description, e.g. ``RAW_IMU instance 0 (sys 1 comp 1, 300 msgs, 50 Hz)``."""
-        ids = (f"sys {self.system} comp {self.component}, "
-               if self.message in TLOG_IMU_MESSAGES else "")
-        return f"{self.message} instance {self.instance} ({ids}{self.count} msgs, {self.rate_hz:.4g} Hz)"
-
-
-def _check_path(path) -> str:
-    path = os.fspath(path)
-    if not os.path.isfile(path):
-        raise MissingFileError(f"{path}: no such file")
-    try:
-        with open(path, "rb"):
-            pass
-    except OSError as e:
-        raise MissingFileError(f"{path}: cannot open ({e.strerror})") from None
-    return path
-
-
-def _mean_rate(t_s: np.ndarray) -> float:
-    if t_s.size < 2 or not t_s[-1] > t_s[0]:
-        return 0.0
-    return float((t_s.size - 1) / (t_s[-1] - t_s[0]))
 
 
 def _unwrap_u32(v: np.ndarray) -> np.ndarray:
@@ -109,60 +57,6 @@ def _unwrap_u32(v: np.ndarray) -> np.ndarray:
     wraps = np.concatenate(([0], np.cumsum(d < -(1 << 31))))
     return v + wraps * (1 << 32)
 
-
-def _select(path: str, sources: list[ImuSource], rank: dict, message, imu, system=None,
-            component=None) -> tuple[ImuSource, list[str]]:
-    """Choose one source; FormatError listing what is there when the choice is absent."""
-    have = "; ".join(s.describe() for s in sources)
-    if not sources:
-        raise FormatError(f"{path}: no IMU messages in the file")
-    cand = [s for s in sources
-            if (message is None or s.message == message)
-            and (imu is None or s.instance == imu)
-            and (system is None or s.system == system)
-            and (component is None or s.component == component)]
-    if not cand:
-        want = " ".join(x for x in (message or "IMU", f"instance {imu}" if imu is not None else "",
-                                    f"system {system}" if system is not None else "",
-                                    f"component {component}" if component is not None else "") if x)
-        raise FormatError(f"{path}: no {want} messages; the file has: {have}")
-    cand.sort(key=lambda s: (s.instance, rank.get(s.message, 99), s.system, s.component))
-    chosen = cand[0]
-    warns = []
-    if len(cand) > 1:
-        listed = "; ".join(s.describe() for s in cand)
-        warns.append(f"several IMU sources match ({listed}); using {chosen.describe()}; "
-                     "choose with --message/--imu")
-    return chosen, warns
-
-
-def _finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_rate_hz=None,
-            rate_source="timestamps", host_t_s=None, packet_loss=None, warnings=(),
-            gyro_fs=None, accel_fs=None) -> ImuLog:
-    """Drop non-finite rows (corruption), then hand the arrays to quality.make_log."""
-    from ..quality import make_log
-
-    warnings = list(warnings)
-    cols = [a for a in (gyro, accel) if a is not None]
-    ok = np.isfinite(t_s)
-    for a in cols:
-        ok &= np.all(np.isfinite(a), axis=1)
-    if temp is not None:
-        ok &= np.isfinite(temp)
-    bad = int(ok.size - np.count_nonzero(ok))
-    if bad:
-        warnings.append(f"{bad} message(s) with non-finite values dropped (corrupted?)")
-        t_s = t_s[ok]
-        gyro = gyro[ok] if gyro is not None else None
-        accel = accel[ok] if accel is not None else None
-        temp = temp[ok] if temp is not None else None
-        host_t_s = host_t_s[ok] if host_t_s is not None else None
-    src = SourceInfo(path=path, format=fmt, sensor="unknown", details=details)
-    return make_log(gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t_s,
-                    sample_rate_hz=sample_rate_hz, rate_source=rate_source,
-                    timestamp_kind="sample-clock", source=src, gyro_full_scale_rad_s=gyro_fs,
-                    accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
-                    extra_warnings=warnings, non_finite_dropped=bad, host_t_s=host_t_s)
 
 
 # ----------------------------------------------------------------------------------- tlog
@@ -221,7 +115,7 @@ def _scan_tlog(path: str, progress=None) -> _TlogScan:
                 continue
             scan.counts[mtype] += 1
             src = (m.get_srcSystem(), m.get_srcComponent())
-            if src != _RADIO_SOURCE and m.get_msgId() >= 0:  # as pymavlink: unknown ids not counted
+            if src != RADIO_SOURCE and m.get_msgId() >= 0:  # as pymavlink: unknown ids not counted
                 seq = m.get_seq()
                 if src in last_seq:
                     scan.loss[src] += (seq - last_seq[src] - 1) % 256
@@ -233,8 +127,8 @@ def _scan_tlog(path: str, progress=None) -> _TlogScan:
                 continue
             if mtype not in TLOG_IMU_MESSAGES:
                 continue
-            if mtype in _SCALED_INSTANCE:
-                inst, t = _SCALED_INSTANCE[mtype], m.time_boot_ms
+            if mtype in SCALED_INSTANCE:
+                inst, t = SCALED_INSTANCE[mtype], m.time_boot_ms
             else:
                 # RAW_IMU/HIGHRES_IMU: the id extension (0 when the frame is MAVLink 1)
                 inst, t = int(m.id), m.time_usec
@@ -254,8 +148,6 @@ def _scan_tlog(path: str, progress=None) -> _TlogScan:
 
 def _scan_tlog_fast(path: str, progress=None) -> _TlogScan | None:
     """The vectorized path for clean logs; None when the file needs pymavlink's resync."""
-    from .tlog_fast import read_clean_tlog
-
     res = read_clean_tlog(path)
     if res is None:
         return None
@@ -275,16 +167,21 @@ def _scan(path: str, fast: bool, progress=None) -> _TlogScan:
 
 def _time_s(message: str, t: np.ndarray) -> np.ndarray:
     """Message time field to [s]: SCALED_IMU* time_boot_ms (uint32, unwrapped), else time_usec."""
-    return _unwrap_u32(t) * 1e-3 if message in _SCALED_INSTANCE else t * 1e-6
+    return _unwrap_u32(t) * 1e-3 if message in SCALED_INSTANCE else t * 1e-6
 
 
 def _tlog_sources(scan: _TlogScan) -> list[ImuSource]:
     out = []
     for (msg, inst, sysid, comp), rows in scan.rows.items():
         t = rows["t"]
-        out.append(ImuSource(msg, inst, sysid, comp, int(t.size), _mean_rate(_time_s(msg, t))))
-    out.sort(key=lambda s: (s.instance, _TLOG_RANK[s.message], s.system, s.component))
+        out.append(ImuSource(msg, inst, sysid, comp, int(t.size), mean_rate(_time_s(msg, t))))
+    out.sort(key=lambda s: (s.instance, TLOG_RANK[s.message], s.system, s.component))
     return out
+
+
+def tlog_sources(path, fast: bool = True) -> list[ImuSource]:
+    """The IMU streams of a .tlog, in the order a default choice uses."""
+    return _tlog_sources(_scan(check_path(path), fast))
 
 
 def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_imu_units=None,
@@ -308,7 +205,7 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
         Scales for ``raw_imu_units="raw"`` [LSB/(deg/s)], [LSB/g]; default MPU6050 +-250 deg/s
         (131) and +-2 g (16384), datasheet PS-MPU-6000A sections 6.1-6.2.
     fast : bool
-        Try the vectorized reader (:mod:`inskit.io.tlog_fast`, values identical to pymavlink) on
+        Try the vectorized reader (:mod:`inskit.io.mavlink.tlog_fast`, values identical to pymavlink) on
         clean files; damaged files always go through pymavlink's resynchronising parser.
     progress : callable, optional
         Called with the percentage of the file read (int 0-100).
@@ -325,7 +222,7 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     MissingFileError, FormatError (no IMU messages or the chosen one absent: lists what is
     there), ConfigError (RAW_IMU from a non-ArduPilot autopilot without ``raw_imu_units``).
     """
-    path = _check_path(path)
+    path = check_path(path)
     if message is not None:
         message = str(message).upper()
     scan = _scan(path, fast, progress)
@@ -333,7 +230,7 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     if not sources:
         seen = ", ".join(f"{k} x{v}" for k, v in scan.counts.most_common(8)) or "no valid MAVLink frames"
         raise FormatError(f"{path}: no IMU messages ({', '.join(TLOG_IMU_MESSAGES)}); the file has: {seen}")
-    src, warns = _select(path, sources, _TLOG_RANK, message, imu, system, component)
+    src, warns = select(path, sources, TLOG_RANK, message, imu, system, component)
     sel = scan.rows[(src.message, src.instance, src.system, src.component)]
     t_raw, v, host = sel["t"], sel["v"], sel["host"]
     acc, gyro, temp_raw = v[:, 0:3], v[:, 3:6], v[:, 6]
@@ -378,7 +275,7 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     if scan.stopped:
         warns.append(scan.stopped)
     loss = int(scan.loss.get((src.system, src.component), 0))
-    return _finish(path=path, fmt="tlog", details=details, t_s=t_s, gyro=g_si, accel=a_si,
+    return finish(path=path, fmt="tlog", details=details, t_s=t_s, gyro=g_si, accel=a_si,
                    temp=temp, host_t_s=host, packet_loss=loss, warnings=warns,
                    gyro_fs=gyro_fs, accel_fs=accel_fs)
 
@@ -406,60 +303,3 @@ def _temp_c_or_none(raw_cdegc, warns):
         warns.append(f"temperature missing (0) in {int(zero.sum())} message(s); temperature dropped")
         return None
     return raw_cdegc * CDEGC_TO_DEGC
-
-
-# ------------------------------------------------------------------------------ DataFlash
-
-def read_dataflash(path, *, message=None, imu=None, fast=True, progress=None) -> ImuLog:
-    """Read one IMU stream from an ArduPilot DataFlash log (.bin).
-
-    Parameters
-    ----------
-    path : str or path-like
-    message : str, optional
-        ``IMU`` (also the old names ``IMU2``, ``IMU3``), ``GYR`` / ``ACC`` (high-rate raw samples
-        with SampleUS stamps; gyro-only / accel-only logs), ``ISB_GYR`` / ``ISB_ACC`` (ISBH/ISBD
-        batch sampler).
-    imu : int, optional
-        Instance (0 = first IMU).
-    fast : bool
-        Use the vectorized reader (:mod:`inskit.io.dataflash_fast`, values identical to
-        pymavlink); ``False`` decodes through pymavlink's DFReader.
-    progress : callable, optional
-        Called with a percentage (int 0-100).
-
-    Returns
-    -------
-    ImuLog
-        Gyro [rad/s] and/or accel [m/s^2], temperature [deg C] (IMU), sample-clock ``t_s`` [s].
-    """
-    from .dataflash_imu import dataflash_imu
-
-    return dataflash_imu(_check_path(path), message=message, imu=imu, fast=fast,
-                         progress=progress, select=_select, finish=_finish)
-
-
-def list_imu_sources(path) -> list[ImuSource]:
-    """The IMU streams in a .tlog or DataFlash .bin log, in the order a default choice uses."""
-    path = _check_path(path)
-    if _is_dataflash(path):
-        from .dataflash_imu import dataflash_sources
-
-        return dataflash_sources(path)
-    return _tlog_sources(_scan(path, True))
-
-
-def _is_dataflash(path: str) -> bool:
-    with open(path, "rb") as f:
-        head = f.read(3)
-    if head[:2] == b"\xa3\x95":
-        return True
-    return path.lower().endswith((".bin", ".log")) and not path.lower().endswith(".tlog")
-
-
-def read_mavlink_log(path, *, message=None, imu=None, **kwargs) -> ImuLog:
-    """Dispatch on the file's content: DataFlash (.bin, starts ``0xA3 0x95``) or .tlog."""
-    path = _check_path(path)
-    if _is_dataflash(path):
-        return read_dataflash(path, message=message, imu=imu, **kwargs)
-    return read_tlog(path, message=message, imu=imu, **kwargs)

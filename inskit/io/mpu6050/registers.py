@@ -2,7 +2,7 @@
 
 Values are from the Register Map RM-MPU-6000A-00 rev 4.2 and the Product Specification
 PS-MPU-6000A-00 rev 3.4 (see REFERENCE.md section 7). Shared by the driver
-(:mod:`inskit.io.mpu6050`, which re-exports every name) and the emulator.
+(:mod:`inskit.io.mpu6050.driver`) and the emulator.
 """
 
 from __future__ import annotations

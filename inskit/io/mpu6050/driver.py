@@ -1,6 +1,6 @@
 """MPU6050 register map and FIFO driver over any smbus2-compatible bus.
 
-Register addresses, bit fields, scales, the DLPF table (all in :mod:`.mpu6050_regs`) and the
+Register addresses, bit fields, scales, the DLPF table (all in :mod:`.registers`) and the
 sample-rate formula are from the Register Map RM-MPU-6000A-00 rev 4.2 and the Product
 Specification PS-MPU-6000A-00 rev 3.4 (see REFERENCE.md section 7). The driver reads accel +
 temp + gyro (14 bytes a sample) through the FIFO so that no sample is lost between polls, and
@@ -8,7 +8,7 @@ detects FIFO overflows.
 
 The bus is any object with :class:`smbus2.SMBus`'s methods (``read_byte_data``,
 ``write_byte_data``, ``read_i2c_block_data``); the same code runs on a real ``/dev/i2c-N`` and on
-:class:`inskit.io.mpu6050_emulator.EmulatedMpu6050`.
+:class:`inskit.io.mpu6050.emulator.EmulatedMpu6050`.
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ from typing import Callable, TypeVar
 
 import numpy as np
 
-from ..errors import ConfigError, DeviceError
-from ..units import (
+from ...errors import ConfigError, DeviceError
+from ...units import (
     MPU6050_ACCEL_LSB_PER_G,
     MPU6050_GYRO_LSB_PER_DPS,
     MPU6050_TEMP_LSB_PER_C,
@@ -31,27 +31,16 @@ from ..units import (
     RAD_PER_DEG,
     STANDARD_GRAVITY_M_S2,
 )
-# the register map lives in mpu6050_regs; every name stays importable from here
-from .mpu6050_regs import (  # noqa: F401
-    ACCEL_CONFIG, ACCEL_XOUT_H, BLOCK_MAX_BYTES, CLKSEL_PLL_XGYRO, CONFIG,
-    DLPF_CFG_BY_ACCEL_BW_HZ, DLPF_CFG_BY_GYRO_BW_HZ, FIFO_COUNTH, FIFO_COUNTL, FIFO_EN,
-    FIFO_EN_ACCEL, FIFO_EN_TEMP, FIFO_EN_XG, FIFO_EN_YG, FIFO_EN_ZG, FIFO_R_W, FIFO_SIZE_BYTES,
-    GYRO_CONFIG, GYRO_XOUT_H, INT_DATA_RDY, INT_ENABLE, INT_FIFO_OFLOW, INT_STATUS,
-    PWR_DEVICE_RESET, PWR_MGMT_1, PWR_MGMT_2, PWR_SLEEP, SAMPLE_BYTES, SMPLRT_DIV, TEMP_OUT_H,
-    USER_CTRL, USER_CTRL_FIFO_EN, USER_CTRL_FIFO_RESET, WHO_AM_I, WHO_AM_I_MPU6050,
-    _AFS_SEL_BY_G, _CHUNK_BYTES, _FS_SEL_BY_DPS, achievable_sample_rates_hz, gyro_output_rate_hz,
+from .registers import (
+    ACCEL_CONFIG, CLKSEL_PLL_XGYRO, CONFIG, DLPF_CFG_BY_ACCEL_BW_HZ, DLPF_CFG_BY_GYRO_BW_HZ,
+    FIFO_COUNTH, FIFO_EN, FIFO_EN_ACCEL, FIFO_EN_TEMP, FIFO_EN_XG, FIFO_EN_YG, FIFO_EN_ZG,
+    FIFO_R_W, FIFO_SIZE_BYTES, GYRO_CONFIG, INT_ENABLE, INT_FIFO_OFLOW, INT_STATUS,
+    PWR_DEVICE_RESET, PWR_MGMT_1, PWR_SLEEP, SAMPLE_BYTES, SMPLRT_DIV, USER_CTRL,
+    USER_CTRL_FIFO_EN, USER_CTRL_FIFO_RESET, WHO_AM_I, WHO_AM_I_MPU6050, _AFS_SEL_BY_G,
+    _CHUNK_BYTES, _FS_SEL_BY_DPS, achievable_sample_rates_hz, gyro_output_rate_hz,
 )
 
-__all__ = [
-    "DLPF_CFG_BY_ACCEL_BW_HZ",
-    "DLPF_CFG_BY_GYRO_BW_HZ",
-    "FIFO_SIZE_BYTES",
-    "FifoBlock",
-    "Mpu6050",
-    "SAMPLE_BYTES",
-    "achievable_sample_rates_hz",
-    "gyro_output_rate_hz",
-]
+__all__ = ["FifoBlock", "Mpu6050"]
 
 log = logging.getLogger(__name__)
 
@@ -442,12 +431,3 @@ def _whole(value, what: str, low: int, high: int | None, expected: str) -> int:
     if v is None or isinstance(value, bool) or v < low or (high is not None and v > high):
         raise ConfigError(f"{what} must be {expected}, got {value!r}")
     return v
-
-
-def __getattr__(name: str):
-    # the recorder lives in mpu6050_record (it imports this module); re-exported lazily
-    if name in ("record_mpu6050", "RecordSummary", "RecordingError"):
-        from . import mpu6050_record
-
-        return getattr(mpu6050_record, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

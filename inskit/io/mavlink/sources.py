@@ -1,0 +1,122 @@
+"""What the MAVLink and DataFlash readers share: the IMU source type, choosing one source, and
+handing the decoded arrays to :func:`inskit.quality.make_log`."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import FormatError, MissingFileError
+from ...log import ImuLog, SourceInfo
+from ...quality import make_log
+from .messages import TLOG_IMU_MESSAGES
+
+__all__ = ["ImuSource", "check_path", "finish", "mean_rate", "select"]
+
+
+@dataclass(frozen=True)
+class ImuSource:
+    """One IMU stream found in a log.
+
+    Attributes
+    ----------
+    message : str
+        Message type (``RAW_IMU``, ``SCALED_IMU2``, ``HIGHRES_IMU``...; DataFlash ``IMU``, ``GYR``,
+        ``ACC``, ``ISB_GYR``, ``ISB_ACC`` for the batch sampler).
+    instance : int
+        IMU instance (0 = first IMU).
+    system, component : int
+        MAVLink source ids (0 for DataFlash).
+    count : int
+        Messages (DataFlash batches: samples).
+    rate_hz : float
+        Mean rate from the message time stamps [Hz] (batch sampler: the logged sample rate).
+    """
+
+    message: str
+    instance: int
+    system: int
+    component: int
+    count: int
+    rate_hz: float
+
+    def describe(self) -> str:
+        """One-line description, e.g. ``RAW_IMU instance 0 (sys 1 comp 1, 300 msgs, 50 Hz)``."""
+        ids = (f"sys {self.system} comp {self.component}, "
+               if self.message in TLOG_IMU_MESSAGES else "")
+        return f"{self.message} instance {self.instance} ({ids}{self.count} msgs, {self.rate_hz:.4g} Hz)"
+
+
+def check_path(path) -> str:
+    """``path`` as a string, after checking it is a readable file (MissingFileError otherwise)."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise MissingFileError(f"{path}: no such file")
+    try:
+        with open(path, "rb"):
+            pass
+    except OSError as e:
+        raise MissingFileError(f"{path}: cannot open ({e.strerror})") from None
+    return path
+
+
+def mean_rate(t_s: np.ndarray) -> float:
+    """Mean rate [Hz] of time stamps ``t_s`` [s]; 0 when they do not advance."""
+    if t_s.size < 2 or not t_s[-1] > t_s[0]:
+        return 0.0
+    return float((t_s.size - 1) / (t_s[-1] - t_s[0]))
+
+
+def select(path: str, sources: list[ImuSource], rank: dict, message, imu, system=None,
+           component=None) -> tuple[ImuSource, list[str]]:
+    """Choose one source; FormatError listing what is there when the choice is absent."""
+    have = "; ".join(s.describe() for s in sources)
+    if not sources:
+        raise FormatError(f"{path}: no IMU messages in the file")
+    cand = [s for s in sources
+            if (message is None or s.message == message)
+            and (imu is None or s.instance == imu)
+            and (system is None or s.system == system)
+            and (component is None or s.component == component)]
+    if not cand:
+        want = " ".join(x for x in (message or "IMU", f"instance {imu}" if imu is not None else "",
+                                    f"system {system}" if system is not None else "",
+                                    f"component {component}" if component is not None else "") if x)
+        raise FormatError(f"{path}: no {want} messages; the file has: {have}")
+    cand.sort(key=lambda s: (s.instance, rank.get(s.message, 99), s.system, s.component))
+    chosen = cand[0]
+    warns = []
+    if len(cand) > 1:
+        listed = "; ".join(s.describe() for s in cand)
+        warns.append(f"several IMU sources match ({listed}); using {chosen.describe()}; "
+                     "choose with --message/--imu")
+    return chosen, warns
+
+
+def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_rate_hz=None,
+           rate_source="timestamps", host_t_s=None, packet_loss=None, warnings=(),
+           gyro_fs=None, accel_fs=None) -> ImuLog:
+    """Drop non-finite rows (corruption), then hand the arrays to quality.make_log."""
+    warnings = list(warnings)
+    cols = [a for a in (gyro, accel) if a is not None]
+    ok = np.isfinite(t_s)
+    for a in cols:
+        ok &= np.all(np.isfinite(a), axis=1)
+    if temp is not None:
+        ok &= np.isfinite(temp)
+    bad = int(ok.size - np.count_nonzero(ok))
+    if bad:
+        warnings.append(f"{bad} message(s) with non-finite values dropped (corrupted?)")
+        t_s = t_s[ok]
+        gyro = gyro[ok] if gyro is not None else None
+        accel = accel[ok] if accel is not None else None
+        temp = temp[ok] if temp is not None else None
+        host_t_s = host_t_s[ok] if host_t_s is not None else None
+    src = SourceInfo(path=path, format=fmt, sensor="unknown", details=details)
+    return make_log(gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t_s,
+                    sample_rate_hz=sample_rate_hz, rate_source=rate_source,
+                    timestamp_kind="sample-clock", source=src, gyro_full_scale_rad_s=gyro_fs,
+                    accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
+                    extra_warnings=warnings, non_finite_dropped=bad, host_t_s=host_t_s)
