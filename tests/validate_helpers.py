@@ -62,7 +62,7 @@ def cut(log: ImuLog, a: int, b: int) -> ImuLog:
 
 def write_csv(log: ImuLog, path, columns=None) -> None:
     """The log as a canonical CSV (gyro and/or accel columns as present)."""
-    from inskit.io.csvwriter import CanonicalCsvWriter
+    from inskit.io.csv.writer import CanonicalCsvWriter
 
     cols, data = ["t_s"], [log.t_s]
     if log.gyro_rad_s is not None:
@@ -73,3 +73,30 @@ def write_csv(log: ImuLog, path, columns=None) -> None:
         data.append(log.accel_m_s2)
     with CanonicalCsvWriter(path, columns or cols) as w:
         w.write_columns(*data)
+
+
+#: accelerometer white noise of the MPU6050 datasheet (PS 6.2: 400 ug/sqrt(Hz)) [m/s^2/sqrt(Hz)]
+ACCEL_N_M_S2 = 400e-6 * 9.80665
+
+
+def truth_model(rate_hz: float, gyro: ErrorModel | None = None) -> ImuErrorModel:
+    """A known six-channel model: the gyro channel of :func:`gyro_channel`, datasheet accel white."""
+    acc = ErrorModel(kind="accel", rate_unit="m/s^2", white_si_per_sqrt_hz=ACCEL_N_M_S2,
+                     gauss_markov=(), random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0)
+    g = gyro or gyro_channel()
+    chans = {**{f"gyro_{a}": g for a in "xyz"}, **{f"accel_{a}": acc for a in "xyz"}}
+    return ImuErrorModel(channels=chans, statistics={}, sample_rate_hz=rate_hz, sensor="mpu6050",
+                         source_path="truth")
+
+
+def write_model_report(model: ImuErrorModel, path) -> None:
+    """The model as the smallest document :func:`inskit.load_model` reads (schema, source, model
+    blocks): the truth handed to the emulator and the MAVLink sender."""
+    import json
+
+    chans = {n: {"kind": model[n].kind, "model": model[n].to_dict()} for n in model.names}
+    doc = {"schema": "inskit.characterization/1", "inskit_version": "test",
+           "source": {"path": "truth", "sample_rate_hz": model.sample_rate_hz, "sensor": model.sensor},
+           "channels": chans}
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(doc, f, allow_nan=False)

@@ -1,5 +1,5 @@
 """Validation of an error model against logs: predicted vs measured attitude drift, and the
-gravity direction carried through a rotation (``inskit validate``; docs/drift.md)."""
+gravity direction carried through a rotation (``inskit validate``; docs/validation.md)."""
 
 from __future__ import annotations
 

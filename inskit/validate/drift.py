@@ -5,7 +5,7 @@ Each independent window of the log replays a filter's start-up: the gyro bias is
 attitude errors at h, over windows and axes, are compared with the predicted drift sigma(h) of the
 model *including the error of that bias estimate* (:mod:`inskit.sim`), by the variance ratio of
 :mod:`.statistic` at a set of horizons. The verdict is ``pass`` when no horizon rejects the model at
-the Bonferroni level ``significance / J``; see ``docs/drift.md``.
+the Bonferroni level ``significance / J``; see ``docs/validation.md``.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The drift-validation statistic: measured over predicted attitude-error variance, with chi-squared
 intervals from the number of independent windows.
 
-Derivation (documented in ``docs/drift.md``). Under the model, the attitude error about axis a at
+Derivation (documented in ``docs/validation.md``). Under the model, the attitude error about axis a at
 horizon h of an independent window i is a zero-mean Gaussian z_ia = theta_ia / sigma_a(h) of unit
 variance, sigma_a(h) being the predicted drift including the error of the start-up bias estimate.
 The axes are independent (one error model per axis) and so are windows that share no sample, as
