@@ -17,12 +17,13 @@ N_RAD_S = 1.3e-4
 GM_SIGMA_RAD_S, GM_T_S = 1.0e-4, 30.0
 
 
-def gyro_channel(white=N_RAD_S, gm=((GM_SIGMA_RAD_S, GM_T_S),), tau_max_s=float("nan")) -> ErrorModel:
+def gyro_channel(white=N_RAD_S, gm=((GM_SIGMA_RAD_S, GM_T_S),), tau_min_s=float("nan"),
+                 tau_max_s=float("nan")) -> ErrorModel:
     return ErrorModel(kind="gyro", rate_unit="rad/s", white_si_per_sqrt_hz=float(white),
                       gauss_markov=tuple(GaussMarkov(sigma_si=float(s), correlation_time_s=float(t))
                                          for s, t in gm),
                       random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0,
-                      tau_max_s=tau_max_s)
+                      tau_min_s=tau_min_s, tau_max_s=tau_max_s)
 
 
 def imu_model(channel: ErrorModel, rate_hz: float = 100.0) -> ImuErrorModel:
@@ -80,10 +81,12 @@ ACCEL_N_M_S2 = 400e-6 * 9.80665
 
 
 def truth_model(rate_hz: float, gyro: ErrorModel | None = None) -> ImuErrorModel:
-    """A known six-channel model: the gyro channel of :func:`gyro_channel`, datasheet accel white."""
+    """A known six-channel model: the gyro channel of :func:`gyro_channel`, datasheet accel white.
+    A truth holds at every tau: its range is from one sample to 10^4 s."""
     acc = ErrorModel(kind="accel", rate_unit="m/s^2", white_si_per_sqrt_hz=ACCEL_N_M_S2,
-                     gauss_markov=(), random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0)
-    g = gyro or gyro_channel()
+                     gauss_markov=(), random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0,
+                     tau_min_s=1.0 / rate_hz, tau_max_s=1e4)
+    g = gyro or gyro_channel(tau_min_s=1.0 / rate_hz, tau_max_s=1e4)
     chans = {**{f"gyro_{a}": g for a in "xyz"}, **{f"accel_{a}": acc for a in "xyz"}}
     return ImuErrorModel(channels=chans, statistics={}, sample_rate_hz=rate_hz, sensor="mpu6050",
                          source_path="truth")
