@@ -57,13 +57,15 @@ class _Pair:
     sigma0: float        # std of the initial bias (stationary GM; 0 for the random walk)
 
 
-def _pairs(model: ErrorModel, dt_s: float) -> list[tuple[str, _Pair]]:
+def _pairs(model: ErrorModel, dt_s: float, white: float = 0.0) -> list[tuple[str, _Pair]]:
+    """The bias pairs of a model; ``white`` (N) folded into the first pair's angle noise, if any."""
     out = []
     for gm in model.gauss_markov:
-        phi, qd = angle_gm_discrete(gm.driving_density_si, gm.correlation_time_s, dt_s)
+        phi, qd = angle_gm_discrete(gm.driving_density_si, gm.correlation_time_s, dt_s,
+                                    white if not out else 0.0)
         out.append(("gauss_markov", _Pair(float(phi[1, 1]), float(phi[0, 1]), _psd_sqrt(qd), float(gm.sigma_si))))
     if model.random_walk_si_per_s_per_sqrt_hz > 0:
-        phi, qd = rw_pair_discrete(0.0, model.random_walk_si_per_s_per_sqrt_hz, dt_s)
+        phi, qd = rw_pair_discrete(white if not out else 0.0, model.random_walk_si_per_s_per_sqrt_hz, dt_s)
         out.append(("random_walk", _Pair(1.0, float(phi[0, 1]), _psd_sqrt(qd), 0.0)))
     return out
 
@@ -117,7 +119,16 @@ class NoiseGenerator:
                        for m in self.models]
         self._q = [m.quantization_si_s if "quantization" in keep else 0.0 for m in self.models]
         self._q_last = [np.zeros(r) for _ in self.models]
-        self._pairs = [[(name, p) for name, p in _pairs(m, self.dt_s) if name in keep] for m in self.models]
+        self._pairs, self._joint = [], []
+        for c, m in enumerate(self.models):
+            full = _pairs(m, self.dt_s)
+            self._pairs.append([(name, p) for name, p in full if name in keep])
+            # without the split by term, white noise rides in the first pair's angle noise (the
+            # joint Qd of [angle, bias] with N^2 dt on the angle, model.discrete): a normal fewer
+            if full and full[0][0] in keep and self._white[c] > 0:
+                self._joint.append([_pairs(m, self.dt_s, m.white_si_per_sqrt_hz)[0]] + self._pairs[c][1:])
+            else:
+                self._joint.append(None)
         self._bias = [[p.sigma0 * self.rng.standard_normal(r) for _, p in pairs] for pairs in self._pairs]
         if turn_on_bias_si is not None and len(turn_on_bias_si) != len(self.models):
             raise ConfigError(f"turn_on_bias_si has {len(turn_on_bias_si)} values for {len(self.models)} channels")
@@ -152,26 +163,16 @@ class NoiseGenerator:
         r = self.runs
         rng = self.rng
         total = np.zeros((len(self.models), r, n))
-        parts = {t: np.zeros((len(self.models), r, n)) for t in TERM_NAMES} if by_term else None
+        parts = {t: np.zeros((len(self.models), r, n)) for t in self.terms} if by_term else None
         for c in range(len(self.models)):
-            if self._white[c] > 0:
+            joint = None if by_term else self._joint[c]
+            if self._white[c] > 0 and joint is None:
                 w = self._white[c] * rng.standard_normal((r, n))
                 total[c] += w
                 if by_term:
                     parts["white"][c] = w
-            for i, (name, p) in enumerate(self._pairs[c]):
-                z = rng.standard_normal((2, r, n))
-                ea = p.sqrt_qd[0, 0] * z[0] + p.sqrt_qd[0, 1] * z[1]
-                eb = p.sqrt_qd[1, 0] * z[0] + p.sqrt_qd[1, 1] * z[1]
-                b0 = self._bias[c][i]
-                # y[k] = b_{k+1} = phi b_k + eb_k; the step k integrates b_k
-                y = lfilter([1.0], [1.0, -p.phi], eb, axis=-1, zi=(p.phi * b0)[:, None])[0] if n else eb
-                inc = ea
-                inc[:, 0] += p.g * b0
-                if n > 1:
-                    inc[:, 1:] += p.g * y[:, :-1]
-                if n:
-                    self._bias[c][i] = y[:, -1].copy()
+            for i, (name, p) in enumerate(joint or self._pairs[c]):
+                inc = self._pair_step(c, i, p, n)
                 total[c] += inc
                 if by_term:
                     parts[name][c] += inc
@@ -183,13 +184,30 @@ class NoiseGenerator:
                 if by_term:
                     parts["quantization"][c] = qinc
             if np.any(self.turn_on_bias_si[c] != 0):
-                tb = np.broadcast_to((self.turn_on_bias_si[c] * self.dt_s)[:, None], (r, n))
+                tb = (self.turn_on_bias_si[c] * self.dt_s)[:, None]
                 total[c] += tb
                 if by_term:
                     parts["turn_on_bias"][c] = tb
         if by_term:
             return total, parts
         return total
+
+    def _pair_step(self, c: int, i: int, p: _Pair, n: int) -> np.ndarray:
+        """Increments of one bias pair over n samples, advancing its state."""
+        z = self.rng.standard_normal((2, self.runs, n))
+        inc = p.sqrt_qd[0, 0] * z[0]
+        inc += p.sqrt_qd[0, 1] * z[1]
+        if n == 0:
+            return inc
+        eb = p.sqrt_qd[1, 0] * z[0]
+        eb += p.sqrt_qd[1, 1] * z[1]
+        b0 = self._bias[c][i]
+        # y[k] = b_{k+1} = phi b_k + eb_k; the step k integrates b_k
+        y = lfilter([1.0], [1.0, -p.phi], eb, axis=-1, zi=(p.phi * b0)[:, None])[0]
+        inc[:, 0] += p.g * b0
+        inc[:, 1:] += p.g * y[:, :-1]
+        self._bias[c][i] = y[:, -1].copy()
+        return inc
 
     def rates(self, n: int) -> np.ndarray:
         """The next ``n`` samples' error as mean rates over each period, (channels, runs, n) [unit]."""

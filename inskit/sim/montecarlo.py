@@ -1,0 +1,239 @@
+"""Monte Carlo attitude drift: many runs of noisy gyro samples through the strapdown integrator.
+
+All runs advance together, a chunk of samples at a time (chunks sized to stay in cache), so memory
+is flat in duration: only the attitude error at the output times is kept, (runs, times, 3).
+Each run: the gyro error of every sample from :class:`~inskit.sim.noise.NoiseGenerator` (exact
+discrete model), added to the trajectory's true increments, integrated by
+:class:`~inskit.sim.strapdown.Strapdown` (coning-corrected); the error is the rotation vector of
+q_est * q_true^-1 (reference frame), roll/pitch/yaw its x/y/z components. With a start-up
+calibration of S seconds the sensor first rests S seconds; the mean rate then is each run's bias
+estimate, subtracted from every later sample, as a filter does at start-up.
+
+Each term's contribution is measured on the same draws as the angle that term alone would give
+(the sum of its increments, body axes): the linear part of the error, whose variances add.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import ConfigError, InputError
+from ..model.errormodel import ErrorModel
+from ..progress import ProgressCallback, report
+from .drift import DriftStats
+from .noise import NoiseGenerator
+from .strapdown import _CHUNK_ELEMENTS, Strapdown, _divisor_near, quat_conjugate, quat_multiply, \
+    quat_to_rotation_vector
+from .trajectory import Static, Trajectory
+
+__all__ = ["DEFAULT_PERCENTILES", "MonteCarloPlan", "monte_carlo_drift", "plan_monte_carlo"]
+
+#: percentiles of |error| reported per axis (68.27 and 95.45: 1 and 2 sigma of a Gaussian)
+DEFAULT_PERCENTILES = (50.0, 68.27, 95.45, 99.0)
+#: bytes per kept number: the errors, each term's angle, and their sorted copy for percentiles
+_BYTES = 8
+
+
+@dataclass(frozen=True)
+class MonteCarloPlan:
+    """What a Monte Carlo will do and hold, known before it starts.
+
+    Attributes
+    ----------
+    samples : int
+        Gyro samples per run after the calibration.
+    stride : int
+        Samples between output times.
+    time_s : ndarray
+        Output times [s].
+    calibration_samples : int
+    memory_bytes : int
+        Peak memory the kept statistics and working arrays need (estimate).
+    """
+
+    samples: int
+    stride: int
+    time_s: np.ndarray
+    calibration_samples: int
+    memory_bytes: int
+
+
+def _available_bytes() -> int:
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):  # not POSIX: assume a modest machine
+        return 2 * 1024**3
+
+
+def plan_monte_carlo(duration_s: float, sample_rate_hz: float, runs: int, *, times: int = 200,
+                     calibration_s: float = 0.0, terms: int = 5, memory_limit_bytes: int | None = None
+                     ) -> MonteCarloPlan:
+    """Check the sizes and the memory of a Monte Carlo before running it.
+
+    Raises
+    ------
+    ConfigError
+        A non-positive duration, rate, run or time count.
+    InputError
+        The runs would not fit in memory: the message says how many would.
+    """
+    for name, v in (("duration", duration_s), ("sample rate", sample_rate_hz)):
+        if not (v > 0 and math.isfinite(v)):
+            raise ConfigError(f"the {name} must be a positive number, got {v!r}")
+    if int(runs) < 1 or int(times) < 1:
+        raise ConfigError(f"runs and output times must be at least 1, got {runs!r}, {times!r}")
+    if not (calibration_s >= 0 and math.isfinite(calibration_s)):
+        raise ConfigError(f"the calibration length must be >= 0 s, got {calibration_s!r}")
+    n = int(round(duration_s * sample_rate_hz))
+    if n < 1:
+        raise ConfigError(f"{duration_s:g} s at {sample_rate_hz:g} Hz is not one sample")
+    stride = max(1, n // int(times))
+    n_out = n // stride
+    n = n_out * stride
+    # kept: errors (runs, n_out, 3) + one (runs, n_out, 3) per term + a sorted copy for the
+    # percentiles; working: ~60 chunk-sized arrays, plus per-run state
+    per_run = (2 + terms) * n_out * 3 * _BYTES + 64 * _BYTES
+    need = int(runs) * per_run + 60 * _CHUNK_ELEMENTS * _BYTES * 4
+    limit = _available_bytes() // 2 if memory_limit_bytes is None else int(memory_limit_bytes)
+    if need > limit:
+        fit = max(0, (limit - 60 * _CHUNK_ELEMENTS * _BYTES * 4) // per_run)
+        raise InputError(f"{runs} runs with {n_out} output times need ~{need / 1e9:.2g} GB, more than the "
+                         f"{limit / 1e9:.2g} GB at hand; at most {fit} runs would fit (or ask fewer output times)")
+    return MonteCarloPlan(samples=n, stride=stride, time_s=np.arange(1, n_out + 1) * stride / sample_rate_hz,
+                          calibration_samples=int(round(calibration_s * sample_rate_hz)), memory_bytes=need)
+
+
+def monte_carlo_drift(models: Sequence[ErrorModel], sample_rate_hz: float, *, duration_s: float, runs: int,
+                      trajectory: Trajectory | None = None, seed: int | np.random.Generator | None = None,
+                      turn_on_bias_si: Sequence[float] | None = None, calibration_s: float = 0.0,
+                      times: int = 200, percentiles: Sequence[float] = DEFAULT_PERCENTILES,
+                      contributions: bool = True, coning: bool = True,
+                      progress: ProgressCallback | None = None,
+                      memory_limit_bytes: int | None = None) -> DriftStats:
+    """Attitude error statistics of ``runs`` simulated runs (see module docstring).
+
+    Parameters
+    ----------
+    models : sequence of 3 ErrorModel
+        gyro x, y, z error models (rad/s).
+    sample_rate_hz : float
+        IMU rate f [Hz].
+    duration_s : float
+        Length of each run after the calibration [s] (rounded down to whole output intervals).
+    runs : int
+    trajectory : Trajectory
+        The true motion (default :class:`Static`).
+    seed : int or Generator
+    turn_on_bias_si : sequence of 3 float, optional
+        Per-axis std of a constant turn-on bias [rad/s].
+    calibration_s : float
+        Start-up bias calibration at rest [s]; 0 for none.
+    times : int
+        About this many evenly spaced output times.
+    percentiles : sequence of float
+        Percentiles of |error| per axis to report.
+    contributions : bool
+        Measure each term's share (costs one more pass over each term's increments).
+    coning : bool
+        Use the coning correction in the integrator.
+    progress : callable, optional
+        Receives :class:`inskit.progress.Progress` events in samples.
+    memory_limit_bytes : int, optional
+        Refuse (InputError) a plan needing more; default half the free memory.
+    """
+    if len(models) != 3:
+        raise InputError(f"the drift simulation takes the three gyro axes, got {len(models)} models")
+    traj = trajectory if trajectory is not None else Static()
+    gen = NoiseGenerator(models, sample_rate_hz, runs, seed, turn_on_bias_si=turn_on_bias_si)
+    terms = gen.terms if contributions else ()
+    plan = plan_monte_carlo(duration_s, sample_rate_hz, runs, times=times, calibration_s=calibration_s,
+                            terms=len(terms), memory_limit_bytes=memory_limit_bytes)
+    dt = 1.0 / sample_rate_hz
+    r = int(runs)
+    target = max(1, _CHUNK_ELEMENTS // r)
+    total_work = plan.calibration_samples + plan.samples
+    done = 0
+    bias_hat = np.zeros((3, r))
+    term_hat = {t: np.zeros((3, r)) for t in terms}  # each term's part of the estimate
+    if plan.calibration_samples:
+        left = plan.calibration_samples
+        while left:
+            m = min(left, target)
+            if terms:
+                inc, parts = gen.increments(m, by_term=True)
+                for t in terms:
+                    term_hat[t] += parts[t].sum(axis=-1)
+            else:
+                inc = gen.increments(m)
+            bias_hat += inc.sum(axis=-1)
+            left -= m
+            done += m
+            report(progress, done, total_work, "sample", "Monte Carlo: calibration")
+        cal_s = plan.calibration_samples * dt
+        bias_hat /= cal_s  # the mean rate over the window [rad/s]
+        for t in terms:
+            term_hat[t] /= cal_s
+    stride = plan.stride
+    m = stride * max(1, target // stride) if stride <= target else _divisor_near(stride, target)
+    q0 = traj.attitude(np.array([0]), dt)
+    truth_sd = None
+    if q0 is None:  # no closed form: the truth is the same integrator on the clean rates
+        truth_sd = Strapdown(1, coning=coning)
+        q0 = np.array([[1.0, 0.0, 0.0, 0.0]])
+    sd = Strapdown(r, q0=q0[0], coning=coning)
+    n_out = len(plan.time_s)
+    errors = np.empty((r, n_out, 3))
+    term_angle = {t: np.zeros((3, r)) for t in terms}
+    term_out = {t: np.empty((r, n_out, 3)) for t in terms}
+    j = 0
+    for a in range(0, plan.samples, m):
+        ln = min(m, plan.samples - a)
+        if terms:
+            inc, parts = gen.increments(ln, by_term=True)
+        else:
+            inc = gen.increments(ln)
+        true_inc = traj.increments(a, ln, dt)
+        meas = inc + true_inc[:, None, :]
+        if plan.calibration_samples:
+            meas -= (bias_hat * dt)[:, :, None]
+        s = min(stride, ln)
+        q = sd.update_axes(meas[0], meas[1], meas[2], stride=s)
+        qt = None
+        if truth_sd is not None:
+            qt = truth_sd.update_axes(true_inc[0][None], true_inc[1][None], true_inc[2][None], stride=s)[0]
+        for t in terms:
+            part = parts[t]
+            if plan.calibration_samples:
+                part = part - (term_hat[t] * dt)[:, :, None]
+            csum = np.cumsum(part, axis=-1)
+            ends = csum[:, :, s - 1::s] + term_angle[t][:, :, None]
+            term_angle[t] += csum[:, :, -1]
+            if stride <= ln:
+                term_out[t][:, j:j + ends.shape[-1]] = ends.transpose(1, 2, 0)
+            elif (a + ln) % stride == 0:
+                term_out[t][:, j] = term_angle[t].T
+        if stride > ln and (a + ln) % stride:
+            done += ln
+            report(progress, done, total_work, "sample", "Monte Carlo")
+            continue
+        if stride > ln:
+            q = q[:, -1:]
+            qt = None if qt is None else qt[-1:]
+        k = j + q.shape[1]
+        steps = (np.arange(j, k) + 1) * stride
+        q_true = qt if qt is not None else traj.attitude(steps, dt)
+        errors[:, j:k] = quat_to_rotation_vector(quat_multiply(q, quat_conjugate(q_true)[None]))
+        j = k
+        done += ln
+        report(progress, done, total_work, "sample", "Monte Carlo")
+    contrib = {t: np.sqrt(np.mean(term_out[t] ** 2, axis=0)).T for t in terms}
+    sigma = np.sqrt(np.mean(errors**2, axis=0)).T
+    absd = np.abs(errors)
+    pct = {float(p): np.percentile(absd, p, axis=0).T for p in percentiles}
+    return DriftStats(time_s=plan.time_s, sigma_rad=sigma, contributions_rad=contrib, percentiles_rad=pct,
+                      runs=r, sigma_rel_uncertainty=1.0 / math.sqrt(2.0 * r))
