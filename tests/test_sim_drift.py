@@ -72,12 +72,10 @@ def test_monte_carlo_agrees_with_analytic(kw):
                         calibration_s=kw.get("calibration_s", 0.0))
     assert mc.time_s[-1] == pytest.approx(40.0)
     assert np.abs(_z(mc, an)).max() < Z
-    assert set(mc.contributions_rad) - {"turn_on_bias"} == set(an.contributions_rad) - {"turn_on_bias"}
+    # a calibration removes the constant turn-on bias exactly: no share of it is left in either
+    assert set(mc.contributions_rad) == set(an.contributions_rad)
+    assert ("turn_on_bias" in an.contributions_rad) == ("turn_on_bias_si" in kw and "calibration_s" not in kw)
     for term, sig in mc.contributions_rad.items():
-        if term == "turn_on_bias" and "calibration_s" in kw:  # removed exactly by the calibration
-            # (to rounding: sigma_b0 t is ~0.1 rad here, 1e-7 rad is ~1e-6 of it)
-            assert sig.max() < 1e-7 and an.contributions_rad.get(term, np.zeros(1)).max() < 1e-7
-            continue
         zt = (sig / an.contributions_rad[term] - 1.0) / mc.sigma_rel_uncertainty
         assert np.abs(zt).max() < Z, term
     # percentiles of |error| of a Gaussian: the median is 0.6745 sigma (to MC precision, wider)

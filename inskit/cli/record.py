@@ -39,6 +39,9 @@ def register(sub) -> None:
     i.add_argument("--out", required=True, type=Path, help="output FILE.csv")
     i.add_argument("--emulate", action="store_true",
                    help="record from the built-in emulated MPU6050 on a virtual clock (a dry run; needs --duration-s)")
+    i.add_argument("--model", type=Path, metavar="REPORT",
+                   help="with --emulate: draw the samples from this characterization report's error model "
+                   "(and its recorded means), so the log has a known truth")
     i.add_argument("-q", "--quiet", action="store_true")
     i.set_defaults(func=run_mpu6050)
 
@@ -90,7 +93,15 @@ def run_mpu6050(args) -> int:
 
         if args.duration_s is None:
             raise ConfigError("--emulate runs on a virtual clock as fast as the CPU allows: give --duration-s")
-        bus = EmulatedMpu6050(seed=0)
+        source = None
+        if args.model is not None:
+            from ..model.imu import load_model
+            from ..sim.emulation import mpu6050_source
+
+            source = mpu6050_source(load_model(args.model), seed=0)
+        bus = EmulatedMpu6050(seed=0, source=source)
+    elif args.model is not None:
+        raise ConfigError("--model draws emulated samples: it needs --emulate")
     try:
         summary = record_mpu6050(
             bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,

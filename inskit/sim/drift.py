@@ -176,7 +176,7 @@ def analytic_drift(models: Sequence[ErrorModel], time_s, *, turn_on_bias_si: Seq
     for ax, m in enumerate(models):
         for name, part in split_terms(m).items():
             contrib[name][ax] = axis_variance(part, t, calibration_s=calibration_s)
-        if tob[ax] > 0:
+        if tob[ax] > 0 and calibration_s == 0:  # a calibration removes a constant bias exactly
             bare = replace(m, white_si_per_sqrt_hz=0.0, gauss_markov=(), random_walk_si_per_s_per_sqrt_hz=0.0,
                            quantization_si_s=0.0)
             contrib["turn_on_bias"][ax] = axis_variance(bare, t, turn_on_bias_si=tob[ax], calibration_s=calibration_s)

@@ -92,7 +92,9 @@ def plan_monte_carlo(duration_s: float, sample_rate_hz: float, runs: int, *, tim
     n = int(round(duration_s * sample_rate_hz))
     if n < 1:
         raise ConfigError(f"{duration_s:g} s at {sample_rate_hz:g} Hz is not one sample")
-    stride = max(1, n // int(times))
+    # output times: a count near ``times`` that divides the samples, so the run ends at duration_s
+    n_out = next((c for c in range(min(int(times), n), max(1, int(times) // 2) - 1, -1) if n % c == 0), 0)
+    stride = n // n_out if n_out else max(1, n // int(times))
     n_out = n // stride
     n = n_out * stride
     # kept: errors (runs, n_out, 3) + one (runs, n_out, 3) per term + a sorted copy for the
@@ -151,6 +153,8 @@ def monte_carlo_drift(models: Sequence[ErrorModel], sample_rate_hz: float, *, du
     traj = trajectory if trajectory is not None else Static()
     gen = NoiseGenerator(models, sample_rate_hz, runs, seed, turn_on_bias_si=turn_on_bias_si)
     terms = gen.terms if contributions else ()
+    if calibration_s > 0:  # the estimate holds the constant turn-on bias exactly: its share is 0
+        terms = tuple(t for t in terms if t != "turn_on_bias")
     plan = plan_monte_carlo(duration_s, sample_rate_hz, runs, times=times, calibration_s=calibration_s,
                             terms=len(terms), memory_limit_bytes=memory_limit_bytes)
     dt = 1.0 / sample_rate_hz

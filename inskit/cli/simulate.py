@@ -1,0 +1,138 @@
+"""``inskit simulate``: predicted attitude drift of a characterization report's gyro model."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from ..errors import ConfigError
+from ._common import EXIT_OK, progress_bar
+
+
+def _positive(kind):
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not (v > 0 and math.isfinite(v)):
+            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        return v
+    return parse
+
+
+def _non_negative(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (v >= 0 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return v
+
+
+def register(sub) -> None:
+    s = sub.add_parser("simulate", help="predict attitude drift from an error model (Monte Carlo + analytic)",
+                       description="Roll, pitch and yaw error vs time of a strapdown integration of the "
+                       "report's gyros: Monte Carlo of many runs and the analytic covariance, with the "
+                       "share of each noise term. By default no turn-on bias and no calibration.")
+    s.add_argument("report", type=Path, help="characterization report (inskit characterize -o)")
+    s.add_argument("--duration-s", type=_positive(float), default=3600.0, help="simulated time (default 3600)")
+    s.add_argument("--runs", type=_positive(int), default=1000, help="Monte Carlo runs (default 1000)")
+    s.add_argument("--trajectory", choices=("static", "coning", "log"), default="static",
+                   help="true motion: at rest, classical coning, or the rates of --log (default static)")
+    s.add_argument("--log", type=Path, help="with --trajectory log: the log whose gyro rates are the truth")
+    s.add_argument("--cone-half-angle-deg", type=_non_negative, default=1.0, help="coning half-angle (default 1)")
+    s.add_argument("--cone-rate-hz", type=_positive(float), default=1.0, help="coning rate (default 1)")
+    s.add_argument("--sample-rate-hz", type=_positive(float), help="IMU rate (default: the report's)")
+    s.add_argument("--seed", type=int, default=1)
+    s.add_argument("--turn-on-bias", nargs="?", const="recorded", metavar="DEG_S",
+                   help="add a turn-on bias per run of this 1-sigma size [deg/s]; alone: the |mean| the "
+                   "recording showed on each axis")
+    s.add_argument("--calibration-s", type=_non_negative, default=0.0,
+                   help="start-up bias calibration at rest before the run (default 0: none)")
+    s.add_argument("--times", type=_positive(int), default=200, help="about this many output times (default 200)")
+    s.add_argument("--analytic-only", action="store_true", help="skip the Monte Carlo")
+    s.add_argument("-o", "--output", type=Path, help="write the drift document to FILE.json or FILE.yaml")
+    s.add_argument("--plot", type=Path, help="write the drift plot to FILE.png|.svg|.pdf")
+    s.add_argument("-q", "--quiet", action="store_true")
+    s.set_defaults(func=run)
+
+
+def _trajectory(args):
+    from ..sim.trajectory import Coning, LogRates, Static
+
+    if args.trajectory != "log" and args.log is not None:
+        raise ConfigError("--log gives the rates of --trajectory log; add --trajectory log")
+    if args.trajectory == "static":
+        return Static()
+    if args.trajectory == "coning":
+        return Coning(half_angle_rad=math.radians(args.cone_half_angle_deg), cone_rate_hz=args.cone_rate_hz)
+    if args.log is None:
+        raise ConfigError("--trajectory log needs --log LOG (the log whose gyro rates are the truth)")
+    from ..io import load
+
+    log = load(args.log)
+    if log.gyro_rad_s is None:
+        raise ConfigError(f"log {args.log}: no gyro channels to take the rates from")
+    return LogRates(rate_rad_s=log.gyro_rad_s, sample_rate_hz=float(log.sample_rate_hz), source=str(args.log))
+
+
+def run(args) -> int:
+    from ..docfile import check_output_path, write_document
+    from ..model.imu import load_model
+    from ..sim.drift import AXES
+    from ..sim.plot import check_plot_path, plot_drift
+    from ..sim.simulate import simulate_drift, turn_on_bias_from_model
+    from ..units import DEG_PER_RAD, RAD_PER_DEG
+
+    model = load_model(args.report)
+    # outputs are checked before a Monte Carlo that may take minutes
+    if args.output:
+        check_output_path(args.output, "drift document")
+    if args.plot:
+        check_plot_path(args.plot)
+    traj = _trajectory(args)
+    tob = None
+    if args.turn_on_bias == "recorded":
+        tob = turn_on_bias_from_model(model)
+    elif args.turn_on_bias is not None:
+        try:
+            v = float(args.turn_on_bias)
+        except ValueError:
+            raise ConfigError(f"--turn-on-bias takes a 1-sigma size in deg/s, got {args.turn_on_bias!r}") from None
+        if not (v >= 0 and math.isfinite(v)):
+            raise ConfigError(f"--turn-on-bias must be >= 0 deg/s, got {args.turn_on_bias!r}")
+        tob = [v * RAD_PER_DEG] * 3
+    update, close = progress_bar(args, "Monte Carlo")
+    try:
+        result = simulate_drift(model, duration_s=args.duration_s, runs=args.runs, trajectory=traj, seed=args.seed,
+                                turn_on_bias_si=tob, calibration_s=args.calibration_s,
+                                sample_rate_hz=args.sample_rate_hz, times=args.times,
+                                monte_carlo=not args.analytic_only, progress=update)
+    finally:
+        close()
+    if not args.quiet:
+        t = result.time_s[-1]
+        print(f"attitude error sigma after {t:g} s ({args.trajectory}; calibration {args.calibration_s:g} s; "
+              f"turn-on bias {'on' if tob else 'off'}):")
+        for i, ax in enumerate(AXES):
+            line = f"  {ax:5s}  analytic {result.analytic.sigma_rad[i, -1] * DEG_PER_RAD:.4g} deg"
+            if result.monte_carlo is not None:
+                mc = result.monte_carlo
+                line += (f", Monte Carlo {mc.sigma_rad[i, -1] * DEG_PER_RAD:.4g} deg "
+                         f"(+-{100 * mc.sigma_rel_uncertainty:.1f} %, {mc.runs} runs)")
+            print(line)
+        doc = result.to_dict()
+        spans = [s for s in doc["analytic"]["dominant"] if s["axis"] == "yaw"]
+        if spans:
+            print("  dominant term (yaw): " + ", ".join(f"{s['term']} {s['from_s']:g}-{s['to_s']:g} s" for s in spans))
+    if args.output:
+        write_document(result.to_dict(), args.output, "drift document")
+        print(f"drift document written to {args.output}", file=sys.stderr)
+    if args.plot:
+        plot_drift(result, args.plot)
+        print(f"plot written to {args.plot}", file=sys.stderr)
+    return EXIT_OK

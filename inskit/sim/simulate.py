@@ -1,0 +1,155 @@
+"""``simulate``: an IMU error model to predicted attitude drift, analytic and Monte Carlo, as a document.
+
+The drift document (schema ``inskit.drift/1``, ``docs/drift.md``)::
+
+    schema, inskit_version, created
+    settings   duration_s, sample_rate_hz, runs, seed, trajectory {...}, turn_on_bias {roll..yaw
+               {value, unit}} | null, calibration_s, coning_correction, source_report
+    time_s     [..]                                   output times after the start
+    analytic   sigma_rad {roll, pitch, yaw: [..]}, contributions_rad {term: {roll, pitch, yaw}},
+               dominant [{axis, term, from_s, to_s}], frame
+    monte_carlo  the same plus percentiles_rad {"p50": {roll, pitch, yaw}, ...}, runs,
+               sigma_rel_uncertainty (of each sigma value, 1/sqrt(2 runs))
+
+Every array holding a quantity carries its unit in its key (``_rad``, ``_s``).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import __version__
+from ..errors import InputError
+from ..model.imu import ImuErrorModel
+from ..progress import ProgressCallback
+from .drift import AXES, DriftStats, analytic_drift, dominant_terms
+from .montecarlo import DEFAULT_PERCENTILES, monte_carlo_drift, plan_monte_carlo
+from .noise import model_by_axis
+from .trajectory import Static, Trajectory
+
+__all__ = ["DRIFT_SCHEMA", "DriftResult", "simulate_drift", "turn_on_bias_from_model"]
+
+DRIFT_SCHEMA = "inskit.drift/1"
+
+
+@dataclass(frozen=True, eq=False)
+class DriftResult:
+    """Predicted drift of one model: analytic and (optionally) Monte Carlo statistics with settings."""
+
+    analytic: DriftStats
+    monte_carlo: DriftStats | None
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return self.analytic.time_s
+
+    def to_dict(self) -> dict:
+        """The ``inskit.drift/1`` document."""
+        def axes(a: np.ndarray) -> dict:
+            return {ax: [float(v) for v in a[i]] for i, ax in enumerate(AXES)}
+
+        def block(st: DriftStats, frame: str) -> dict:
+            dom = dominant_terms(st)
+            out = {"frame": frame,
+                   "sigma_rad": axes(st.sigma_rad),
+                   "contributions_rad": {t: axes(v) for t, v in st.contributions_rad.items()},
+                   "dominant": [dict(axis=ax, **span) for i, ax in enumerate(AXES) for span in dom[i]]}
+            if st.percentiles_rad:
+                out["percentiles_rad"] = {f"p{p:g}": axes(v) for p, v in st.percentiles_rad.items()}
+                out["runs"] = st.runs
+                out["sigma_rel_uncertainty"] = st.sigma_rel_uncertainty
+            return out
+
+        doc = {"schema": DRIFT_SCHEMA, "inskit_version": __version__,
+               "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+               "settings": self.settings,
+               "time_s": [float(t) for t in self.time_s],
+               "analytic": block(self.analytic, "body axes (linear error model)")}
+        doc["monte_carlo"] = (block(self.monte_carlo, "reference axes (q_est q_true^-1, full integration)")
+                              if self.monte_carlo is not None else None)
+        return doc
+
+
+def turn_on_bias_from_model(model: ImuErrorModel) -> list[float]:
+    """Per-axis turn-on bias std [rad/s] taken from the recording: |mean| of each gyro axis.
+
+    One recording shows one turn-on bias; its size is taken as the 1-sigma spread of turn-on
+    biases from power-up to power-up (a choice, stated in docs/drift.md; give your own otherwise).
+    """
+    out = []
+    for ax in "xyz":
+        st = model.statistics.get(f"gyro_{ax}")
+        if st is None or not math.isfinite(st.mean_si):
+            raise InputError(f"the model has no statistics for gyro_{ax}: give the turn-on bias explicitly")
+        out.append(abs(st.mean_si))
+    return out
+
+
+def simulate_drift(model: ImuErrorModel, *, duration_s: float, runs: int = 1000,
+                   trajectory: Trajectory | None = None, seed: int | None = 1,
+                   turn_on_bias_si: list[float] | None = None, calibration_s: float = 0.0,
+                   sample_rate_hz: float | None = None, times: int = 200, monte_carlo: bool = True,
+                   progress: ProgressCallback | None = None,
+                   memory_limit_bytes: int | None = None) -> DriftResult:
+    """Predicted roll/pitch/yaw drift of ``model``'s gyros (analytic and Monte Carlo).
+
+    Parameters
+    ----------
+    model : ImuErrorModel
+        From :func:`inskit.load_model`; its gyro_x, gyro_y, gyro_z channels are used.
+    duration_s : float
+        Simulated time after the start-up calibration [s].
+    runs : int
+        Monte Carlo runs.
+    trajectory : Trajectory
+        Static (default), Coning, LogRates.
+    seed : int
+    turn_on_bias_si : list of 3 float, optional
+        Per-axis std of the turn-on bias [rad/s]; None: none (see :func:`turn_on_bias_from_model`).
+    calibration_s : float
+        Start-up bias calibration at rest [s]; 0: none.
+    sample_rate_hz : float, optional
+        IMU rate; default the model's (the recording's).
+    times : int
+        About this many output times.
+    monte_carlo : bool
+        False: the analytic prediction only.
+    progress : callable, optional
+        :class:`inskit.progress.Progress` events of the Monte Carlo.
+    memory_limit_bytes : int, optional
+        Refuse a Monte Carlo needing more (default half the free memory).
+    """
+    models = model_by_axis(model.channels, "gyro")
+    traj = trajectory if trajectory is not None else Static()
+    f = float(sample_rate_hz if sample_rate_hz is not None else model.sample_rate_hz)
+    if getattr(traj, "sample_rate_hz", None):
+        f = float(traj.sample_rate_hz)
+        if duration_s > traj.duration_s:
+            raise InputError(f"the log trajectory lasts {traj.duration_s:g} s; asked for {duration_s:g} s")
+    plan = plan_monte_carlo(duration_s, f, runs if monte_carlo else 1, times=times, calibration_s=calibration_s,
+                            memory_limit_bytes=memory_limit_bytes)
+    mc = None
+    if monte_carlo:
+        mc = monte_carlo_drift(models, f, duration_s=duration_s, runs=runs, trajectory=traj, seed=seed,
+                               turn_on_bias_si=turn_on_bias_si, calibration_s=calibration_s, times=times,
+                               percentiles=DEFAULT_PERCENTILES, progress=progress,
+                               memory_limit_bytes=memory_limit_bytes)
+    an = analytic_drift(models, plan.time_s, turn_on_bias_si=turn_on_bias_si, calibration_s=calibration_s)
+    settings = {
+        "duration_s": float(plan.time_s[-1]),
+        "sample_rate_hz": f,
+        "runs": int(runs) if monte_carlo else 0,
+        "seed": seed,
+        "trajectory": traj.to_dict(),
+        "turn_on_bias": (None if turn_on_bias_si is None else
+                         {ax: {"value": float(v), "unit": "rad/s"} for ax, v in zip(AXES, turn_on_bias_si)}),
+        "calibration_s": float(calibration_s),
+        "coning_correction": True,
+        "source_report": model.report_path,
+    }
+    return DriftResult(analytic=an, monte_carlo=mc, settings=settings)
