@@ -201,3 +201,36 @@ def test_bad_terms_are_config_errors():
         error_model_matrices(1.0, [(1.0, -2.0)], 0.0)
     with pytest.raises(ConfigError, match="shapes"):
         van_loan(np.eye(2), np.eye(3), np.eye(3), 0.1)
+
+
+def _em(n=0.0, gms=(), k=0.0, q=0.0, kind="gyro"):
+    from inskit.model.errormodel import ErrorModel, GaussMarkov
+
+    return ErrorModel(kind=kind, rate_unit="rad/s" if kind == "gyro" else "m/s^2", white_si_per_sqrt_hz=n,
+                      gauss_markov=tuple(GaussMarkov(sigma_si=s, correlation_time_s=t) for s, t in gms),
+                      random_walk_si_per_s_per_sqrt_hz=k, quantization_si_s=q, tau_min_s=0.02, tau_max_s=300.0)
+
+
+def test_errormodel_discretize_equals_closed_forms():
+    n, k, dt = 3e-3, 2e-5, 0.01
+    sigma, tc = 4e-3, 50.0
+    q = sigma * math.sqrt(2 / tc)
+    # bias states only: the GM then the RW, block diagonal
+    phi, qd = _em(n, [(sigma, tc)], k).discretize(dt)
+    _close(np.diag(phi), [math.exp(-dt / tc), 1.0])
+    _close(qd, np.diag([sigma**2 * -math.expm1(-2 * dt / tc), k**2 * dt]))
+    # with the angle: [angle, rw] equals the RW pair; [angle, gm] the GM pair
+    phi, qd = _em(n, (), k).discretize(dt, with_angle=True)
+    p2, q2 = rw_pair_discrete(n, k, dt)
+    _close(phi, p2)
+    _close(qd, q2)
+    phi, qd = _em(n, [(sigma, tc)]).discretize(dt, with_angle=True)
+    p2, q2 = angle_gm_discrete(q, tc, dt, n)
+    _close(phi, p2)
+    _close(qd, q2)
+    # quantization is no state and changes nothing
+    _, qd_q = _em(n, [(sigma, tc)], q=1e-3).discretize(dt, with_angle=True)
+    _close(qd_q, q2)
+    # white noise alone, no angle: no state at all
+    phi, qd = _em(n).discretize(dt)
+    assert phi.shape == (0, 0)

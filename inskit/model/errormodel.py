@@ -27,6 +27,7 @@ from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), l
 
 from ..allan.noise import AVAR_BASIS, BI_FACTOR, RATE_UNITS, TERM_UNITS
 from ..errors import ConfigError, InputError
+from .discrete import error_model_matrices, van_loan
 
 __all__ = ["BASIS_CODES", "ErrorModel", "GaussMarkov", "ModelCheck", "avar_gauss_markov", "check_model",
            "gm_peak_constants", "model_from_terms"]
@@ -228,6 +229,23 @@ class ErrorModel:
     def adev(self, tau_s) -> np.ndarray:
         """Closed-form Allan deviation [rate unit] at ``tau_s`` [s]."""
         return np.sqrt(self.avar(tau_s))
+
+    def discretize(self, dt_s: float, *, with_angle: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Transition matrix and process-noise covariance of the error states over ``dt_s`` [s].
+
+        States: the Gauss-Markov biases, then the random walk (if K > 0); with ``with_angle`` the
+        angle (velocity) error first, driven by the biases and N. Van Loan 1978
+        (:func:`inskit.model.discrete.van_loan`); Q is not a state (white angle noise,
+        :mod:`inskit.model.attitude`).
+
+        Returns
+        -------
+        Phi, Qd : ndarray
+        """
+        f, g, qc, _ = error_model_matrices(
+            self.white_si_per_sqrt_hz, [(gm.sigma_si, gm.correlation_time_s) for gm in self.gauss_markov],
+            self.random_walk_si_per_s_per_sqrt_hz, with_angle=with_angle)
+        return van_loan(f, g, qc, dt_s)
 
     def state_space(self) -> "control.StateSpace":
         """Shaping filter: inputs are unit white noises, the output is the rate error.
