@@ -1,0 +1,229 @@
+"""What every exporter shares: the options, the numbers each sensor gives, their provenance.
+
+An exporter asks :func:`sensor_numbers` for a sensor's white density N and random-walk density K
+per axis, each with the sentence that says where it came from, then reduces the three axes to
+the one number its format holds (:func:`one_number`), converts, range-checks
+(:func:`check_range`, which reports and never clamps) and writes a header that repeats all of it.
+
+The K-vs-B trap (docs/exporters.md): a tool's "random walk" is the rate random walk K
+[rad/s^2/sqrt(Hz)], never the bias instability B. When the recording resolved no K, the value
+used instead is, in this order: the random walk equivalent to the Gauss-Markov bias over the
+model's tau range (:func:`inskit.model.reduce.reduce_bias` ``"random-walk"``, its ADEV error
+stated); else the largest K the curve allows, K_max = ADEV(tau_max) sqrt(3/tau_max) (the model's
+ADEV at the longest analysed tau, read as a +1/2 line through that point: a random walk any larger
+would have shown). Both come with a warning; B is never written there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..allan.noise import TERM_UNITS
+from ..errors import ConfigError, InputError
+from ..model.reduce import reduce_bias
+
+__all__ = ["AXES", "AXIS_CHOICES", "ExportOptions", "ExportResult", "SensorNumbers", "check_range",
+           "fmt", "one_number", "sensor_numbers"]
+
+AXES = ("x", "y", "z")
+AXIS_CHOICES = ("worst", "mean", "x", "y", "z")
+
+
+@dataclass(frozen=True)
+class ExportOptions:
+    """Options shared by the exporters (each uses the ones its format needs).
+
+    Attributes
+    ----------
+    dt_s : float
+        The filterpy filter's prediction step [s] (not the IMU period).
+    layout : {"attitude", "ins"}
+    bias_model : {"auto", "gm", "random-walk", "gm+rw", "bank"}
+    inflate : float
+        Factor on every noise std/density written (users inflate on purpose); recorded.
+    axis : {"worst", "mean", "x", "y", "z"}
+        How three axes become one number for formats with one number per sensor.
+    autopilot_dt_s : float or None
+        The autopilot's prediction step [s]; None for its default.
+    loop_rate_hz : float
+        ArduPilot main-loop rate [Hz] (its EKF step is EKF_TARGET_DT rounded to whole loops).
+    ekf : {"ekf3", "ekf2"}
+        ArduPilot EKF generation.
+    tau_range_s : (float, float) or None
+        Range of a bias reduction; None for the model's own.
+    p0_source : {"report", "preset"}
+        Turn-on bias std from the recording's means, or from the sensor preset's datasheet tolerance.
+    vibration_factor : float
+        Allowance on the accelerometer's white std in R of the gravity reference (1 = at rest).
+    measurement_rate_hz : float or None
+        Rate of the gravity reference; None for 1/dt_s.
+    rostopic : str
+    vins_convention : {"discrete", "density"}
+    matlab_noise_type : {"single-sided", "double-sided"}
+    """
+
+    dt_s: float = 0.01
+    layout: str = "attitude"
+    bias_model: str = "auto"
+    inflate: float = 1.0
+    axis: str = "worst"
+    autopilot_dt_s: float | None = None
+    loop_rate_hz: float = 400.0
+    ekf: str = "ekf3"
+    tau_range_s: tuple[float, float] | None = None
+    p0_source: str = "report"
+    vibration_factor: float = 1.0
+    measurement_rate_hz: float | None = None
+    rostopic: str = "/imu0"
+    vins_convention: str = "discrete"
+    matlab_noise_type: str = "single-sided"
+
+    def __post_init__(self) -> None:
+        for name in ("dt_s", "inflate", "loop_rate_hz", "vibration_factor"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"option {name} must be a positive number, got {v!r}")
+        for name in ("autopilot_dt_s", "measurement_rate_hz"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"option {name} must be a positive number, got {v!r}")
+        choices = {"layout": ("attitude", "ins"), "bias_model": ("auto", "gm", "random-walk", "gm+rw", "bank"),
+                   "axis": AXIS_CHOICES, "ekf": ("ekf3", "ekf2"), "p0_source": ("report", "preset"),
+                   "vins_convention": ("discrete", "density"),
+                   "matlab_noise_type": ("single-sided", "double-sided")}
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ConfigError(f"option {name}: unknown value {getattr(self, name)!r}; "
+                                  f"choose from {', '.join(allowed)}")
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """A written format: its text, the suffix it is usually saved with, and its warnings."""
+
+    text: str
+    suffix: str
+    warnings: tuple[str, ...] = ()
+    values: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class SensorNumbers:
+    """N and K of one sensor's three axes, with where each came from (SI, two-sided densities).
+
+    ``white[i]`` [rate unit/sqrt(Hz)], ``random_walk[i]`` [rate unit/s/sqrt(Hz)] for axes x, y, z;
+    ``k_source[i]`` says how K was obtained; ``left_out[i]`` what of the model is not in N and K.
+    """
+
+    kind: str
+    white: tuple[float, float, float]
+    random_walk: tuple[float, float, float]
+    k_source: tuple[str, str, str]
+    left_out: tuple[str, str, str]
+    warnings: tuple[str, ...]
+    white_unit: str
+    random_walk_unit: str
+
+
+def fmt(x: float) -> str:
+    """A number for a parameter file: round-trip exact, exponent form for small values (MAVProxy
+    would print 6 decimals and lose them; pymavlink mavparm.py)."""
+    return repr(float(x))
+
+
+def _axis_models(imu, kind: str):
+    models = imu.kind(kind)
+    missing = [f"{kind}_{a}" for a, m in zip(AXES, models) if m is None]
+    if missing:
+        raise InputError(f"the report has no model for {', '.join(missing)}; this format needs all three "
+                         f"{kind} axes (characterize with --sensors all)")
+    return models
+
+
+def _k_max_bound(model) -> float:
+    tau = float(model.tau_max_s)
+    if not (math.isfinite(tau) and tau > 0):
+        raise InputError(f"{model.kind}: no random walk resolved and no tau range in the model to bound one")
+    return float(model.adev(tau)) * math.sqrt(3.0 / tau)
+
+
+def sensor_numbers(imu, kind: str, opts: ExportOptions) -> SensorNumbers:
+    """N and K per axis of ``kind`` ("gyro" or "accel"), K by the rule of the module docstring.
+
+    Raises
+    ------
+    InputError
+        An axis is missing, or has no white noise (N = 0: the format needs it).
+    """
+    whites, ks, srcs, lefts, warns = [], [], [], [], []
+    unit = TERM_UNITS[kind]
+    for ax, m in zip(AXES, _axis_models(imu, kind)):
+        name = f"{kind}_{ax}"
+        if not m.white_si_per_sqrt_hz > 0:
+            raise InputError(f"{name}: the model has no white noise density (N); no usable term for this format")
+        whites.append(float(m.white_si_per_sqrt_hz))
+        k = float(m.random_walk_si_per_s_per_sqrt_hz)
+        gms = m.gauss_markov
+        if k > 0:
+            ks.append(k)
+            srcs.append("K resolved by the recording")
+            lefts.append(f"{len(gms)} Gauss-Markov term(s) left out (the format has no such state)" if gms else "")
+        elif gms:
+            reduced, rep = reduce_bias(m, "random-walk", opts.tau_range_s)
+            ks.append(float(reduced.random_walk_si_per_s_per_sqrt_hz))
+            srcs.append(f"K not resolved; random walk equivalent to the Gauss-Markov bias over tau "
+                        f"{rep.tau_min_s:.3g}..{rep.tau_max_s:.3g} s (worst ADEV error "
+                        f"{100 * rep.adev_max_rel_error:.1f} % at {rep.tau_at_max_s:.3g} s)")
+            lefts.append("")
+            warns.append(f"{name}: no rate random walk K in the recording; used the Gauss-Markov "
+                         f"equivalent random walk {ks[-1]:.3g} {unit['random_walk']} (not the bias instability B)")
+        else:
+            kb = _k_max_bound(m)
+            ks.append(kb)
+            srcs.append(f"K not resolved; upper bound K_max = ADEV(tau_max) sqrt(3/tau_max) at tau_max = "
+                        f"{m.tau_max_s:.3g} s (a larger K would have shown in the curve)")
+            lefts.append("")
+            warns.append(f"{name}: no rate random walk K and no bias term in the recording; used the upper "
+                         f"bound {kb:.3g} {unit['random_walk']} from tau_max = {m.tau_max_s:.3g} s "
+                         f"(record longer to resolve K)")
+        if m.quantization_si_s > 0:
+            lefts[-1] = (lefts[-1] + "; " if lefts[-1] else "") + \
+                f"quantization Q = {m.quantization_si_s:.3g} {unit['quantization']} left out (white angle noise)"
+    return SensorNumbers(kind=kind, white=tuple(whites), random_walk=tuple(ks), k_source=tuple(srcs),
+                         left_out=tuple(lefts), warnings=tuple(warns), white_unit=unit["white"],
+                         random_walk_unit=unit["random_walk"])
+
+
+def one_number(values, axis: str) -> tuple[float, str]:
+    """Three axis values to one: ``worst`` (largest), ``mean`` (RMS, so variances average), or one
+    axis. Returns (value, words for the file)."""
+    v = np.asarray(values, dtype=float)
+    if axis == "worst":
+        i = int(np.argmax(v))
+        return float(v[i]), f"worst axis ({AXES[i]})"
+    if axis == "mean":
+        return float(np.sqrt(np.mean(v**2))), "RMS of the three axes"
+    if axis in AXES:
+        return float(v[AXES.index(axis)]), f"axis {axis}"
+    raise ConfigError(f"unknown axis reduction {axis!r}; choose from {', '.join(AXIS_CHOICES)}")
+
+
+def check_range(name: str, value: float, lo: float, hi: float, unit: str, source: str) -> str | None:
+    """A sentence when ``value`` lies outside the parameter's allowed [lo, hi]; None inside.
+    The value is never changed (the file says it is out of range)."""
+    if lo <= value <= hi:
+        return None
+    side = "below the minimum" if value < lo else "above the maximum"
+    return (f"{name} = {value:.4g} {unit} is {side} of its allowed range {lo:g}..{hi:g} {unit} "
+            f"({source}); written as computed, not clamped: the autopilot may clamp or refuse it")
+
+
+def with_inflation(numbers: SensorNumbers, factor: float) -> SensorNumbers:
+    """N and K times ``factor`` (the file records the factor and the values before it)."""
+    if factor == 1.0:
+        return numbers
+    return replace(numbers, white=tuple(v * factor for v in numbers.white),
+                   random_walk=tuple(v * factor for v in numbers.random_walk))

@@ -1,0 +1,140 @@
+"""filterpy: the EKF configuration file and the filters built from it.
+
+:func:`build_filterpy_ekf` returns a ``filterpy.kalman.ExtendedKalmanFilter`` with dim_x, dim_z,
+x = x0, P = P0, Q = Qd, R and F = Phi set from an ``inskit.ekf_config/1`` document; the user
+supplies fx (override ``predict_x``) and hx/HJacobian to ``update``. filterpy's ``predict`` does
+P = F P F^T + Q, so Q is the discrete covariance per predict call (rlabbe/filterpy
+``filterpy/kalman/EKF.py``), which is what Qd is at the config's ``dt_s``.
+
+:func:`build_bias_filter` returns the linear bias model alone as a ``filterpy.kalman.KalmanFilter``:
+the gyro bias states (and accelerometer ones in the ``ins`` layout), F = their block of Phi,
+Q = their block of Qd, measured at rest by the sensor averaged over one step: z = H b + v,
+H summing each axis's bias states, R = diag(N^2 / dt_s) (white noise of two-sided density N
+averaged over dt has variance N^2/dt; IEEE Std 952-1997).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..docfile import read_document
+from ..errors import InputError
+from ._common import ExportOptions, ExportResult
+from .ekfconfig import EKF_SCHEMA, build_ekf_config, config_matrices
+
+__all__ = ["build_bias_filter", "build_filterpy_ekf", "export_filterpy", "load_ekf_config",
+           "write_ekf_npz"]
+
+
+def load_ekf_config(config) -> dict:
+    """A config given as a dict (returned as is) or a path to its JSON/YAML file (schema checked)."""
+    if isinstance(config, dict):
+        if config.get("schema") != EKF_SCHEMA:
+            raise InputError(f"EKF config: schema {config.get('schema')!r}, expected {EKF_SCHEMA!r}")
+        return config
+    return read_document(Path(config), "EKF config", EKF_SCHEMA)
+
+
+def build_filterpy_ekf(config):
+    """A configured ``filterpy.kalman.ExtendedKalmanFilter`` (x, P, Q, R, F set) from a config.
+
+    Parameters
+    ----------
+    config : dict or path
+        An ``inskit.ekf_config/1`` document or its file.
+
+    Returns
+    -------
+    filterpy.kalman.ExtendedKalmanFilter
+        ``dim_x`` = number of states, ``dim_z`` = 3 (the gravity reference), x (dim_x, 1) = x0,
+        P = P0, Q = Qd (at ``dt_s``), R, F = Phi (the at-rest linearization; replace it per step
+        for a moving vehicle).
+    """
+    from filterpy.kalman import ExtendedKalmanFilter
+
+    mats = config_matrices(load_ekf_config(config))
+    n, m = mats["F"].shape[0], mats["R"].shape[0]
+    ekf = ExtendedKalmanFilter(dim_x=n, dim_z=m)
+    ekf.x = mats["x0"].reshape(n, 1).copy()
+    ekf.P = mats["P0"].copy()
+    ekf.Q = mats["Qd"].copy()
+    ekf.R = mats["R"].copy()
+    ekf.F = mats["Phi"].copy()
+    return ekf
+
+
+def build_bias_filter(config):
+    """The linear bias model as a ``filterpy.kalman.KalmanFilter`` (module docstring).
+
+    Returns
+    -------
+    kf : filterpy.kalman.KalmanFilter
+        dim_x = bias states, dim_z = 3 per sensor; x, P, F, Q, H, R set.
+    states : list of str
+        The bias state names, in order.
+    """
+    from filterpy.kalman import KalmanFilter
+
+    cfg = load_ekf_config(config)
+    mats = config_matrices(cfg)
+    names = [s["name"] for s in cfg["states"]]
+    idx = [i for i, nm in enumerate(names) if "_bias_" in nm]
+    if not idx:
+        raise InputError("EKF config: no bias states")
+    sensors = [k for k in ("gyro", "accel") if any(names[i].startswith(f"{k}_bias_") for i in idx)]
+    white = _white_from_config(cfg)
+    kf = KalmanFilter(dim_x=len(idx), dim_z=3 * len(sensors))
+    sub = np.ix_(idx, idx)
+    kf.F = mats["Phi"][sub].copy()
+    kf.Q = mats["Qd"][sub].copy()
+    kf.P = mats["P0"][sub].copy()
+    kf.x = mats["x0"][idx].reshape(-1, 1).copy()
+    h = np.zeros((3 * len(sensors), len(idx)))
+    r = np.zeros(3 * len(sensors))
+    for row, (kind, ax) in enumerate((k, a) for k in sensors for a in "xyz"):
+        for col, i in enumerate(idx):
+            if names[i].startswith(f"{kind}_bias_{ax}"):
+                h[row, col] = 1.0
+        r[row] = white[f"{kind}_{ax}"] ** 2 / mats["dt_s"]
+    kf.H = h
+    kf.R = np.diag(r)
+    return kf, [names[i] for i in idx]
+
+
+def _white_from_config(cfg: dict) -> dict:
+    """Each channel's inflated N from Qc's diagonal (att for gyros, vel for accelerometers) or from
+    R (accelerometers in the attitude layout)."""
+    names = [s["name"] for s in cfg["states"]]
+    qc = np.asarray(cfg["Qc"], dtype=float)
+    out = {}
+    for ax in "xyz":
+        out[f"gyro_{ax}"] = float(np.sqrt(qc[names.index(f"att_{ax}"), names.index(f"att_{ax}")]))
+        if f"vel_{ax}" in names:
+            out[f"accel_{ax}"] = float(np.sqrt(qc[names.index(f"vel_{ax}"), names.index(f"vel_{ax}")]))
+    return out
+
+
+def write_ekf_npz(config: dict, path) -> Path:
+    """The matrices alone (F, Phi, Qc, Qd, R, P0, x0, H, dt_s, state names and units) as NPZ."""
+    from ..docfile import check_output_path
+    from ..errors import OutputError
+
+    path = check_output_path(path, "EKF matrices", (".npz",))
+    mats = config_matrices(config)
+    try:
+        np.savez(path, states=np.array([s["name"] for s in config["states"]]),
+                 units=np.array([s["unit"] for s in config["states"]]), **mats)
+    except OSError as exc:
+        raise OutputError(f"EKF matrices {path}: cannot write it ({exc.strerror or exc})") from None
+    return path
+
+
+def export_filterpy(imu, opts: ExportOptions) -> ExportResult:
+    """The ``inskit.ekf_config/1`` document (YAML text; JSON or NPZ by the output's suffix)."""
+    from ..docfile import dumps
+
+    doc = build_ekf_config(imu, opts)
+    return ExportResult(text=dumps(doc, ".yaml"), suffix=".yaml", warnings=tuple(doc["warnings"]),
+                        values={"config": doc})
