@@ -2,8 +2,8 @@
 
 It listens on ``--port`` (TCP, loopback), sends HEARTBEAT, answers MAV_CMD_SET_MESSAGE_INTERVAL
 with an accepting COMMAND_ACK, then streams ``--samples`` HIGHRES_IMU frames whose gyro and
-accelerometer values are the model's noise (inskit's one generator, seeded) plus a fixed turn-on
-bias and gravity on z, stamped on the virtual sample clock ``time_usec = 1e6 + i * 1e6 / rate``.
+accelerometer values are the model's noise (inskit's one generator, seeded) plus the recording's
+means the model carries (its turn-on bias; gravity on z when it has no accelerometer means), stamped on the virtual sample clock ``time_usec = 1e6 + i * 1e6 / rate``.
 Frames go out as fast as the blocking socket takes them (TCP flow control paces it, nothing is
 dropped), so minutes of sample clock take seconds. It closes the link when done, which ends the
 recording. Prints ``READY`` once listening. Frames are packed by pymavlink's own MAVLink class.
@@ -17,8 +17,6 @@ import socket
 import sys
 import time
 
-GYRO_BIAS_RAD_S = (0.012, -0.021, 0.004)
-GRAVITY_M_S2 = 9.80665
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -43,6 +41,13 @@ def main(argv: list[str] | None = None) -> int:
     have_accel = all(f"accel_{a}" in model for a in "xyz")
     accel = (NoiseGenerator(model_by_axis(model.channels, "accel"), args.rate_hz, rng=args.seed + 1)
              if have_accel else None)
+
+    mean = np.zeros(6)
+    for i, name in enumerate(("accel_x", "accel_y", "accel_z", "gyro_x", "gyro_y", "gyro_z")):
+        if name in model.statistics:
+            mean[i] = model.statistics[name].mean_si
+    if not any(f"accel_{a}" in model.statistics for a in "xyz"):
+        mean[2] = 9.80665  # lying flat, z up
 
     srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -91,8 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     sent = 0
     while sent < args.samples:
         n = min(block, args.samples - sent)
-        g = gyro.rates(n)[:, 0, :].T + np.asarray(GYRO_BIAS_RAD_S)
-        a = (accel.rates(n)[:, 0, :].T if accel is not None else np.zeros((n, 3))) + [0.0, 0.0, GRAVITY_M_S2]
+        g = gyro.rates(n)[:, 0, :].T + mean[3:]
+        a = (accel.rates(n)[:, 0, :].T if accel is not None else np.zeros((n, 3))) + mean[:3]
         frames = []
         for k in range(n):
             i = sent + k

@@ -90,7 +90,25 @@ def _check_loop(log, truth_model_, where):
         assert res.verdict == "fail", (where, white, bias, res.p_value)
 
 
+@pytest.fixture(scope="module")
+def i2c_log(truth, tmp_path_factory):
+    """``inskit record mpu6050 --emulate --model truth.json``: the real driver and recorder reading
+    the emulated chip's FIFO on its virtual clock (seconds of CPU for minutes of samples)."""
+    from inskit.cli import main
+
+    _, report = truth
+    out = tmp_path_factory.mktemp("i2c") / "emulated.csv"
+    assert main(["record", "mpu6050", "--emulate", "--model", str(report), "--sample-rate-hz",
+                 str(RATE_HZ), "--duration-s", str(SAMPLES / RATE_HZ), "--out", str(out), "-q"]) == 0
+    return load(out)
+
+
 @pytest.mark.slow
 def test_mavlink_loop(truth, mavlink_log):
     model, _ = truth
     _check_loop(mavlink_log, model, "mavlink")
+
+
+def test_i2c_emulator_loop(truth, i2c_log):
+    model, _ = truth
+    _check_loop(i2c_log, model, "i2c")

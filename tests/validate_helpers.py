@@ -10,6 +10,7 @@ import numpy as np
 from inskit.log import ImuLog, SourceInfo
 from inskit.model.errormodel import ErrorModel, GaussMarkov
 from inskit.model.imu import ImuErrorModel
+from inskit.statistics import ChannelStats
 
 #: a real MPU6050's angle random walk (the bundled 7.5-min log's fit, ~0.0075 deg/s/sqrt(Hz))
 N_RAD_S = 1.3e-4
@@ -76,6 +77,8 @@ def write_csv(log: ImuLog, path, columns=None) -> None:
         w.write_columns(*data)
 
 
+#: the truth's turn-on gyro bias [rad/s] (well inside the MPU6050's +-20 deg/s ZRO tolerance)
+TURN_ON_BIAS_RAD_S = (0.012, -0.021, 0.004)
 #: accelerometer white noise of the MPU6050 datasheet (PS 6.2: 400 ug/sqrt(Hz)) [m/s^2/sqrt(Hz)]
 ACCEL_N_M_S2 = 400e-6 * 9.80665
 
@@ -88,7 +91,11 @@ def truth_model(rate_hz: float, gyro: ErrorModel | None = None) -> ImuErrorModel
                      tau_min_s=1.0 / rate_hz, tau_max_s=1e4)
     g = gyro or gyro_channel(tau_min_s=1.0 / rate_hz, tau_max_s=1e4)
     chans = {**{f"gyro_{a}": g for a in "xyz"}, **{f"accel_{a}": acc for a in "xyz"}}
-    return ImuErrorModel(channels=chans, statistics={}, sample_rate_hz=rate_hz, sensor="mpu6050",
+    # the recording's means are the truth's turn-on bias (gyro) and gravity on z (lying flat)
+    means = {**{f"gyro_{a}": b for a, b in zip("xyz", TURN_ON_BIAS_RAD_S)},
+             "accel_x": 0.0, "accel_y": 0.0, "accel_z": 9.80665}
+    stats = {k: ChannelStats(mean_si=v, std_si=0.0, min_si=v, max_si=v, samples=1) for k, v in means.items()}
+    return ImuErrorModel(channels=chans, statistics=stats, sample_rate_hz=rate_hz, sensor="mpu6050",
                          source_path="truth")
 
 
@@ -97,7 +104,8 @@ def write_model_report(model: ImuErrorModel, path) -> None:
     blocks): the truth handed to the emulator and the MAVLink sender."""
     import json
 
-    chans = {n: {"kind": model[n].kind, "model": model[n].to_dict()} for n in model.names}
+    chans = {n: {"kind": model[n].kind, "model": model[n].to_dict(),
+                 "statistics": model.statistics[n].to_dict(model[n].rate_unit)} for n in model.names}
     doc = {"schema": "inskit.characterization/1", "inskit_version": "test",
            "source": {"path": "truth", "sample_rate_hz": model.sample_rate_hz, "sensor": model.sensor},
            "channels": chans}

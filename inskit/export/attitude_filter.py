@@ -43,12 +43,18 @@ class AttitudeRun:
         Final state (roll, pitch, yaw [rad], bias states [rad/s]).
     rate_bias_rad_s : ndarray
         Final rate bias of x, y, z (sum of each axis's bias states) [rad/s].
+    attitude_rad : ndarray, shape (K, 3)
+        Roll, pitch, yaw after each update [rad] (for NEES against a known truth).
+    p_attitude : ndarray, shape (K, 3, 3)
+        Their covariance after each update [rad^2].
     """
 
     nis: np.ndarray
     t_s: np.ndarray
     x: np.ndarray
     rate_bias_rad_s: np.ndarray
+    attitude_rad: np.ndarray | None = None
+    p_attitude: np.ndarray | None = None
 
 
 def _euler_rates(roll: float, pitch: float, w: np.ndarray) -> np.ndarray:
@@ -115,7 +121,7 @@ def run_attitude_filter(config, gyro_rad_s, accel_m_s2, sample_rate_hz: float, *
     f0 = accel[:every].mean(axis=0)
     ekf.x[0, 0] = math.atan2(f0[1], f0[2])
     ekf.x[1, 0] = math.atan2(-f0[0], math.hypot(f0[1], f0[2]))
-    nis, times = [], []
+    nis, times, atts, p_att = [], [], [], []
     total = (len(gyro) - every) // step * step
     hjac = lambda x: _gravity_jacobian(x, g_ref, n)  # noqa: E731
     hx = lambda x: _gravity(x, g_ref)  # noqa: E731
@@ -146,5 +152,8 @@ def run_attitude_filter(config, gyro_rad_s, accel_m_s2, sample_rate_hz: float, *
             y = np.asarray(ekf.y, dtype=float).reshape(3, 1)
             nis.append(float((y.T @ np.linalg.solve(ekf.S, y)).item()))
             times.append(end / sample_rate_hz)
+            atts.append(ekf.x[0:3, 0].copy())
+            p_att.append(ekf.P[0:3, 0:3].copy())
     x = ekf.x[:, 0].copy()
-    return AttitudeRun(nis=np.array(nis), t_s=np.array(times), x=x, rate_bias_rad_s=sum_b @ x)
+    return AttitudeRun(nis=np.array(nis), t_s=np.array(times), x=x, rate_bias_rad_s=sum_b @ x,
+                       attitude_rad=np.array(atts).reshape(-1, 3), p_attitude=np.array(p_att).reshape(-1, 3, 3))
