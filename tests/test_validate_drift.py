@@ -172,3 +172,35 @@ def test_bad_input_is_one_clear_error():
     accel_only = ImuErrorModel(channels={"accel_x": gyro_channel()}, statistics={}, sample_rate_hz=100.0)
     with pytest.raises(InputError, match="no gyro channel"):
         validate_drift(log, accel_only, calibration_s=10.0)
+
+
+# ---------------------------------------------------------------------------- the prediction
+def _closed_form_var(n, gms, k, h, c):
+    """Var of theta = int_C^{C+h} e - (h/C) int_0^C e, derived here term by term (docs/validation.md):
+    white N^2 (h + h^2/C); a stationary GM from V(t) = 2 s^2 T^2 (t/T - 1 + e^-t/T) (REFERENCE 6) and
+    Cov(I[0,C], I[C,C+h]) = (V(C+h) - V(C) - V(h))/2; a random walk from Cov(int_0^s W, int_0^t W) =
+    s^2 t/2 - s^3/6 (s <= t)."""
+    r = h / c
+    var = n**2 * (h + h**2 / c)
+    for s, t in gms:
+        v = lambda x: 2 * s**2 * t**2 * (x / t - 1 + np.exp(-x / t))  # noqa: E731
+        var += v(h) + r**2 * v(c) - r * (v(c + h) - v(c) - v(h))
+    va, vb, cab = c**3 / 3, (c + h) ** 3 / 3, c**2 * (c + h) / 2 - c**3 / 6
+    var += k**2 * (vb + (1 + r) ** 2 * va - 2 * (1 + r) * cab)
+    return var
+
+
+@pytest.mark.parametrize("terms", [dict(n=N_RAD_S), dict(gms=((GM_SIGMA_RAD_S, GM_T_S),)),
+                                   dict(k=2e-6), dict(n=N_RAD_S, gms=((GM_SIGMA_RAD_S, 5.0), (5e-5, 200.0)), k=1e-6)])
+def test_predicted_drift_after_calibration_matches_closed_forms(terms):
+    from inskit.model.errormodel import ErrorModel, GaussMarkov
+    from inskit.validate._sim import predicted_sigma_rad
+
+    n, gms, k = terms.get("n", 0.0), terms.get("gms", ()), terms.get("k", 0.0)
+    ch = ErrorModel(kind="gyro", rate_unit="rad/s", white_si_per_sqrt_hz=n,
+                    gauss_markov=tuple(GaussMarkov(sigma_si=s, correlation_time_s=t) for s, t in gms),
+                    random_walk_si_per_s_per_sqrt_hz=k, quantization_si_s=0.0)
+    h = np.array([0.5, 3.0, 20.0, 90.0, 400.0])
+    for c in (10.0, 60.0):
+        got = predicted_sigma_rad(ch, h, c, 100.0) ** 2
+        np.testing.assert_allclose(got, _closed_form_var(n, gms, k, h, c), rtol=1e-6)

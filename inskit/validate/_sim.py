@@ -1,13 +1,11 @@
-"""The pieces of :mod:`inskit.sim` the validation uses, in one place.
-
-The attitude comes from the simulator's coning-corrected strapdown integrator; TEMPORARY: the
-predicted drift below stands in until ``inskit.sim.drift`` lands on branch ``sim``.
-"""
+"""The pieces of :mod:`inskit.sim` the validation uses, in one place: the coning-corrected
+strapdown integrator and the predicted drift after a start-up calibration."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..sim.drift import axis_variance
 from ..sim.strapdown import Strapdown, quat_to_rotation_vector
 
 __all__ = ["predicted_sigma_rad", "rotation_vectors"]
@@ -30,27 +28,11 @@ def rotation_vectors(rates_rad_s: np.ndarray, dt_s: float) -> np.ndarray:
 
 
 def predicted_sigma_rad(channel, horizons_s, calibration_s: float, rate_hz: float) -> np.ndarray:
-    """Predicted attitude-error std [rad] at ``horizons_s`` after a start-up calibration.
+    """Predicted attitude-error std [rad] at ``horizons_s`` (increasing) after a start-up bias
+    calibration of ``calibration_s``: the simulator's covariance propagation (inskit.sim.drift).
 
-    TEMPORARY closed forms (theta = int_C^{C+h} e - (h/C) int_0^C e) until inskit.sim.drift lands.
+    ``rate_hz`` is the log's rate; the prediction is the continuous-time one, which the sampled
+    windows follow to O(1/(rate h)).
     """
-    h = np.asarray(horizons_s, dtype=float)
-    c = float(calibration_s)
-    r = h / c
-    n = channel.white_si_per_sqrt_hz
-    var = n**2 * (h + h**2 / c)
-    for gm in channel.gauss_markov:
-        s, t = gm.sigma_si, gm.correlation_time_s
-
-        def v(x):
-            return 2 * s**2 * t**2 * (x / t - 1 + np.exp(-x / t))
-
-        var = var + v(h) + r**2 * v(c) - r * (v(c + h) - v(c) - v(h))
-    k = channel.random_walk_si_per_s_per_sqrt_hz
-    if k:
-        va, vb = c**3 / 3, (c + h) ** 3 / 3
-        cab = c**2 * (c + h) / 2 - c**3 / 6
-        var = var + k**2 * (vb + (1 + r) ** 2 * va - 2 * (1 + r) * cab)
-    q = channel.quantization_si_s
-    var = var + q**2 * (1 + (1 + r) ** 2 + r**2)
-    return np.sqrt(var)
+    del rate_hz  # the continuous-time prediction; kept in the signature for a discrete one
+    return np.sqrt(axis_variance(channel, np.asarray(horizons_s, dtype=float), calibration_s=calibration_s))
