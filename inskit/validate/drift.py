@@ -240,12 +240,30 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
                             f"averaging time the model was fitted on ({tau_max:.3g} s): there the "
                             "prediction extrapolates the model")
     cal_s = cal_n / fs
+    hor_s = hor_n / fs
+    t_curve = np.geomspace(max(1.0 / fs, hor_s[0] / 3), hor_s[-1] * 1.5, 40)
+    # one covariance propagation per distinct axis model (axes often share one)
+    memo: dict = {}
+
+    def predict(i):
+        key = models[i]
+        if key not in memo:
+            both = np.concatenate([hor_s, t_curve])
+            order = np.argsort(both, kind="stable")
+            sig = np.empty_like(both)
+            uniq, inv = np.unique(both[order], return_inverse=True)
+            sig[order] = predicted_sigma_rad(models[i], uniq, cal_s, fs)[inv]
+            memo[key] = (sig[:len(hor_s)], sig[len(hor_s):])
+        return memo[key]
+
+    sig_h = np.column_stack([predict(i)[0] for i in axes])  # (horizons, axes)
+    curve = np.column_stack([predict(i)[1] for i in axes])
     results, errors = [], []
     pvals = []
-    for n in hor_n:
+    for j, n in enumerate(hor_n):
         h = n / fs
         theta = window_errors(log.gyro_rad_s[:, axes], log.segments, fs, cal_n, int(n))
-        sigma = np.array([float(predicted_sigma_rad(models[i], [h], cal_s, fs)[0]) for i in axes])
+        sigma = sig_h[j]
         z2 = (theta / sigma) ** 2
         test = variance_ratio_test(float(z2.sum()), int(z2.size), confidence)
         pvals.append(test.p_value)
@@ -258,8 +276,6 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
                                    accepted=bool(t.p_value >= level))
                      for h, m, t, sig, rms in results)
     p_family = min(1.0, len(hor_n) * min(pvals))
-    t_curve = np.geomspace(max(1.0 / fs, hor_n[0] / fs / 3), hor_n[-1] / fs * 1.5, 80)
-    curve = np.column_stack([predicted_sigma_rad(models[i], t_curve, cal_s, fs) for i in axes])
     return DriftValidation(
         verdict="pass" if p_family >= significance else "fail", p_value=float(p_family),
         significance=float(significance), axes=names, horizons=horizons, calibration_s=float(cal_s),
