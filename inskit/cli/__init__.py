@@ -22,7 +22,7 @@ from ._common import EXIT_FAULT, EXIT_INPUT, EXIT_OK, Parser
 __all__ = ["build_parser", "main"]
 
 #: the command modules, in the order ``inskit --help`` lists them
-COMMANDS = ("characterize", "record")
+COMMANDS = ("characterize", "record", "export")
 
 
 def build_parser() -> argparse.ArgumentParser:

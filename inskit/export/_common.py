@@ -18,18 +18,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from datetime import datetime, timezone
 
 import numpy as np
 
 from ..allan.noise import TERM_UNITS
+from .. import __version__
 from ..errors import ConfigError, InputError
+from ..units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
 from ..model.reduce import reduce_bias
 
 __all__ = ["AXES", "AXIS_CHOICES", "ExportOptions", "ExportResult", "SensorNumbers", "check_range",
-           "fmt", "one_number", "sensor_numbers"]
+           "fmt", "header_lines", "one_number", "sensor_numbers", "turn_on_std"]
 
 AXES = ("x", "y", "z")
 AXIS_CHOICES = ("worst", "mean", "x", "y", "z")
+AXIS_RULES = {"worst": "the worst (largest) axis of each number", "mean": "the RMS of the three axes",
+              "x": "axis x", "y": "axis y", "z": "axis z"}
 
 
 @dataclass(frozen=True)
@@ -227,3 +232,103 @@ def with_inflation(numbers: SensorNumbers, factor: float) -> SensorNumbers:
         return numbers
     return replace(numbers, white=tuple(v * factor for v in numbers.white),
                    random_walk=tuple(v * factor for v in numbers.random_walk))
+
+
+def turn_on_std(imu, kind: str, p0_source: str = "report") -> tuple[list[float], str]:
+    """Per-axis turn-on bias std [SI] and the sentence saying where it came from."""
+    if p0_source == "preset":
+        preset = _preset(imu)
+        if preset is None:
+            raise ConfigError(f"--p0-from preset: the report names sensor {imu.sensor!r}, which has no preset")
+        if kind == "gyro":
+            v = preset["gyro"]["zro_tolerance_dps"] * RAD_PER_DEG
+            return [v] * 3, (f"sensor preset {imu.sensor}: zero-rate tolerance +-{preset['gyro']['zro_tolerance_dps']:g} "
+                             "deg/s taken as 1 sigma (conservative if the datasheet means a bound)")
+        tol = preset["accel"]["zero_g_tolerance_mg"]
+        return ([tol[a] * 1e-3 * STANDARD_GRAVITY_M_S2 for a in AXES],
+                f"sensor preset {imu.sensor}: zero-g tolerance {tol} mg taken as 1 sigma")
+    st = [imu.statistics.get(f"{kind}_{a}") for a in AXES]
+    if any(s is None or not math.isfinite(s.mean_si) for s in st):
+        raise InputError(f"the report has no {kind} statistics for P0; use --p0-from preset")
+    if kind == "gyro":
+        # one std for all three axes: which axis turns on worst changes from run to run, and an
+        # anisotropic prior would drag the unobservable bias component (about gravity) along
+        # with the observable ones
+        worst = max(abs(s.mean_si) for s in st)
+        return ([worst] * 3, f"the largest |mean rate| of the recording's three axes ({worst:.4g} rad/s, its "
+                             "turn-on bias; ChannelStats.mean_si) as 1 sigma on every axis")
+    mag = float(np.linalg.norm([s.mean_si for s in st]))
+    v = abs(mag - STANDARD_GRAVITY_M_S2)
+    return ([v] * 3, f"| |mean specific force| - g0 | = |{mag:.4f} - {STANDARD_GRAVITY_M_S2}| m/s^2 of the recording "
+                     "as 1 sigma on each axis (the only part of the accelerometer bias a static log shows "
+                     "without knowing its attitude)")
+
+
+def _preset(imu):
+    from ..io.presets import load_preset  # io is below export; imported only when P0 needs it
+
+    try:
+        return load_preset(imu.sensor)
+    except ConfigError:
+        return None
+
+
+def header_lines(imu, opts: ExportOptions, target: str, *, axis_words: str | None = None) -> list[str]:
+    """The lines every file starts with: what made it, from what, under which conventions."""
+    lines = [
+        f"{target}: IMU noise parameters written by inskit {__version__} (export-ekf-config), "
+        f"{datetime.now(timezone.utc).isoformat(timespec='seconds')}",
+        f"from report {imu.report_path or '(in memory)'}; log {imu.source_path or '?'}; sensor {imu.sensor}; "
+        f"IMU rate {imu.sample_rate_hz:g} Hz",
+        "N = white-noise density, K = rate (acceleration) random-walk density, two-sided as IEEE Std 952-1997 "
+        "(ADEV N/sqrt(tau) and K sqrt(tau/3)); SI units",
+        "these are the sensor's own noise at rest; autopilot defaults are about 10x larger on purpose "
+        "(vibration, unmodelled errors): inflate deliberately with --inflate",
+        (f"inflate: every noise value below is x{opts.inflate:g} the sensor's (the sensor's own values in the "
+         "'from' notes)") if opts.inflate != 1.0 else "inflate: 1 (none)",
+    ]
+    if axis_words is not None:
+        lines.append(f"per-axis reduction (one number per sensor): {AXIS_RULES[opts.axis]}, the axis named "
+                     "beside each number (option --axis)")
+    return lines
+
+
+def kalibr_values(imu, opts: ExportOptions):
+    """The four Kalibr/OpenVINS densities (one number per sensor), the notes saying where each
+    came from, the warnings, and the axis words."""
+    vals, notes, warns = {}, [], []
+    axis_words = None
+    for kind, sensor in (("gyro", "gyroscope"), ("accel", "accelerometer")):
+        raw = sensor_numbers(imu, kind, opts)
+        nums = with_inflation(raw, opts.inflate)
+        warns += raw.warnings
+        n, axis_words = one_number(nums.white, opts.axis)
+        k, _ = one_number(nums.random_walk, opts.axis)
+        n_raw, _ = one_number(raw.white, opts.axis)
+        k_raw, _ = one_number(raw.random_walk, opts.axis)
+        i_k = axis_index(raw.random_walk, opts.axis)
+        vals[f"{sensor}_noise_density"] = n
+        vals[f"{sensor}_random_walk"] = k
+        notes.append(f"{sensor}_noise_density = {n:.6g} {raw.white_unit} <- N ({axis_words}; sensor's "
+                     f"{n_raw:.6g}), no conversion (continuous density)")
+        notes.append(f"{sensor}_random_walk = {k:.6g} {raw.random_walk_unit} <- rate random walk K, never the "
+                     f"bias instability B ({axis_words}; sensor's {k_raw:.6g}); "
+                     f"{raw.k_source[i_k] if i_k is not None else '; '.join(sorted(set(raw.k_source)))}")
+        for ax, left in zip(AXES, raw.left_out):
+            if left:
+                notes.append(f"{kind}_{ax}: {left}")
+    return vals, notes, warns, axis_words
+
+
+def axis_index(values, axis: str):
+    if axis == "worst":
+        return int(np.argmax(values))
+    if axis in AXES:
+        return AXES.index(axis)
+    return None
+
+
+def imu_block_lines(vals: dict, indent: str) -> list[str]:
+    units = {"accelerometer_noise_density": "m/s^2/sqrt(Hz)", "accelerometer_random_walk": "m/s^3/sqrt(Hz)",
+             "gyroscope_noise_density": "rad/s/sqrt(Hz)", "gyroscope_random_walk": "rad/s^2/sqrt(Hz)"}
+    return [f"{indent}{k}: {fmt(vals[k])}  # [{units[k]}]" for k in units]

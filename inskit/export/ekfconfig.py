@@ -40,7 +40,7 @@ from ..errors import ConfigError, InputError
 from ..model.discrete import van_loan
 from ..model.reduce import reduce_bias
 from ..units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
-from ._common import AXES, ExportOptions
+from ._common import AXES, ExportOptions, turn_on_std
 
 __all__ = ["EKF_SCHEMA", "build_ekf_config", "config_matrices"]
 
@@ -91,44 +91,6 @@ def _bias_block(name: str, unit: str, gms, k):
         q.append(k**2)
         start.append("zero")
     return names, [unit] * len(names), f, q, start
-
-
-def _turn_on(imu, kind: str, opts: ExportOptions, preset: dict | None):
-    """Per-axis turn-on bias std [SI] and the sentence saying where it came from."""
-    if opts.p0_source == "preset":
-        if preset is None:
-            raise ConfigError(f"--p0-from preset: the report names sensor {imu.sensor!r}, which has no preset")
-        if kind == "gyro":
-            v = preset["gyro"]["zro_tolerance_dps"] * RAD_PER_DEG
-            return [v] * 3, (f"sensor preset {imu.sensor}: zero-rate tolerance +-{preset['gyro']['zro_tolerance_dps']:g} "
-                             "deg/s taken as 1 sigma (conservative if the datasheet means a bound)")
-        tol = preset["accel"]["zero_g_tolerance_mg"]
-        return ([tol[a] * 1e-3 * STANDARD_GRAVITY_M_S2 for a in AXES],
-                f"sensor preset {imu.sensor}: zero-g tolerance {tol} mg taken as 1 sigma")
-    st = [imu.statistics.get(f"{kind}_{a}") for a in AXES]
-    if any(s is None or not math.isfinite(s.mean_si) for s in st):
-        raise InputError(f"the report has no {kind} statistics for P0; use --p0-from preset")
-    if kind == "gyro":
-        # one std for all three axes: which axis turns on worst changes from run to run, and an
-        # anisotropic prior would drag the unobservable bias component (about gravity) along
-        # with the observable ones
-        worst = max(abs(s.mean_si) for s in st)
-        return ([worst] * 3, f"the largest |mean rate| of the recording's three axes ({worst:.4g} rad/s, its "
-                             "turn-on bias; ChannelStats.mean_si) as 1 sigma on every axis")
-    mag = float(np.linalg.norm([s.mean_si for s in st]))
-    v = abs(mag - STANDARD_GRAVITY_M_S2)
-    return ([v] * 3, f"| |mean specific force| - g0 | = |{mag:.4f} - {STANDARD_GRAVITY_M_S2}| m/s^2 of the recording "
-                     "as 1 sigma on each axis (the only part of the accelerometer bias a static log shows "
-                     "without knowing its attitude)")
-
-
-def _preset(imu):
-    from ..io.presets import load_preset  # io is below export; imported only when P0 needs it
-
-    try:
-        return load_preset(imu.sensor)
-    except ConfigError:
-        return None
 
 
 def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
@@ -233,7 +195,6 @@ def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
             if kind == "accel":
                 H[AXES.index(a), first_bias + i] = 1.0
     # initial state and covariance
-    preset = _preset(imu) if opts.p0_source == "preset" else None
     p0 = np.zeros(n)
     prov_p0 = []
     if opts.layout == "ins":
@@ -248,7 +209,7 @@ def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
                    "measurement, z averaged over 1/rate_hz); att_z: pi/sqrt(3) rad (heading unknown, "
                    "uniform on +-pi)")
     for kind in sensors:
-        stds, words = _turn_on(imu, kind, opts, preset)
+        stds, words = turn_on_std(imu, kind, opts.p0_source)
         prov_p0.append(f"{kind} bias: turn-on state: {words}; Gauss-Markov states: their stationary "
                        "sigma; a random walk beside a turn-on state: 0")
         for i in range(nb):

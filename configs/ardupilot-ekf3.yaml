@@ -1,0 +1,10 @@
+# Run configuration: ArduPilot EKF3 process noise (Mission Planner / MAVProxy .param).
+# Use:  inskit export-ekf-config report.json --config configs/ardupilot-ekf3.yaml -o ekf3.param
+# The EKF3 step is EKF_TARGET_DT = 12 ms rounded to whole main-loop periods: 12.5 ms at 400 Hz.
+schema: inskit.export_run/1
+description: ArduPilot EKF3 EK3_*_P_NSE from the characterization, 400 Hz main loop
+format: ardupilot
+ekf: ekf3
+loop_rate_hz: 400.0
+axis: worst
+inflate: 1.0

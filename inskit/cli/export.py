@@ -1,0 +1,78 @@
+"""``inskit export-ekf-config``: a characterization report to a filter's or tool's noise file."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..errors import ConfigError
+from ._common import EXIT_OK
+
+_CHOICES = {"layout": ("attitude", "ins"), "bias_model": ("auto", "gm", "random-walk", "gm+rw", "bank"),
+            "axis": ("worst", "mean", "x", "y", "z"), "ekf": ("ekf3", "ekf2"), "p0_source": ("report", "preset"),
+            "vins_convention": ("discrete", "density"), "matlab_noise_type": ("single-sided", "double-sided")}
+
+
+def _tau_range(text: str):
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ConfigError(f"--tau-range-s expects two numbers 'MIN,MAX' [s], got {text!r}") from None
+    return lo, hi
+
+
+def register(sub) -> None:
+    from ..export import FORMATS
+
+    c = sub.add_parser("export-ekf-config", help="export the error model for a filter or tool",
+                       description="Turn a characterization report into a filterpy EKF configuration or the "
+                       "noise parameters of Kalibr, OpenVINS, PX4, ArduPilot, MATLAB, VINS, Basalt or ROS, "
+                       "each converted for that target's step and convention (docs/exporters.md).")
+    c.add_argument("report", type=Path, help="characterization report (inskit characterize -o FILE)")
+    c.add_argument("--format", choices=tuple(FORMATS), help="target format")
+    c.add_argument("-o", "--output", type=Path, help="write to FILE (default: standard output)")
+    c.add_argument("--config", type=Path, help="run configuration (configs/*.yaml); options given here override it")
+    c.add_argument("--dt-s", type=float, dest="dt_s", help="filterpy filter step [s] (default 0.01; not the IMU period)")
+    c.add_argument("--layout", choices=_CHOICES["layout"], help="filterpy state layout (default attitude)")
+    c.add_argument("--bias-model", dest="bias_model", choices=_CHOICES["bias_model"],
+                   help="bias states (default auto: one GM where fitted, else a random walk)")
+    c.add_argument("--tau-range-s", dest="tau_range_s", type=_tau_range,
+                   help="MIN,MAX tau range [s] for bias reductions (default: the model's own)")
+    c.add_argument("--inflate", type=float, help="factor on every noise value written (recorded; default 1)")
+    c.add_argument("--axis", choices=_CHOICES["axis"], help="one number from three axes (default worst)")
+    c.add_argument("--autopilot-dt-s", dest="autopilot_dt_s", type=float,
+                   help="autopilot prediction step [s] (default: PX4 0.01, ArduPilot EKF_TARGET_DT rounded to loops)")
+    c.add_argument("--loop-rate-hz", dest="loop_rate_hz", type=float, help="ArduPilot main-loop rate (default 400)")
+    c.add_argument("--ekf", choices=_CHOICES["ekf"], help="ArduPilot EKF generation (default ekf3)")
+    c.add_argument("--p0-from", dest="p0_source", choices=_CHOICES["p0_source"],
+                   help="turn-on bias from the recording's means (report, default) or the sensor preset")
+    c.add_argument("--vibration-factor", dest="vibration_factor", type=float,
+                   help="allowance on the accelerometer std in R of the gravity reference (default 1)")
+    c.add_argument("--measurement-rate-hz", dest="measurement_rate_hz", type=float,
+                   help="gravity-reference rate (default 1/dt)")
+    c.add_argument("--rostopic", help="Kalibr/OpenVINS rostopic (default /imu0)")
+    c.add_argument("--vins-convention", dest="vins_convention", choices=_CHOICES["vins_convention"])
+    c.add_argument("--matlab-noise-type", dest="matlab_noise_type", choices=_CHOICES["matlab_noise_type"])
+    c.set_defaults(func=run)
+
+
+_KEYS = ("dt_s", "layout", "bias_model", "tau_range_s", "inflate", "axis", "autopilot_dt_s", "loop_rate_hz",
+         "ekf", "p0_source", "vibration_factor", "measurement_rate_hz", "rostopic", "vins_convention",
+         "matlab_noise_type")
+
+
+def run(args) -> int:
+    from ..export.runconfig import export_report, load_run_config, merge_options
+
+    file_opts = load_run_config(args.config) if args.config else None
+    cli = {k: getattr(args, k) for k in _KEYS}
+    cli["format"] = args.format
+    fmt, opts = merge_options(file_opts, cli)
+    result, written = export_report(args.report, fmt, opts, args.output)
+    for w in result.warnings:
+        print(f"inskit: warning: {w}", file=sys.stderr)
+    if written is None:
+        sys.stdout.write(result.text)
+    else:
+        print(f"{fmt} written to {written}", file=sys.stderr)
+    return EXIT_OK

@@ -1,0 +1,51 @@
+"""PX4 EKF2 parameters as a QGroundControl ``.params`` file.
+
+Names, units and ranges from ``PX4/PX4-Autopilot`` ``src/modules/ekf2/module.yaml``
+(EKF2_GYR_NOISE rad/s 0.0001-0.1, EKF2_ACC_NOISE m/s^2 0.01-1.0, EKF2_GYR_B_NOISE rad/s^2 0-0.01,
+EKF2_ACC_B_NOISE m/s^3 0-0.01, EKF2_GBIAS_INIT rad/s 0-0.2, EKF2_ABIAS_INIT m/s^2 0-0.5,
+EKF2_PREDICT_US us 1000-20000, default 10000); the per-step conversion is :mod:`._autopilot`.
+This is for trees where EKF2_GYR_B_NOISE is a rate-bias noise in rad/s^2 (older ``ekf2_params.c``
+trees used a delta-angle bias noise in rad/s, max 1e-4: a different convention).
+
+QGroundControl's file (``mavlink/qgroundcontrol`` ``src/FactSystem/ParameterManager.cc``): ``#``
+comments, then tab-separated Vehicle-Id, Component-Id, Name, Value, Type (9 = REAL32, 6 = INT32).
+"""
+
+from __future__ import annotations
+
+from ..errors import ConfigError
+from ._autopilot import autopilot_values
+from ._common import ExportOptions, ExportResult, check_range, fmt
+
+__all__ = ["PX4_PARAMS", "PX4_PREDICT_DEFAULT_S", "export_px4"]
+
+PX4_PREDICT_DEFAULT_S = 0.01  # EKF2_PREDICT_US default 10000 us
+PX4_PARAMS = {
+    "gyro_noise": ("EKF2_GYR_NOISE", 0.0001, 0.1, "rad/s"),
+    "accel_noise": ("EKF2_ACC_NOISE", 0.01, 1.0, "m/s^2"),
+    "gyro_bias_noise": ("EKF2_GYR_B_NOISE", 0.0, 0.01, "rad/s^2"),
+    "accel_bias_noise": ("EKF2_ACC_B_NOISE", 0.0, 0.01, "m/s^3"),
+    "gyro_bias_init": ("EKF2_GBIAS_INIT", 0.0, 0.2, "rad/s"),
+    "accel_bias_init": ("EKF2_ABIAS_INIT", 0.0, 0.5, "m/s^2"),
+}
+
+
+def export_px4(imu, opts: ExportOptions) -> ExportResult:
+    dt = opts.autopilot_dt_s or PX4_PREDICT_DEFAULT_S
+    us = dt * 1e6
+    if abs(us - round(us)) > 1e-6:
+        raise ConfigError(f"PX4 step {dt!r} s is not a whole number of microseconds (EKF2_PREDICT_US)")
+    words = ("PX4 default, EKF2_PREDICT_US = 10000" if opts.autopilot_dt_s is None
+             else f"asked with --autopilot-dt-s; written as EKF2_PREDICT_US = {round(us)}")
+    vals, head, warns = autopilot_values(imu, opts, dt, PX4_PARAMS, "PX4 EKF2", words)
+    w = check_range("EKF2_PREDICT_US", us, 1000, 20000, "us", "PX4 parameter range")
+    if w:
+        warns.append(w)
+    head.append("load in QGroundControl: Vehicle Setup > Parameters > Tools > Load from file")
+    rows = [f"1\t1\t{name}\t{fmt(v)}\t9" for name, v in vals.items()]
+    rows.append(f"1\t1\tEKF2_PREDICT_US\t{round(us)}\t6")
+    vals["EKF2_PREDICT_US"] = round(us)
+    text = ("".join(f"# {ln}\n" for ln in head + [f"WARNING (out of range, not clamped): {x}" if "range" in x
+                                                 else f"WARNING: {x}" for x in warns])
+            + "# Vehicle-Id\tComponent-Id\tName\tValue\tType\n" + "\n".join(rows) + "\n")
+    return ExportResult(text=text, suffix=".params", warnings=tuple(warns), values=vals)
