@@ -135,8 +135,14 @@ class SensorNumbers:
 
 def fmt(x: float) -> str:
     """A number for a parameter file: round-trip exact, exponent form for small values (MAVProxy
-    would print 6 decimals and lose them; pymavlink mavparm.py)."""
-    return repr(float(x))
+    would print 6 decimals and lose them; pymavlink mavparm.py), and always with a decimal point
+    in the mantissa: YAML 1.1 (PyYAML, which Kalibr uses) reads ``1e-05`` as a string, ``1.0e-05``
+    as a float."""
+    text = repr(float(x))
+    mantissa, e, exponent = text.partition("e")
+    if e and "." not in mantissa:
+        text = f"{mantissa}.0e{exponent}"
+    return text
 
 
 def _axis_models(imu, kind: str):

@@ -47,7 +47,7 @@ __all__ = ["EKF_SCHEMA", "build_ekf_config", "config_matrices"]
 EKF_SCHEMA = "inskit.ekf_config/1"
 
 
-def _bias_terms(model, choice: str, opts: ExportOptions):
+def _bias_terms(model, choice: str, opts: ExportOptions, name: str = ""):
     """(GM list [(sigma, T)], K, words, reduction dict or None, warning or None) of one channel."""
     gms, k = model.gauss_markov, float(model.random_walk_si_per_s_per_sqrt_hz)
     if choice == "auto":
@@ -56,7 +56,7 @@ def _bias_terms(model, choice: str, opts: ExportOptions):
         choice = "gm" if gms else "random-walk"
     if not gms and k == 0.0:
         kb = float(model.adev(model.tau_max_s)) * math.sqrt(3.0 / model.tau_max_s)
-        warn = (f"{model.kind}: no bias term in the recording; the bias is a random walk with the upper "
+        warn = (f"{name or model.kind}: no bias term in the recording; the bias is a random walk with the upper "
                 f"bound K_max = ADEV(tau_max) sqrt(3/tau_max) = {kb:.3g} at tau_max = {model.tau_max_s:.3g} s "
                 f"(asked: {choice})")
         return [], kb, warn, None, warn
@@ -127,7 +127,7 @@ def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
     for kind in sensors:
         for a in AXES:
             m = imu[f"{kind}_{a}"]
-            gms, k, words, red, warn = _bias_terms(m, opts.bias_model, opts)
+            gms, k, words, red, warn = _bias_terms(m, opts.bias_model, opts, f"{kind}_{a}")
             bn, bu, bf, bq, bs = _bias_block(f"{kind}_bias_{a}", m.rate_unit, gms, k)
             reductions[f"{kind}_{a}"] = {"words": words, "reduction": red}
             if warn:
