@@ -67,7 +67,8 @@ class ReductionReport:
     def to_dict(self) -> dict:
         return {"choice": self.choice,
                 "adev_max_rel_error": {"value": self.adev_max_rel_error, "unit": "1"},
-                "tau_at_max_s": self.tau_at_max_s, "tau_min_s": self.tau_min_s,
+                "tau_at_max_s": self.tau_at_max_s if math.isfinite(self.tau_at_max_s) else None,
+                "tau_min_s": self.tau_min_s,
                 "tau_max_s": self.tau_max_s, "description": self.description}
 
 
