@@ -90,3 +90,27 @@ def test_moving_log_exits_2(files, tmp_path, capsys):
     assert main(["validate", str(tmp_path / "moved.csv"), "--model", str(files / "report.json"),
                  "--calibration-s", "10"]) == 2
     _one_line_error(capsys, "not a static log: gyro_z")
+
+
+def test_real_log_with_its_ekf_config(tmp_path, capsys):
+    # the bundled real log, its own report and the filterpy config export-ekf-config writes for it:
+    # the drift passes (calibration 10 s) and the EKF's NIS is consistent (tests/test_validate_ekf.py)
+    from pathlib import Path
+
+    log = Path(__file__).resolve().parent / "data" / "tomisuarez2-ImuCalibration" / "static-7.5min-100hz-raw.csv"
+    assert main(["characterize", str(log), "-q", "-o", str(tmp_path / "r.json")]) == 0
+    assert main(["export-ekf-config", str(tmp_path / "r.json"), "--format", "filterpy", "--dt-s", "0.04",
+                 "-o", str(tmp_path / "ekf.json")]) == 0
+    capsys.readouterr()
+    rc = main(["validate", str(log), "--model", str(tmp_path / "r.json"), "--calibration-s", "10",
+               "--ekf-config", str(tmp_path / "ekf.json"), "-q", "-o", str(tmp_path / "v.json")])
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    assert "EKF: mean NIS" in out and "consistent" in out
+    doc = json.loads((tmp_path / "v.json").read_text())
+    assert doc["verdict"] == "pass" and doc["ekf"]["nis_consistent"] is True
+    assert doc["ekf"]["nis_mean"]["unit"] == "1"
+    # a characterization report given as the EKF config: one line, exit 2, before any work
+    assert main(["validate", str(log), "--model", str(tmp_path / "r.json"), "--ekf-config",
+                 str(tmp_path / "r.json")]) == 2
+    _one_line_error(capsys, "expected 'inskit.ekf_config/1'")

@@ -24,6 +24,9 @@ def register(sub) -> None:
                    help="fewest independent windows per horizon (default 4)")
     v.add_argument("--significance", type=float, default=0.01,
                    help="false-rejection rate of the verdict (default 0.01)")
+    v.add_argument("--ekf-config", type=Path,
+                   help="also run this filterpy EKF config (inskit export-ekf-config, attitude layout) "
+                   "over the log and test its NIS; the verdict then needs both")
     v.add_argument("-o", "--output", type=Path, help="write the report to FILE.json or FILE.yaml")
     v.add_argument("--plot", type=Path, help="write the figure to FILE.png|.svg|.pdf")
     g = v.add_argument_group("reading options")
@@ -52,9 +55,15 @@ def run(args) -> int:
     from .characterize import _load_options
 
     model = load_model(args.model)
+    ekf_cfg = None
+    if args.ekf_config is not None:
+        from ..export.filterpy import load_ekf_config
+
+        ekf_cfg = load_ekf_config(args.ekf_config)  # a wrong file is refused before the work
     log = load(args.log, **_load_options(args))
-    from ..validate import validate_drift, write_validation
     from ..docfile import check_output_path
+    from ..validate import validate_drift, write_validation
+    from ..validate.document import overall_verdict
 
     if args.output:
         check_output_path(args.output, "validation report")
@@ -68,14 +77,23 @@ def run(args) -> int:
         sys.stdout.write(_format(result))
     for w in result.warnings:
         print(f"inskit: warning: {w}", file=sys.stderr)
-    print(f"verdict: {result.verdict} (p = {result.p_value:.3g}, significance {result.significance:g}, "
+    ekf = None
+    if ekf_cfg is not None:
+        from ..validate.ekf import ekf_consistency
+
+        ekf = ekf_consistency(log, ekf_cfg, significance=args.significance)
+        print(f"EKF: mean NIS {ekf.nis_mean:.3f} over {ekf.updates} updates, acceptance "
+              f"[{ekf.nis_bounds[0]:.3f}, {ekf.nis_bounds[1]:.3f}]: "
+              f"{'consistent' if ekf.nis_consistent else 'NOT consistent'}")
+    verdict = overall_verdict(result, ekf)
+    print(f"verdict: {verdict} (drift p = {result.p_value:.3g}, significance {result.significance:g}, "
           f"{len(result.horizons)} horizons, calibration {result.calibration_s:g} s)")
     if args.output:
-        write_validation(result, args.output)
+        write_validation(result, args.output, ekf)
         print(f"report written to {args.output}", file=sys.stderr)
     if args.plot:
         from ..validate.plot import plot_validation
 
         plot_validation(result, args.plot)
         print(f"plot written to {args.plot}", file=sys.stderr)
-    return EXIT_OK if result.passed else EXIT_VERDICT
+    return EXIT_OK if verdict == "pass" else EXIT_VERDICT

@@ -10,7 +10,7 @@ import math
 from .. import __version__
 from ..docfile import write_document
 
-__all__ = ["SCHEMA", "validation_to_dict", "write_validation"]
+__all__ = ["SCHEMA", "ekf_to_dict", "overall_verdict", "validation_to_dict", "write_validation"]
 
 SCHEMA = "inskit.validation/1"
 
@@ -28,8 +28,28 @@ def _per_axis(axes, values, unit: str) -> dict:
     return {a: _q(v, unit) for a, v in zip(axes, values)}
 
 
-def validation_to_dict(result) -> dict:
-    """The ``inskit.validation/1`` document of a :class:`~inskit.validate.drift.DriftValidation`."""
+def ekf_to_dict(ekf) -> dict:
+    """The ``ekf`` block: NIS (and NEES) consistency of :func:`inskit.validate.ekf.ekf_consistency`."""
+    out = {
+        "updates": int(ekf.updates),
+        "nis_mean": _q(ekf.nis_mean, "1"),
+        "nis_acceptance": {"low": _num(ekf.nis_bounds[0]), "high": _num(ekf.nis_bounds[1]), "unit": "1"},
+        "nis_consistent": bool(ekf.nis_consistent),
+        "tilt_sigma": {"roll": _q(ekf.tilt_sigma_rad[0], "rad"), "pitch": _q(ekf.tilt_sigma_rad[1], "rad")},
+    }
+    if ekf.nees_mean is not None:
+        out.update({"nees_mean": _q(ekf.nees_mean, "1"),
+                    "nees_independent_samples": _q(ekf.nees_independent, "1"),
+                    "nees_acceptance": {"low": _num(ekf.nees_bounds[0]), "high": _num(ekf.nees_bounds[1]),
+                                        "unit": "1"},
+                    "nees_consistent": bool(ekf.nees_consistent)})
+    return out
+
+
+def validation_to_dict(result, ekf=None) -> dict:
+    """The ``inskit.validation/1`` document of a :class:`~inskit.validate.drift.DriftValidation`,
+    with the EKF consistency block when ``ekf`` is given. ``verdict`` is ``pass`` only when the
+    drift passes and, with an EKF run, its NIS (and NEES) are consistent."""
     axes = result.axes
     horizons = []
     for h in result.horizons:
@@ -50,7 +70,8 @@ def validation_to_dict(result) -> dict:
         "schema": SCHEMA,
         "inskit_version": __version__,
         "kind": "static drift",
-        "verdict": result.verdict,
+        "verdict": overall_verdict(result, ekf),
+        "drift_verdict": result.verdict,
         "statistic": {
             "name": "variance ratio per horizon, Bonferroni over horizons",
             "description": ("R(h) = mean over windows and axes of (theta / sigma_predicted(h))^2; "
@@ -71,9 +92,16 @@ def validation_to_dict(result) -> dict:
                       for i, a in enumerate(axes)},
         },
         "warnings": list(result.warnings),
+        **({"ekf": ekf_to_dict(ekf)} if ekf is not None else {}),
     }
 
 
-def write_validation(result, path):
-    """Write the report of ``result`` to ``path`` (.json, .yaml, .yml); returns the path."""
-    return write_document(validation_to_dict(result), path, "validation report")
+def overall_verdict(result, ekf=None) -> str:
+    """``pass`` when the drift passes and the EKF run (if any) is consistent."""
+    ok = result.passed and (ekf is None or (ekf.nis_consistent and ekf.nees_consistent is not False))
+    return "pass" if ok else "fail"
+
+
+def write_validation(result, path, ekf=None):
+    """Write the report of ``result`` (and ``ekf``) to ``path`` (.json, .yaml, .yml); returns it."""
+    return write_document(validation_to_dict(result, ekf), path, "validation report")
