@@ -28,12 +28,11 @@ import numpy as np
 from ..errors import InputError
 from ..io.presets import load_preset
 from ..sim.strapdown import integrate, quat_conjugate, quat_multiply, quat_to_rotation_vector
+from ..units import STANDARD_GRAVITY_M_S2
 from ._sim import predicted_sigma_rad
 from .statistic import chi2_quantile
 
 __all__ = ["GravityCheck", "validate_gravity"]
-
-_G = 9.80665
 
 
 @dataclass(frozen=True)
@@ -75,7 +74,7 @@ class GravityCheck:
         return self.verdict == "pass"
 
 
-def _motion_span(gyro, fs, floors, block_n, factor, bridge_blocks):
+def _motion_span(gyro, floors, block_n, factor, bridge_blocks):
     """Block range [i0, i1) of the main motion: the block of largest departure from the median,
     grown while blocks within ``bridge_blocks`` of it still move."""
     m = gyro.shape[0] // block_n
@@ -140,7 +139,7 @@ def validate_gravity(log, model, *, sensor: str = "mpu6050", margin_s: float = 1
     chans = [model[f"gyro_{a}"] for a in "xyz"]
     floors = np.array([float(c.adev(block_s)) for c in chans])
     block_n = max(1, int(round(block_s * fs)))
-    span = _motion_span(log.gyro_rad_s, fs, floors, block_n, factor, int(round(1.0 / block_s)))
+    span = _motion_span(log.gyro_rad_s, floors, block_n, factor, int(round(1.0 / block_s)))
     if span is None:
         raise InputError(f"{where}: no motion found (every {block_s:g} s mean rate stays within "
                          f"{factor:g} x the model's noise floor): nothing to carry gravity through")
@@ -162,7 +161,8 @@ def validate_gravity(log, model, *, sensor: str = "mpu6050", margin_s: float = 1
     sig = max(float(predicted_sigma_rad(c, [hor_s], cal_s, fs)[0]) for c in chans)
     drift = math.sqrt(chi2_quantile(1.0 - significance, 2)) * sig
     gyro_scale = float(preset["gyro"]["sensitivity_tolerance_fraction"]) * angle
-    zero_g = np.array([float(preset["accel"]["zero_g_tolerance_mg"][a]) for a in "xyz"]) * 1e-3 * _G
+    zero_g_mg = np.array([float(preset["accel"]["zero_g_tolerance_mg"][a]) for a in "xyz"])
+    zero_g = zero_g_mg * 1e-3 * STANDARD_GRAVITY_M_S2
     # the worst offset within the per-axis tolerance box, across the measured direction: the
     # perpendicular part |b|^2 - (b.u)^2 is convex in b, so its maximum is at a corner of the box
     corners = zero_g * np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
