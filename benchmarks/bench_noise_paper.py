@@ -14,7 +14,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import synth  # noqa: E402
 
-from inskit.allan.noise import find_regions, fit_terms, graphical_terms  # noqa: E402
+from inskit.allan.fit import fit_terms  # noqa: E402
+from inskit.allan.graphical import find_regions, graphical_terms  # noqa: E402
 from inskit.model.errormodel import check_model, model_from_terms  # noqa: E402
 
 D = math.pi / 180

@@ -8,26 +8,31 @@ from __future__ import annotations
 
 import datetime as _dt
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
 from . import __version__
-from .allan.deviation import ONE_SIGMA, AllanCurve, allan_deviation
-from .allan.noise import (RATE_UNITS, FitResult, NoiseTerms, SlopeRegion, find_regions, fit_terms,
-                          graphical_terms, guidance)
+from ._frozen import ValueEquality, freeze_mapping
+from .allan.advice import guidance
+from .allan.confidence import ONE_SIGMA
+from .allan.deviation import AllanCurve, allan_deviation
+from .allan.fit import fit_terms
+from .allan.graphical import find_regions, graphical_terms
+from .allan.terms import RATE_UNITS, FitResult, NoiseTerms, SlopeRegion
 from .errors import ConfigError, InputError, TooShortError
 from .log import ImuLog, QualityReport, SourceInfo
 from .model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
+from .progress import Progress, ProgressCallback, report
 
-__all__ = ["ChannelResult", "Characterization", "characterize"]
+__all__ = ["ChannelResult", "Characterization", "characterize", "characterize_channel"]
 
 #: the smallest span of tau (tau_max / tau_min) on which slope regions can be identified
 MIN_TAU_SPAN = 10.0
 
 
-@dataclass(frozen=True)
-class ChannelResult:
+@dataclass(frozen=True, eq=False)
+class ChannelResult(ValueEquality):
     """Everything inskit learned about one channel (e.g. ``gyro_x``).
 
     Attributes
@@ -52,6 +57,8 @@ class ChannelResult:
         How well the model's closed-form ADEV follows the measured curve.
     guidance : tuple of str
         Advice (e.g. how long to record to resolve bias instability).
+
+    Results are values: ``==`` compares every field (arrays exactly) and equal results hash alike.
     """
 
     name: str
@@ -66,9 +73,13 @@ class ChannelResult:
     guidance: tuple[str, ...]
 
 
-@dataclass(frozen=True)
-class Characterization:
-    """The result of :func:`characterize`: per-channel results plus where the data came from."""
+@dataclass(frozen=True, eq=False)
+class Characterization(ValueEquality):
+    """The result of :func:`characterize`: per-channel results plus where the data came from.
+
+    A value like its channels (``==`` field by field, a matching hash); ``options`` is a read-only
+    mapping.
+    """
 
     source: SourceInfo
     quality: QualityReport | None
@@ -76,10 +87,13 @@ class Characterization:
     duration_s: float
     samples: int
     channels: tuple[ChannelResult, ...]
-    options: dict = field(default_factory=dict)
+    options: Mapping = field(default_factory=dict)
     inskit_version: str = __version__
     created: str = ""
     warnings: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "options", freeze_mapping(self.options))
 
     def channel(self, name: str) -> ChannelResult:
         """The result of one channel by name (``gyro_x`` ...)."""
@@ -87,6 +101,96 @@ class Characterization:
             if ch.name == name:
                 return ch
         raise KeyError(f"no channel {name!r}; have {[c.name for c in self.channels]}")
+
+
+def _refuse_saturation(log: ImuLog, allow_saturation: bool) -> None:
+    sat = {k: v for k, v in log.quality.saturated.items() if v} if log.quality is not None else {}
+    if sat and not allow_saturation:
+        raise InputError(
+            f"{log.source.path or 'log'}: samples at full scale "
+            f"({', '.join(f'{k}: {v}' for k, v in sat.items())}); a saturated static log gives wrong "
+            "Allan values. Re-record with a larger range, or pass --allow-saturation "
+            "(allow_saturation=True) to analyse it anyway")
+
+
+def _sensor_blocks(log: ImuLog, sensors) -> list[tuple[str, np.ndarray, list[str]]]:
+    """(kind, the present axes' columns, their axis letters) of each asked sensor."""
+    if isinstance(sensors, str):  # sensors="gyro" meant one sensor, not the letters g, y, r, o
+        sensors = (sensors,)
+    bad = set(sensors) - {"gyro", "accel"}
+    if bad:
+        raise ConfigError(f"unknown sensor(s) {sorted(bad)}; choose from gyro, accel")
+    absent = set(log.absent_channels)
+    blocks = []
+    for kind, data in (("gyro", log.gyro_rad_s), ("accel", log.accel_m_s2)):
+        axes = [i for i, ax in enumerate("xyz") if f"{kind}_{ax}" not in absent]
+        if kind in sensors and data is not None and axes:
+            blocks.append((kind, data[:, axes], [("xyz")[i] for i in axes]))
+    if not blocks:
+        raise ConfigError(f"the log has none of the asked sensors {list(sensors)}")
+    return blocks
+
+
+def _check_tau_span(log: ImuLog, curves: AllanCurve, min_clusters: int) -> None:
+    # Slope regions (and so every term) need at least a decade of tau; with less, any number
+    # inskit printed would be a fit to noise.
+    if curves.tau_s[-1] / curves.tau_s[0] >= MIN_TAU_SPAN:
+        return
+    longest = max(b - a for a, b in log.segments)
+    need = int(np.ceil(MIN_TAU_SPAN * min_clusters * curves.tau_s[0] * log.sample_rate_hz))
+    raise TooShortError(
+        f"{log.source.path or 'log'}: too short for noise identification: its longest "
+        f"gap-free stretch is {longest} samples ({longest / log.sample_rate_hz:.3g} s), giving "
+        f"taus {curves.tau_s[0]:.3g}-{curves.tau_s[-1]:.3g} s with {min_clusters} clusters; "
+        f"at least {need} samples ({need / log.sample_rate_hz:.3g} s) are needed for one decade "
+        "of tau; record a static log of an hour or more")
+
+
+def _few_clusters_warning(curves: AllanCurve, min_clusters: int) -> Optional[str]:
+    # only a user grid reaches here: the default grid stops at min_clusters
+    few = curves.n_clusters < min_clusters
+    if not few.any():
+        return None
+    return (f"tau {', '.join(f'{t:.3g}' for t in curves.tau_s[few])} s: fewer than {min_clusters} "
+            f"clusters (as few as {int(curves.n_clusters[few].min())}); percent error up to "
+            f"{100 * float(np.nanmax(curves.percent_error[few])):.0f} % (paper eq. 7), so read those "
+            "points with care or record longer")
+
+
+def characterize_channel(curve: AllanCurve, name: str, kind: str) -> ChannelResult:
+    """Regions, graphical read-off, fit, error model, its check and the advice of one channel.
+
+    Parameters
+    ----------
+    curve : AllanCurve
+        Single-channel curve in the SI rate unit of ``kind``.
+    name : str
+        The channel's name (``gyro_x`` ...).
+    kind : {"gyro", "accel"}
+    """
+    regions = find_regions(curve)
+    graphical = graphical_terms(curve, kind, regions)
+    fit = fit_terms(curve, kind)
+    model = model_from_terms(graphical, fit, curve, kind)
+    return ChannelResult(
+        name=name, kind=kind, unit=RATE_UNITS[kind], curve=curve, regions=regions,
+        graphical=graphical, fit=fit, model=model, check=check_model(model, curve),
+        guidance=guidance(curve, regions, graphical, fit))
+
+
+def _summed_progress(progress: Optional[ProgressCallback], n_blocks: int):
+    """A callback for one sensor block's Allan taus that reports taus summed over all blocks;
+    ``next_block(taus)`` moves the offset on once a block is done."""
+    done_before = [0.0]
+
+    def block_progress(event: Progress) -> None:
+        report(progress, done_before[0] + event.done, event.total * n_blocks, event.unit,
+               event.stage, **event.detail)
+
+    def next_block(taus: int) -> None:
+        done_before[0] += taus
+
+    return (block_progress if progress is not None else None), next_block
 
 
 def characterize(
@@ -100,7 +204,7 @@ def characterize(
     min_clusters: int = 9,
     confidence: float = ONE_SIGMA,
     allow_saturation: bool = False,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Optional[ProgressCallback] = None,
 ) -> Characterization:
     """Characterize every channel of a static IMU log with Allan variance.
 
@@ -120,81 +224,33 @@ def characterize(
     allow_saturation : bool
         Analyse a log whose quality report counts samples at full scale (refused by default:
         clipped samples give wrong Allan values).
-    progress : callable(done, total), optional
-        Called as Allan taus complete (summed over sensors).
+    progress : ProgressCallback, optional
+        Called with one :class:`inskit.progress.Progress` (unit ``"tau"``) as Allan taus
+        complete, summed over the sensors (``total`` = taus x sensors).
 
     Returns
     -------
     Characterization
     """
-    sat = {k: v for k, v in log.quality.saturated.items() if v} if log.quality is not None else {}
-    if sat and not allow_saturation:
-        raise InputError(
-            f"{log.source.path or 'log'}: samples at full scale "
-            f"({', '.join(f'{k}: {v}' for k, v in sat.items())}); a saturated static log gives wrong "
-            "Allan values. Re-record with a larger range, or pass --allow-saturation "
-            "(allow_saturation=True) to analyse it anyway")
-    if isinstance(sensors, str):  # sensors="gyro" meant one sensor, not the letters g, y, r, o
-        sensors = (sensors,)
-    bad = set(sensors) - {"gyro", "accel"}
-    if bad:
-        raise ConfigError(f"unknown sensor(s) {sorted(bad)}; choose from gyro, accel")
-    absent = set(log.absent_channels)
-    blocks = []
-    for kind, data in (("gyro", log.gyro_rad_s), ("accel", log.accel_m_s2)):
-        axes = [i for i, ax in enumerate("xyz") if f"{kind}_{ax}" not in absent]
-        if kind in sensors and data is not None and axes:
-            blocks.append((kind, RATE_UNITS[kind], data[:, axes], [("xyz")[i] for i in axes]))
-    if not blocks:
-        raise ConfigError(f"the log has none of the asked sensors {list(sensors)}")
-
-    done_before = [0]
-
-    def block_progress(done: int, total: int) -> None:
-        if progress is not None:
-            progress(done_before[0] + done, total * len(blocks))
-
+    _refuse_saturation(log, allow_saturation)
+    blocks = _sensor_blocks(log, sensors)
+    block_progress, next_block = _summed_progress(progress, len(blocks))
     results: list[ChannelResult] = []
     warnings: list[str] = []
-    for kind, unit, data, axes in blocks:
+    for kind, data, axes in blocks:
         curves = allan_deviation(
             data, log.sample_rate_hz, tau_s, overlapping=overlapping, segments=log.segments,
             grid=grid, points_per_decade=points_per_decade, min_clusters=min_clusters,
             confidence=confidence, progress=block_progress,
         )
-        done_before[0] += len(curves.tau_s)
-        span = curves.tau_s[-1] / curves.tau_s[0]
-        if tau_s is None and span < MIN_TAU_SPAN:
-            # Slope regions (and so every term) need at least a decade of tau; with less, any
-            # number inskit printed would be a fit to noise.
-            longest = max(b - a for a, b in log.segments)
-            need = int(np.ceil(MIN_TAU_SPAN * min_clusters * curves.tau_s[0] * log.sample_rate_hz))
-            raise TooShortError(
-                f"{log.source.path or 'log'}: too short for noise identification: its longest "
-                f"gap-free stretch is {longest} samples ({longest / log.sample_rate_hz:.3g} s), giving "
-                f"taus {curves.tau_s[0]:.3g}-{curves.tau_s[-1]:.3g} s with {min_clusters} clusters; "
-                f"at least {need} samples ({need / log.sample_rate_hz:.3g} s) are needed for one decade "
-                "of tau; record a static log of an hour or more")
-        few = curves.n_clusters < min_clusters
-        if few.any() and kind == blocks[0][0]:
-            # only a user grid reaches here: the default grid stops at min_clusters
-            warnings.append(
-                f"tau {', '.join(f'{t:.3g}' for t in curves.tau_s[few])} s: fewer than {min_clusters} "
-                f"clusters (as few as {int(curves.n_clusters[few].min())}); percent error up to "
-                f"{100 * float(np.nanmax(curves.percent_error[few])):.0f} % (paper eq. 7), so read those "
-                "points with care or record longer")
-        for i, axis in enumerate(axes):
-            curve = curves.channel(i)
-            regions = find_regions(curve)
-            graphical = graphical_terms(curve, kind, regions)
-            fit = fit_terms(curve, kind)
-            model = model_from_terms(graphical, fit, curve, kind)
-            check = check_model(model, curve)
-            advice = guidance(curve, regions, graphical, fit)
-            results.append(ChannelResult(
-                name=f"{kind}_{axis}", kind=kind, unit=unit, curve=curve, regions=regions,
-                graphical=graphical, fit=fit, model=model, check=check, guidance=advice,
-            ))
+        next_block(len(curves.tau_s))
+        if tau_s is None:
+            _check_tau_span(log, curves, min_clusters)
+        few = _few_clusters_warning(curves, min_clusters)
+        if few is not None and kind == blocks[0][0]:  # the grid is shared: say it once
+            warnings.append(few)
+        results.extend(characterize_channel(curves.channel(i), f"{kind}_{axis}", kind)
+                       for i, axis in enumerate(axes))
     return Characterization(
         source=log.source,
         quality=log.quality,

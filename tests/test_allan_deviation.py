@@ -333,11 +333,13 @@ def test_monte_carlo_edf_white_rate_at_m1():
 
 
 def test_progress_called():
-    calls = []
+    events = []
     allan_deviation(np.zeros((500, 2)) + np.arange(500)[:, None] % 7, 1.0, [1, 2, 5],
-                    progress=lambda d, t: calls.append((d, t)))
-    # progress counts taus (3 here), whatever the channel/segment order inside: increasing
-    # done, constant total, ending at (total, total)
+                    progress=events.append)
+    # one Progress per step (inskit.progress), counting taus (3 here) whatever the
+    # channel/segment order inside: increasing done, constant total, ending at (total, total)
+    assert all(e.unit == "tau" and e.stage == "Allan deviation" for e in events)
+    calls = [(e.done, e.total) for e in events]
     assert calls[-1] == (3, 3) and all(t == 3 for _, t in calls)
     assert all(a[0] < b[0] for a, b in zip(calls, calls[1:])) and calls[0][0] >= 1
 

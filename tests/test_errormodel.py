@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 import synth
-from inskit.allan.noise import fit_terms, graphical_terms
+from inskit.allan.fit import fit_terms
+from inskit.allan.graphical import graphical_terms
 from inskit.errors import ConfigError, InputError
 from inskit.model.errormodel import (ErrorModel, GaussMarkov, avar_gauss_markov, check_model,
                                      gm_peak_constants, model_from_terms)

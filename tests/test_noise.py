@@ -16,8 +16,10 @@ from hypothesis import strategies as st
 
 import synth
 from inskit.allan.deviation import AllanCurve
-from inskit.allan.noise import (BI_FACTOR, TERM_NAMES, find_regions, fit_terms, graphical_terms,
-                                guidance)
+from inskit.allan.advice import guidance
+from inskit.allan.fit import fit_terms
+from inskit.allan.graphical import find_regions, graphical_terms
+from inskit.allan.terms import BI_FACTOR, TERM_NAMES
 from inskit.errors import ConfigError, InputError
 
 FS = 100.0
@@ -63,7 +65,7 @@ def test_white_closed_form_and_graphical_n(white_curve):
 def test_white_fit_keeps_only_white(white_curve):
     f = fit_terms(white_curve, "gyro")
     assert f.terms.white.value == pytest.approx(0.01, rel=5e-3)  # as above
-    dropped = {t for t, _ in f.dropped}
+    dropped = {d.term for d in f.dropped}
     assert {"random_walk", "ramp"} <= dropped
     assert f.dof == len(white_curve.tau_s) - sum(t.value is not None for t in f.terms)
     assert f.tau_from_s == pytest.approx(white_curve.tau_s[0])

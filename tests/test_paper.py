@@ -29,7 +29,8 @@ import pytest
 import synth
 from inskit import units
 from inskit.allan.deviation import allan_deviation
-from inskit.allan.noise import find_regions, fit_terms, graphical_terms
+from inskit.allan.fit import fit_terms
+from inskit.allan.graphical import find_regions, graphical_terms
 from inskit.model.errormodel import check_model, model_from_terms
 
 FS_HZ = 50.0

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from inskit.allan.deviation import allan_deviation
-from inskit.allan.noise import fit_terms, graphical_terms
+from inskit.allan.fit import fit_terms
+from inskit.allan.graphical import graphical_terms
 from inskit.model.errormodel import ErrorModel, _gm_bank, check_model, model_from_terms
 
 
@@ -38,7 +39,7 @@ def test_model_from_a_user_grid_under_half_a_decade():
 def _paper_row(kind: str, q_value: float) -> str:
     from types import SimpleNamespace
 
-    from inskit.allan.noise import TERM_NAMES, TERM_UNITS, NoiseTerms, TermEstimate
+    from inskit.allan.terms import TERM_NAMES, TERM_UNITS, NoiseTerms, TermEstimate
     from inskit.report.tables import format_paper_table
 
     def term(name, value):
@@ -73,14 +74,14 @@ def test_cli_output_in_a_missing_directory_is_bad_input(tmp_path, capsys, option
 
 def test_write_report_onto_a_directory_is_bad_input(tmp_path):
     from inskit.characterization import characterize
-    from inskit.errors import MissingFileError
+    from inskit.errors import OutputError
     from inskit.io import bundled_log_path, load
     from inskit.report.reportfile import write_report
 
     char = characterize(load(bundled_log_path()), sensors=("gyro",))
     target = tmp_path / "taken.json"
     target.mkdir()  # a directory where the file should go: the write itself fails
-    with pytest.raises(MissingFileError, match="taken.json"):
+    with pytest.raises(OutputError, match="taken.json"):
         write_report(char, target)
 
 
@@ -108,7 +109,8 @@ def test_guidance_on_a_short_user_grid_asks_for_longer_taus_not_a_longer_record(
     # clusters remain at the last tau, so nothing asks for a longer record; nine clusters of
     # 3600 s / 9 = 400 s are what the record allows
     from inskit.allan.deviation import AllanCurve
-    from inskit.allan.noise import find_regions, guidance
+    from inskit.allan.advice import guidance
+    from inskit.allan.graphical import find_regions
 
     n_w, record_s = 0.01, 3600.0
     tau = np.logspace(-2, 1, 31)

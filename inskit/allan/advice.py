@@ -1,23 +1,25 @@
 """Plain-language advice from a noise identification: what the curve can tell, how long to record.
 
-:func:`guidance` reads an :class:`~inskit.allan.deviation.AllanCurve` with the regions, graphical
-read-off and fit of :mod:`inskit.allan.noise` (which re-exports it).
+:func:`guidance` reads an :class:`~inskit.allan.deviation.AllanCurve` with the regions and graphical
+read-off of :mod:`inskit.allan.graphical` and the fit of :mod:`inskit.allan.fit`; it branches on the
+terms' reason codes (:data:`inskit.allan.terms.REASON_CODES`), never on their words.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:  # noise.py imports this module: annotations only, no import cycle at run time
-    from .noise import FitResult, NoiseTerms
+from .graphical import main_region
+from .terms import FitResult, NoiseTerms
 
 __all__ = ["guidance"]
 
 #: nine clusters keep the paper's eq. 7 error under 25 % (its eq. 8)
 _MIN_CLUSTERS = 9
+#: reason codes of an absent B that mean the minimum lies beyond the longest analysed tau
+_MINIMUM_BEYOND = ("no_minimum", "still_falling")
 
 
 def _duration_text(t_s: float) -> str:
@@ -54,12 +56,13 @@ def guidance(curve, regions, graphical: NoiseTerms, fit: FitResult) -> tuple[str
         return int(ncl[int(np.argmin(np.abs(np.log(tau / t))))])
 
     bi = graphical.bias_instability
+    beyond = bi.code in _MINIMUM_BEYOND
     if bi.value is None:
-        if grid_limited and ("falling" in (bi.reason or "") or "no minimum" in (bi.reason or "")):
+        if grid_limited and beyond:
             out.append(f"The ADEV is still falling at the longest analysed tau ({tau_max:.3g} s), where "
                        f"the record still holds {n_last} clusters: analyse longer taus (nine clusters "
                        f"allow up to about {tau_reach:.3g} s) before recording longer.")
-        elif "falling" in (bi.reason or "") or "no minimum" in (bi.reason or ""):
+        elif beyond:
             need = 9 * 2 * tau_max
             out.append(f"The ADEV is still falling at the longest analysed tau ({tau_max:.3g} s): the "
                        f"bias-instability minimum lies beyond it. Record at least {_duration_text(need)} "
@@ -73,9 +76,8 @@ def guidance(curve, regions, graphical: NoiseTerms, fit: FitResult) -> tuple[str
             out.append(f"The minimum (tau1 = {bi.tau_s:.3g} s) lies where only {n1} clusters remain "
                        f"(fewer than 9: the paper's 25 % error bound, eq. 8, is not met); B is uncertain. "
                        f"Record at least {_duration_text(need)} (9 x 2 x tau1).")
-    rw = [r for r in regions if r.nominal_slope == 0.5]
-    if rw:
-        reg = max(rw, key=lambda r: r.n_points)
+    reg = main_region(regions, 0.5)
+    if reg is not None:
         n_end = clusters_at(reg.tau_to_s)
         if n_end < _MIN_CLUSTERS:
             need = 9 * reg.tau_to_s

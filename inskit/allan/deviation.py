@@ -18,24 +18,25 @@ joined: their sums of squares and term counts add, avar = total_sum / (2 tau^2 t
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable, Sequence
+from dataclasses import dataclass, fields
+from typing import Optional, Sequence
 
 import numpy as np
 
+from .._frozen import ValueEquality
 from ..errors import ConfigError, InputError, TooShortError
+from ..progress import ProgressCallback, report
 from ._kernel import _CHUNK, _sum_sq_d2
+from .confidence import ONE_SIGMA
 from .edf import chi2_interval, check_alpha, edf_greenhall, identify_alpha
 
 __all__ = ["AllanCurve", "allan_deviation", "tau_grid"]
 
-#: erf(1/sqrt(2)): the two-sided level of a 1-sigma interval, the default confidence everywhere
-ONE_SIGMA = 0.6826894921370859
 _FINITE_CHUNK = 1 << 20
 
 
-@dataclass(frozen=True)
-class AllanCurve:
+@dataclass(frozen=True, eq=False)
+class AllanCurve(ValueEquality):
     """Allan deviation of one or several rate channels on a common tau grid.
 
     Attributes
@@ -63,6 +64,9 @@ class AllanCurve:
     overlapping : bool
     confidence : float
         Two-sided confidence level of ``adev_low``/``adev_high`` (0.683 is 1 sigma).
+
+    Curves are values: ``==`` compares every array exactly (NaN equal to NaN) and equal curves hash
+    alike. The arrays are read-only views, so a curve cannot change under its hash.
     """
 
     tau_s: np.ndarray
@@ -78,6 +82,14 @@ class AllanCurve:
     sample_rate_hz: float
     overlapping: bool = True
     confidence: float = ONE_SIGMA
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray) and value.flags.writeable:
+                view = value.view()
+                view.flags.writeable = False
+                object.__setattr__(self, f.name, view)
 
     @property
     def n_channels(self) -> int:
@@ -213,8 +225,21 @@ def _check_finite(x: np.ndarray, segs: list[tuple[int, int]]) -> None:
                 row, col = np.argwhere(~fin)[0]
                 where = f"sample {s + row}" + (f", channel {col}" if x.shape[1] > 1 else "")
                 raise InputError(
-                    f"rate {where} is {blk[row, col]}; drop non-finite samples or pass segments "
-                    "that exclude them")
+                    f"rate {where} is {blk[row, col]} (the first non-finite value; an absent axis "
+                    "reads as NaN): analyse only the channels present, drop non-finite samples or "
+                    "pass segments that exclude them")
+
+
+def _check_sums_finite(adev: np.ndarray, n_terms: np.ndarray, x: np.ndarray, segs) -> None:
+    """Finite samples so large that their sums of squares overflow float64 (|rate| beyond about
+    1e150) would give an infinite or NaN ADEV: refused, never returned."""
+    bad = ~np.isfinite(adev) & (n_terms > 0)[:, None]
+    if bad.any():
+        col = int(np.argwhere(bad)[0][1])
+        peak = max(float(np.max(np.abs(x[a:b, col]))) for a, b in segs)
+        raise InputError(
+            f"rate{f' channel {col}' if x.shape[1] > 1 else ''}: samples up to {peak:.3g} overflow "
+            "the Allan sums (float64); the values are not a rate in SI units (check the scale)")
 
 
 def _largest_m(lengths: np.ndarray, min_clusters: int) -> int:
@@ -257,9 +282,9 @@ def _choose_m(tau_s, lengths, fs, grid, ppd, min_clusters) -> np.ndarray:
 
 
 class _Progress:
-    """Turns work done in (channel, segment, tau) units into calls progress(done_taus, taus)."""
+    """Turns work done in (channel, segment, tau) units into Progress events in taus."""
 
-    def __init__(self, callback, n_tau: int, units: int) -> None:
+    def __init__(self, callback: Optional[ProgressCallback], n_tau: int, units: int) -> None:
         self.callback, self.n_tau, self.units = callback, n_tau, units
         self.done, self.reported = 0.0, 0
 
@@ -270,14 +295,83 @@ class _Progress:
         now = min(self.n_tau, int(self.done * self.n_tau / self.units + 1e-9))
         if now > self.reported:
             self.reported = now
-            self.callback(now, self.n_tau)
+            report(self.callback, now, self.n_tau, "tau", "Allan deviation")
+
+
+def _check_confidence(confidence) -> float:
+    try:
+        conf_ok = 0.0 < float(confidence) < 1.0
+    except (TypeError, ValueError):
+        conf_ok = False
+    if not conf_ok:
+        raise ConfigError(f"confidence must be a number between 0 and 1, got {confidence!r}")
+    return float(confidence)
+
+
+def _counts(lengths: np.ndarray, m: np.ndarray, overlapping: bool):
+    """Per segment and tau: the number of squared differences; over all segments: terms, whole
+    clusters and the paper's eq. 7 percent error. None of them depends on the channel."""
+    k_seg = lengths[:, None] // m[None, :]
+    t_seg = (lengths[:, None] + 1 - 2 * m[None, :]) if overlapping else (k_seg - 1)
+    t_seg = np.maximum(t_seg, 0)
+    used = np.where(t_seg > 0, lengths[:, None], 0).sum(axis=0)
+    percent_error = 1.0 / np.sqrt(2.0 * (used / m - 1.0))
+    return t_seg, t_seg.sum(axis=0), k_seg.sum(axis=0), percent_error
+
+
+def _sweep(x, segs, lengths, m, t_seg, overlapping, alpha_out, identify, bar) -> np.ndarray:
+    """Sums of squared second differences, shape (taus, channels), over every segment.
+
+    Each channel and segment is integrated once into one reused buffer. With ``identify`` the
+    noise exponent of each tau is identified on the longest segment and written to ``alpha_out``.
+    """
+    n_tau, n_ch = m.shape[0], x.shape[1]
+    sums = np.zeros((n_tau, n_ch))
+    buf = np.empty(int(lengths.max()) + 1)
+    b1, b2 = np.empty(_CHUNK), np.empty(2 * _CHUNK)
+    longest = int(np.argmax(lengths))
+    for ch in range(n_ch):
+        for si, (a, b) in enumerate(segs):
+            theta = buf[:b - a + 1]
+            seg = x[a:b, ch]
+            theta[0] = 0.0
+            # remove the mean before integrating: the phase then stays small and precise
+            np.subtract(seg, seg.mean(dtype=np.float64), out=theta[1:], casting="unsafe")
+            np.cumsum(theta, out=theta)
+            live = np.flatnonzero(t_seg[si] > 0)
+            if overlapping:
+                sums[live, ch] += _sum_sq_d2(theta, m[live], b1, b2, bar.add)
+            else:
+                for j in live:
+                    sums[j, ch] += _sum_sq_d2(theta[::int(m[j])], (1,), b1, b2)[0]
+                    bar.add(1.0)
+            bar.add(float(n_tau - live.size))  # taus this segment is too short for
+            if identify and si == longest:
+                previous = None
+                for j, mj in enumerate(m):
+                    previous = identify_alpha(theta, int(mj), previous)
+                    alpha_out[j, ch] = previous
+    return sums
+
+
+def _edf(alpha_out: np.ndarray, m: np.ndarray, lengths: np.ndarray, overlapping: bool) -> np.ndarray:
+    """Greenhall-Riley edf per tau and channel: the sum over segments long enough for the tau."""
+    edf = np.zeros(alpha_out.shape)
+    seg_len, seg_count = np.unique(lengths, return_counts=True)  # logs with many equal gaps
+    for j, mj in enumerate(m):
+        mj = int(mj)
+        for a_j in np.unique(alpha_out[j]):
+            edf[j, alpha_out[j] == a_j] = sum(
+                int(cnt) * edf_greenhall(int(a_j), mj, int(lseg) + 1, bool(overlapping))
+                for lseg, cnt in zip(seg_len, seg_count) if lseg >= 2 * mj)
+    return edf
 
 
 def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: bool = True,
                     segments: Sequence[tuple[int, int]] | None = None, grid: str = "log",
                     points_per_decade: int = 10, min_clusters: int = 9,
                     confidence: float = ONE_SIGMA, alpha=None,
-                    progress: Callable[[int, int], None] | None = None) -> AllanCurve:
+                    progress: Optional[ProgressCallback] = None) -> AllanCurve:
     """Allan deviation of rate data with Greenhall-Riley edf and chi-squared intervals.
 
     Parameters
@@ -308,9 +402,10 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
         identified per tau and channel from the data: lag-1 ACF of the cluster averages
         (Riley & Greenhall 2004, at most 32768 of them from the middle of the longest segment);
         below 30 clusters the previous tau's alpha, lowered (never raised) by the B1 ratio.
-    progress : callable(done, total), optional
-        Called as the work advances with ``total`` = number of taus and ``done`` = taus'
-        worth of work finished (over all channels and segments), ending with (total, total).
+    progress : ProgressCallback, optional
+        Called with one :class:`inskit.progress.Progress` (unit ``"tau"``, stage
+        ``"Allan deviation"``) as the work advances: ``total`` is the number of taus and ``done``
+        the taus' worth of work finished over all channels and segments, ending at ``total``.
 
     Returns
     -------
@@ -320,7 +415,8 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
     Raises
     ------
     InputError
-        Non-numeric or non-finite samples (the first bad index is named), bad segments.
+        Non-numeric or non-finite samples (the column and first bad index are named; an absent
+        axis read as NaN ends here), bad segments.
     TooShortError
         No tau leaves ``min_clusters`` clusters, or a given tau needs more samples than there are.
     ConfigError
@@ -335,12 +431,7 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
     narrow. ``edf_greenhall(..., sampled_phase=True)`` gives the exact discrete value.
     """
     fs = _check_options(sample_rate_hz, grid, points_per_decade, min_clusters)
-    try:
-        conf_ok = 0.0 < float(confidence) < 1.0
-    except (TypeError, ValueError):
-        conf_ok = False
-    if not conf_ok:
-        raise ConfigError(f"confidence must be a number between 0 and 1, got {confidence!r}")
+    confidence = _check_confidence(confidence)
     x, one_d = _as_rate_array(rate)
     segs = _check_segments(segments, x.shape[0])
     _check_finite(x, segs)
@@ -351,56 +442,17 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
     identify = alpha_out is None
     if identify:
         alpha_out = np.zeros((n_tau, n_ch), dtype=np.int64)
-
-    # term and cluster counts do not depend on the channel
-    k_seg = lengths[:, None] // m[None, :]
-    t_seg = (lengths[:, None] + 1 - 2 * m[None, :]) if overlapping else (k_seg - 1)
-    t_seg = np.maximum(t_seg, 0)
-    n_terms = t_seg.sum(axis=0)
-    n_clusters = k_seg.sum(axis=0)
-    used = np.where(t_seg > 0, lengths[:, None], 0).sum(axis=0)
-    percent_error = 1.0 / np.sqrt(2.0 * (used / m - 1.0))
-
-    sums = np.zeros((n_tau, n_ch))
-    buf = np.empty(int(lengths.max()) + 1)
-    b1, b2 = np.empty(_CHUNK), np.empty(2 * _CHUNK)
-    longest = int(np.argmax(lengths))
+    t_seg, n_terms, n_clusters, percent_error = _counts(lengths, m, overlapping)
     bar = _Progress(progress, n_tau, n_ch * len(segs) * n_tau)
-    for ch in range(n_ch):
-        for si, (a, b) in enumerate(segs):
-            theta = buf[:b - a + 1]
-            seg = x[a:b, ch]
-            theta[0] = 0.0
-            # remove the mean before integrating: the phase then stays small and precise
-            np.subtract(seg, seg.mean(dtype=np.float64), out=theta[1:], casting="unsafe")
-            np.cumsum(theta, out=theta)
-            live = np.flatnonzero(t_seg[si] > 0)
-            if overlapping:
-                sums[live, ch] += _sum_sq_d2(theta, m[live], b1, b2, bar.add)
-            else:
-                for j in live:
-                    sums[j, ch] += _sum_sq_d2(theta[::int(m[j])], (1,), b1, b2)[0]
-                    bar.add(1.0)
-            bar.add(float(n_tau - live.size))  # taus this segment is too short for
-            if identify and si == longest:
-                previous = None
-                for j, mj in enumerate(m):
-                    previous = identify_alpha(theta, int(mj), previous)
-                    alpha_out[j, ch] = previous
-
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused just below
+        sums = _sweep(x, segs, lengths, m, t_seg, overlapping, alpha_out, identify, bar)
     # theta is in units of rate x samples (tau0 = 1), so tau0 cancels: avar = S / (2 m^2 terms)
     with np.errstate(invalid="ignore", divide="ignore"):
         avar = sums / (2.0 * (m.astype(np.float64) ** 2)[:, None] * n_terms[:, None])
     adev = np.sqrt(avar)
-    edf = np.zeros((n_tau, n_ch))
-    seg_len, seg_count = np.unique(lengths, return_counts=True)  # logs with many equal gaps
-    for j, mj in enumerate(m):
-        mj = int(mj)
-        for a_j in np.unique(alpha_out[j]):
-            edf[j, alpha_out[j] == a_j] = sum(
-                int(cnt) * edf_greenhall(int(a_j), mj, int(lseg) + 1, bool(overlapping))
-                for lseg, cnt in zip(seg_len, seg_count) if lseg >= 2 * mj)
-    low, high = chi2_interval(adev, edf, float(confidence))
+    _check_sums_finite(adev, n_terms, x, segs)
+    edf = _edf(alpha_out, m, lengths, overlapping)
+    low, high = chi2_interval(adev, edf, confidence)
 
     def shape(arr: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(arr[:, 0]) if one_d else arr
@@ -409,4 +461,4 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
         tau_s=m / fs, m=m, adev=shape(adev), adev_low=shape(low), adev_high=shape(high),
         edf=shape(edf), alpha=shape(alpha_out), n_terms=n_terms.astype(np.int64),
         n_clusters=n_clusters.astype(np.int64), percent_error=percent_error,
-        sample_rate_hz=fs, overlapping=bool(overlapping), confidence=float(confidence))
+        sample_rate_hz=fs, overlapping=bool(overlapping), confidence=confidence)

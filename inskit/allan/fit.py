@@ -1,9 +1,9 @@
 """Weighted least-squares fit of a whole Allan curve with the five IEEE 952 noise terms.
 
 AVAR = 3Q^2/tau^2 + N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2, fitted in Allan *variance*
-with non-negative squared coefficients (IEEE Std 952-1997 Annex C). The result types, the point
-weights and the correlation inflation are shared with the graphical read-off in
-:mod:`inskit.allan.noise`, which re-exports :func:`fit_terms`.
+with non-negative squared coefficients (IEEE Std 952-1997 Annex C; ``docs/theory.md``). The
+result types come from :mod:`inskit.allan.terms`; the point weights and the correlation inflation
+are shared with the graphical read-off (:mod:`inskit.allan._points`).
 """
 
 from __future__ import annotations
@@ -13,13 +13,11 @@ import math
 import numpy as np
 from scipy.optimize import nnls
 
-from .noise import (
-    _NO_POINTS, AVAR_BASIS, TERM_NAMES, FitResult, NoiseTerms, TermEstimate, _absent,
-    _correlation_inflation, _points, _units,
-)
+from ._points import correlation_inflation, curve_points
+from .terms import (AVAR_BASIS, NO_POINTS, TERM_NAMES, DroppedTerm, FitResult, NoiseTerms, TermEstimate,
+                    absent_term, term_units)
 
 __all__ = ["fit_terms"]
-
 
 
 def _wnnls(design, v, sigma_v):
@@ -46,7 +44,7 @@ def fit_terms(curve, kind: str) -> FitResult:
     the coefficient as sigma/(2 sqrt(c)). The overlapping ADEV points are strongly correlated across
     tau while the least squares treats them as independent, which alone would make the sigmas
     optimistic (by 1.8 to 3.5 at 10 points per decade, seeded Monte Carlo); they are therefore
-    inflated by sqrt(points per half decade of tau) (``_correlation_inflation``; K's sigma remains
+    inflated by sqrt(points per half decade of tau) (``correlation_inflation``; K's sigma remains
     optimistic by about 1.6 when a random walk dominates); the 2-sigma rule
     uses the inflated sigmas. chi2 and dof are those of the independent-point least squares, kept
     as a goodness-of-fit indication only: with correlated points, reduced chi2 of a right model is
@@ -58,22 +56,22 @@ def fit_terms(curve, kind: str) -> FitResult:
         Single-channel curve, ADEV in rad/s (gyro) or m/s^2 (accel).
     kind : {"gyro", "accel"}
     """
-    units = _units(kind)
-    tau, y, s, _, f = _points(curve)
+    units = term_units(kind)
+    tau, y, s, _, f = curve_points(curve)
     if len(tau) < 2:
         # one point is a user's single tau, not a dead channel: say which
-        why = _NO_POINTS if len(tau) == 0 else \
-            f"only one usable tau ({tau[0]:.3g} s); the fit needs two or more"
-        terms = {n: _absent(n, units[n], why) for n in TERM_NAMES}
+        code, why = ("no_points", NO_POINTS) if len(tau) == 0 else \
+            ("too_short", f"only one usable tau ({tau[0]:.3g} s); the fit needs two or more")
+        terms = {n: absent_term(n, units[n], code, why) for n in TERM_NAMES}
         return FitResult(terms=NoiseTerms(method="fit", **terms), chi2=float("nan"), dof=0,
                          reduced_chi2=float("nan"), tau_from_s=float("nan"), tau_to_s=float("nan"),
-                         dropped=tuple((n, why) for n in TERM_NAMES))
+                         dropped=tuple(DroppedTerm(n, code, why) for n in TERM_NAMES))
     v = np.exp(2.0 * y)
     # relative std of AVAR = 2 * relative std of ADEV = sqrt(2/edf)
     rel_v = 2.0 * s
     full = np.column_stack([AVAR_BASIS[n](tau) for n in TERM_NAMES])
     active = list(range(len(TERM_NAMES)))
-    dropped: list[tuple[str, str]] = []
+    dropped: list[DroppedTerm] = []
 
     def solve(cols):
         model = v.copy()
@@ -91,7 +89,8 @@ def fit_terms(curve, kind: str) -> FitResult:
         zero = [a for a, c in zip(active, coef) if c <= 0]
         if zero:
             for a in zero:
-                dropped.append((TERM_NAMES[a], "coefficient at the zero bound (not supported by the data)"))
+                dropped.append(DroppedTerm(TERM_NAMES[a], "zero_bound",
+                                           "coefficient at the zero bound (not supported by the data)"))
             active = [a for a in active if a not in zero]
             if not active:
                 break
@@ -105,12 +104,13 @@ def fit_terms(curve, kind: str) -> FitResult:
         except np.linalg.LinAlgError:
             cov = np.linalg.pinv(aw.T @ aw)
         infl = math.sqrt(chi2 / dof) if dof > 0 and chi2 > dof else 1.0
-        sig = np.sqrt(np.clip(np.diag(cov), 0, None)) * infl * _correlation_inflation(tau, f)
+        sig = np.sqrt(np.clip(np.diag(cov), 0, None)) * infl * correlation_inflation(tau, f)
         signif = coef / np.where(sig > 0, sig, np.inf)
         k = int(np.argmin(signif))
         if signif[k] < 2.0 and len(active) > 1:
-            dropped.append((TERM_NAMES[active[k]],
-                            f"not significant at 2 sigma (coefficient^2 = {signif[k]:.2g} sigma)"))
+            dropped.append(DroppedTerm(
+                TERM_NAMES[active[k]], "not_significant",
+                f"not significant at 2 sigma (coefficient^2 = {signif[k]:.2g} sigma)"))
             active.pop(k)
             continue
         break
@@ -122,11 +122,12 @@ def fit_terms(curve, kind: str) -> FitResult:
             values[TERM_NAMES[a]] = (val, float(sg / (2.0 * val)))
     else:
         chi2, dof = float(np.sum((v / sigma_v) ** 2)), len(tau)
-    reasons = dict(dropped)
+    why_dropped = {d.term: d for d in dropped}
     terms = {}
     for n in TERM_NAMES:
         if values[n] is None:
-            terms[n] = _absent(n, units[n], "dropped from the fit: " + reasons.get(n, "not fitted"))
+            d = why_dropped.get(n, DroppedTerm(n, "not_fitted", "not fitted"))
+            terms[n] = absent_term(n, units[n], d.code, "dropped from the fit: " + d.reason)
         else:
             terms[n] = TermEstimate(name=n, value=values[n][0], unit=units[n], sigma=values[n][1],
                                     tau_s=None, reason=None)

@@ -6,6 +6,7 @@ import sys
 import time
 from pathlib import Path
 
+from ..allan.confidence import ONE_SIGMA
 from ..errors import ConfigError
 from ._common import EXIT_OK, positive_floats, progress_bar
 
@@ -28,7 +29,7 @@ def register(sub) -> None:
     c.add_argument("--min-clusters", type=int, default=9,
                    help="largest tau keeps at least this many clusters (paper eq. 8: 9)")
     c.add_argument("--tau-s", type=positive_floats, help="comma-separated averaging times [s] instead of a grid")
-    c.add_argument("--confidence", type=float, default=0.6826894921370859,
+    c.add_argument("--confidence", type=float, default=ONE_SIGMA,
                    help="two-sided confidence level of the intervals (default 0.683, 1 sigma)")
     c.add_argument("--allow-saturation", action="store_true", help="analyse a log with saturated samples")
     g = c.add_argument_group("reading options")

@@ -25,7 +25,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar, nnls
 from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), light to import
 
-from ..allan.noise import AVAR_BASIS, BI_FACTOR, RATE_UNITS
+from ..allan.terms import AVAR_BASIS, BI_FACTOR, RATE_UNITS
 from ..errors import ConfigError, InputError
 
 __all__ = ["ErrorModel", "GaussMarkov", "ModelCheck", "avar_gauss_markov", "check_model",

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..allan.noise import AVAR_BASIS, BI_FACTOR
-from ..errors import MissingFileError
+from ..allan.terms import AVAR_BASIS, BI_FACTOR
+from ..errors import OutputError
 from .reportfile import check_output_path
 from ..units import DEG_PER_RAD
 
-__all__ = ["check_plot_path", "plot_characterization"]
+__all__ = ["characterization_figure", "check_plot_path", "plot_characterization"]
 
 _COLORS = {"x": "tab:red", "y": "tab:green", "z": "tab:blue"}
 
@@ -33,48 +33,27 @@ def check_plot_path(path) -> Path:
     return check_output_path(path, "plot", (".png", ".svg", ".pdf"))
 
 
-def plot_characterization(char, path, *, title: str | None = None) -> Path:
-    """Draw the Allan deviation of every characterized channel and save it (PNG, SVG, PDF).
+def characterization_figure(char, *, title: str | None = None):
+    """The Allan-deviation figure of a characterization, as a matplotlib ``Figure`` (not saved).
 
-    Gyro channels are drawn in deg/s, accelerometer channels in m/s^2. For each axis: the measured
-    ADEV with its confidence interval, the weighted fit of the whole curve (solid), the filter
-    model (dotted), and the graphical read-off points (N at tau = 1 s, B at the minimum, K at 3 s).
+    One panel per sensor (gyro in deg/s, accelerometer in m/s^2; log-log axes). For each axis: the
+    measured ADEV with its confidence interval as error bars (label ``"x measured"``), the weighted
+    fit of the whole curve (solid, ``"x fit"``), the filter model (dotted, ``"x filter model"``),
+    and the graphical read-off points (gid ``"x:N"`` at tau = 1 s, ``"x:B"`` at the minimum tau1
+    drawn at B x sqrt(2 ln2/pi), ``"x:K"`` at 3 s) with the -1/2 line through N (gid
+    ``"x:N-line"``). The figure is built without pyplot, so nothing global is left open.
     """
-    import matplotlib
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    path = check_plot_path(path)
     kinds = [k for k in ("gyro", "accel") if any(c.kind == k for c in char.channels)]
-    fig, axes = plt.subplots(1, len(kinds), figsize=(6.4 * len(kinds), 5.2), squeeze=False)
+    fig = Figure(figsize=(6.4 * len(kinds), 5.2))
+    axes = fig.subplots(1, len(kinds), squeeze=False)
     for ax, kind in zip(axes[0], kinds):
         scale = DEG_PER_RAD if kind == "gyro" else 1.0
         unit = "deg/s" if kind == "gyro" else "m/s$^2$"
         for ch in (c for c in char.channels if c.kind == kind):
-            c = ch.curve
-            color = _COLORS[ch.name[-1]]
-            tau = c.tau_s
-            y = c.adev * scale
-            yerr = np.vstack([y - c.adev_low * scale, c.adev_high * scale - y])
-            ax.errorbar(tau, y, yerr=yerr, fmt="o", ms=2.5, lw=0.8, capsize=1.5, color=color,
-                        alpha=0.8, label=f"{ch.name[-1]} measured")
-            dense = np.logspace(np.log10(tau[0]), np.log10(tau[-1]), 200)
-            ax.loglog(dense, _fit_adev(ch.fit.terms, dense) * scale, "-", color=color, lw=1.2,
-                      label=f"{ch.name[-1]} fit")
-            ax.loglog(dense, ch.model.adev(dense) * scale, ":", color=color, lw=1.2,
-                      label=f"{ch.name[-1]} filter model")
-            g = ch.graphical
-            if g.white.value is not None:
-                ax.loglog(dense, g.white.value / np.sqrt(dense) * scale, "--", color=color, lw=0.6,
-                          alpha=0.6)
-                ax.plot([1.0], [g.white.value * scale], "s", mfc="none", mec=color, ms=8)
-            if g.bias_instability.value is not None and g.bias_instability.tau_s:
-                ax.plot([g.bias_instability.tau_s],
-                        [g.bias_instability.value * BI_FACTOR * scale],
-                        "v", mfc="none", mec=color, ms=9)
-            if g.random_walk.value is not None:
-                ax.plot([3.0], [g.random_walk.value * scale], "^", mfc="none", mec=color, ms=9)
+            _draw_channel(ax, ch, scale)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.grid(True, which="both", lw=0.3, alpha=0.6)
@@ -83,8 +62,6 @@ def plot_characterization(char, path, *, title: str | None = None) -> Path:
         ax.set_title(f"{'gyroscope' if kind == 'gyro' else 'accelerometer'}"
                      f" ({int(round(100 * char.channels[0].curve.confidence))} % intervals)")
         handles, labels = ax.get_legend_handles_labels()
-        from matplotlib.lines import Line2D
-
         handles += [Line2D([], [], marker="s", ls="", mfc="none", mec="k"),
                     Line2D([], [], marker="v", ls="", mfc="none", mec="k"),
                     Line2D([], [], marker="^", ls="", mfc="none", mec="k")]
@@ -94,10 +71,45 @@ def plot_characterization(char, path, *, title: str | None = None) -> Path:
     fig.suptitle(title or f"Allan deviation: {Path(src).name} ({char.duration_s / 60:.1f} min at "
                  f"{char.sample_rate_hz:.4g} Hz)", fontsize=10)
     fig.tight_layout()
+    return fig
+
+
+def _draw_channel(ax, ch, scale: float) -> None:
+    c = ch.curve
+    axis = ch.name[-1]
+    color = _COLORS[axis]
+    tau = c.tau_s
+    y = c.adev * scale
+    yerr = np.vstack([y - c.adev_low * scale, c.adev_high * scale - y])
+    ax.errorbar(tau, y, yerr=yerr, fmt="o", ms=2.5, lw=0.8, capsize=1.5, color=color,
+                alpha=0.8, label=f"{axis} measured")
+    dense = np.logspace(np.log10(tau[0]), np.log10(tau[-1]), 200)
+    ax.loglog(dense, _fit_adev(ch.fit.terms, dense) * scale, "-", color=color, lw=1.2,
+              label=f"{axis} fit")
+    ax.loglog(dense, ch.model.adev(dense) * scale, ":", color=color, lw=1.2,
+              label=f"{axis} filter model")
+    g = ch.graphical
+    if g.white.value is not None:
+        ax.loglog(dense, g.white.value / np.sqrt(dense) * scale, "--", color=color, lw=0.6,
+                  alpha=0.6, gid=f"{axis}:N-line")
+        ax.plot([1.0], [g.white.value * scale], "s", mfc="none", mec=color, ms=8, gid=f"{axis}:N")
+    if g.bias_instability.value is not None and g.bias_instability.tau_s:
+        ax.plot([g.bias_instability.tau_s], [g.bias_instability.value * BI_FACTOR * scale],
+                "v", mfc="none", mec=color, ms=9, gid=f"{axis}:B")
+    if g.random_walk.value is not None:
+        ax.plot([3.0], [g.random_walk.value * scale], "^", mfc="none", mec=color, ms=9, gid=f"{axis}:K")
+
+
+def plot_characterization(char, path, *, title: str | None = None) -> Path:
+    """Draw the Allan deviation of every characterized channel and save it (PNG, SVG, PDF).
+
+    The figure is :func:`characterization_figure`'s. Raises OutputError (with the path and the
+    system's reason) when the file cannot be written.
+    """
+    path = check_plot_path(path)
+    fig = characterization_figure(char, title=title)
     try:
         fig.savefig(path, dpi=130)
-    except OSError as exc:
-        raise MissingFileError(f"plot {path}: cannot write it ({exc.strerror or exc})") from None
-    finally:
-        plt.close(fig)
+    except OSError as exc:  # permission, a directory in the way, a full disk: not a missing file
+        raise OutputError(f"plot {path}: cannot write it ({exc.strerror or exc})") from None
     return path

@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..errors import FormatError, InputError, MissingFileError
-from ..allan.noise import TERM_UNITS
+from ..errors import FormatError, InputError, MissingFileError, OutputError
+from ..allan.terms import TERM_UNITS
 from ..units import QUOTED_UNITS
 
 # a key that ends in one of these names its number's unit (tau_s, sample_rate_hz, temp_span_c ...)
@@ -46,7 +46,7 @@ def _array(a) -> list:
 
 def _term(term, kind: str) -> dict:
     if term.value is None:
-        return {"value": None, "unit": term.unit, "reason": term.reason}
+        return {"value": None, "unit": term.unit, "reason": term.reason, "code": term.code}
     out = {
         "value": _num(term.value),
         "unit": term.unit,
@@ -60,6 +60,8 @@ def _term(term, kind: str) -> dict:
     }
     if term.reason:
         out["note"] = term.reason
+    if term.code:
+        out["code"] = term.code
     return out
 
 
@@ -162,7 +164,7 @@ def characterization_to_dict(char) -> dict:
                 "reduced_chi2": _num(ch.fit.reduced_chi2),
                 "tau_from_s": _num(ch.fit.tau_from_s),
                 "tau_to_s": _num(ch.fit.tau_to_s),
-                "dropped": [{"term": t, "reason": r} for t, r in ch.fit.dropped],
+                "dropped": [{"term": d.term, "reason": d.reason, "code": d.code} for d in ch.fit.dropped],
             },
             "model": _model(ch.model),
             "model_check": {
@@ -188,7 +190,7 @@ def characterization_to_dict(char) -> dict:
             "samples": int(char.samples),
             "quality": _quality(char.quality),
         },
-        "options": char.options,
+        "options": dict(char.options),
         "warnings": list(char.warnings),
         "channels": channels,
     }
@@ -224,8 +226,8 @@ def write_report(char, path) -> Path:
         text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
     try:
         path.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise MissingFileError(f"report {path}: cannot write it ({exc.strerror or exc})") from None
+    except OSError as exc:  # permission, a directory in the way, a full disk: not a missing file
+        raise OutputError(f"report {path}: cannot write it ({exc.strerror or exc})") from None
     return path
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ..allan.noise import TERM_UNITS
+from ..allan.terms import TERM_UNITS
 from ..units import DEG_PER_RAD, QUOTED_UNITS
 
 __all__ = ["format_paper_table", "format_quality", "format_terms_table"]
@@ -58,17 +58,19 @@ def format_terms_table(char) -> str:
 
 
 def format_paper_table(char) -> str:
-    """The reference paper's result table: slope and end of the -1/2 region, N at tau0 = 1 s,
-    B = min/0.664 with tau1, and whether K and Q were found (gyro in deg/s, accel in m/s^2)."""
+    """The reference paper's result table: slope and end of the -1/2 region N was read from, N at
+    tau0 = 1 s, B = min/0.664 with tau1, and whether K and Q were found (gyro in deg/s, accel in
+    m/s^2)."""
     rows = []
     for ch in char.channels:
         f = DEG_PER_RAD if ch.kind == "gyro" else 1.0
         rate = "deg/s" if ch.kind == "gyro" else "m/s^2"
         n_unit = "deg/sqrt(s)" if ch.kind == "gyro" else "m/s/sqrt(s)"
-        white = [r for r in ch.regions if r.nominal_slope == -0.5]
-        slope = f"{white[0].slope:.4f}" if white else "-"
-        ends = f"{white[0].tau_to_s:.3g} s" if white else "-"
         g = ch.graphical
+        # the slope and end printed are those of the region N was read from: one region in the row
+        white = g.white.region
+        slope = f"{white.slope:.4f}" if white is not None else "-"
+        ends = f"{white.tau_to_s:.3g} s" if white is not None else "-"
         n = "-" if g.white.value is None else f"{g.white.value * f:.4g} {n_unit}"
         b = "-" if g.bias_instability.value is None else f"{g.bias_instability.value * f:.4g} {rate}"
         t1 = "-" if g.bias_instability.tau_s is None or g.bias_instability.value is None \
