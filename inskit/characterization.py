@@ -24,6 +24,7 @@ from .errors import ConfigError, InputError, TooShortError
 from .log import ImuLog, QualityReport, SourceInfo
 from .model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
 from .progress import Progress, ProgressCallback, report
+from .statistics import ChannelStats, channel_statistics
 
 __all__ = ["ChannelResult", "Characterization", "characterize", "characterize_channel"]
 
@@ -57,6 +58,8 @@ class ChannelResult(ValueEquality):
         How well the model's closed-form ADEV follows the measured curve.
     guidance : tuple of str
         Advice (e.g. how long to record to resolve bias instability).
+    statistics : ChannelStats
+        Mean (turn-on bias of the recording), std, min, max of the samples analysed.
 
     Results are values: ``==`` compares every field (arrays exactly) and equal results hash alike.
     """
@@ -71,6 +74,7 @@ class ChannelResult(ValueEquality):
     model: ErrorModel
     check: ModelCheck
     guidance: tuple[str, ...]
+    statistics: ChannelStats | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,7 +161,8 @@ def _few_clusters_warning(curves: AllanCurve, min_clusters: int) -> Optional[str
             "points with care or record longer")
 
 
-def characterize_channel(curve: AllanCurve, name: str, kind: str) -> ChannelResult:
+def characterize_channel(curve: AllanCurve, name: str, kind: str,
+                         statistics: Optional[ChannelStats] = None) -> ChannelResult:
     """Regions, graphical read-off, fit, error model, its check and the advice of one channel.
 
     Parameters
@@ -167,6 +172,8 @@ def characterize_channel(curve: AllanCurve, name: str, kind: str) -> ChannelResu
     name : str
         The channel's name (``gyro_x`` ...).
     kind : {"gyro", "accel"}
+    statistics : ChannelStats, optional
+        The sample statistics of the channel (:func:`inskit.statistics.channel_statistics`).
     """
     regions = find_regions(curve)
     graphical = graphical_terms(curve, kind, regions)
@@ -175,7 +182,7 @@ def characterize_channel(curve: AllanCurve, name: str, kind: str) -> ChannelResu
     return ChannelResult(
         name=name, kind=kind, unit=RATE_UNITS[kind], curve=curve, regions=regions,
         graphical=graphical, fit=fit, model=model, check=check_model(model, curve),
-        guidance=guidance(curve, regions, graphical, fit))
+        guidance=guidance(curve, regions, graphical, fit), statistics=statistics)
 
 
 def _summed_progress(progress: Optional[ProgressCallback], n_blocks: int):
@@ -249,7 +256,8 @@ def characterize(
         few = _few_clusters_warning(curves, min_clusters)
         if few is not None and kind == blocks[0][0]:  # the grid is shared: say it once
             warnings.append(few)
-        results.extend(characterize_channel(curves.channel(i), f"{kind}_{axis}", kind)
+        results.extend(characterize_channel(curves.channel(i), f"{kind}_{axis}", kind,
+                                            channel_statistics(data[:, i]))
                        for i, axis in enumerate(axes))
     return Characterization(
         source=log.source,

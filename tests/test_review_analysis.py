@@ -80,7 +80,7 @@ def test_write_report_onto_a_directory_is_bad_input(tmp_path):
 
     char = characterize(load(bundled_log_path()), sensors=("gyro",))
     target = tmp_path / "taken.json"
-    target.mkdir()  # a directory where the file should go: the write itself fails
+    target.mkdir()  # a directory where the file should go: an output problem, not a missing file
     with pytest.raises(OutputError, match="taken.json"):
         write_report(char, target)
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..allan.terms import AVAR_BASIS, BI_FACTOR
 from ..errors import OutputError
-from .reportfile import check_output_path
+from ..docfile import check_output_path
 from ..units import DEG_PER_RAD
 
 __all__ = ["characterization_figure", "check_plot_path", "plot_characterization"]
