@@ -408,3 +408,37 @@ def test_plot_shows_the_curves_units_and_read_offs(bundled_char):
             assert (f"{a}:K" in gids) == (g.random_walk.value is not None)
     # the bundled log shows B on gyro_y (its only interior minimum): at least one B marker drawn
     assert any(ln.get_gid() == "y:B" for ln in axes[0].get_lines())
+
+
+def test_allan_kernel_reports_progress_events_in_lags():
+    from inskit.allan._kernel import _CHUNK, _sum_sq_d2
+    from inskit.progress import Progress
+
+    theta = np.cumsum(np.random.default_rng(2).normal(size=600_001))
+    lags = (1, 7, 20_000)  # two swept together chunk by chunk, one walked in chains
+    events = []
+    got = _sum_sq_d2(theta, lags, np.empty(_CHUNK), np.empty(2 * _CHUNK), events.append)
+    direct = [float(np.sum((theta[2 * m:] - 2 * theta[m:-m] + theta[:-2 * m]) ** 2)) for m in lags]
+    np.testing.assert_allclose(got, direct, rtol=1e-9)
+    assert len(events) >= 3 and all(isinstance(e, Progress) and e.unit == "lag" for e in events)
+    assert all(e.total == 3 for e in events)
+    done = [e.done for e in events]
+    assert done == sorted(done) and done[-1] == pytest.approx(3.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("option, name", [("-o", "report.json"), ("--plot", "adev.png")])
+def test_output_under_a_regular_file_is_an_output_error(tmp_path, capsys, option, name):
+    # a parent that is a file cannot hold the output, even for root: exit 2 naming the path,
+    # checked before the analysis
+    from inskit.cli import main
+
+    parent = tmp_path / "not-a-dir"
+    parent.write_text("a file\n")
+    target = parent / name
+    assert main(["characterize", "-q", "--sensors", "gyro", option, str(target)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("inskit: error: ") and str(target) in err and "internal error" not in err
+    from inskit.docfile import check_output_path
+
+    with pytest.raises(OutputError):
+        check_output_path(target, "output", (".json", ".png"))

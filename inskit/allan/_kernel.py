@@ -8,9 +8,11 @@ nothing per chunk and the working set stays in L2 cache.
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from typing import Optional, Sequence
 
 import numpy as np
+
+from ..progress import ProgressCallback, report
 
 _CHUNK = 32768  # samples per chunk: the buffers (3 x 256 kB) stay in L2 cache
 _DOT_PIECE = 8192  # OpenBLAS runs ddot on one thread up to 10000 elements
@@ -27,7 +29,7 @@ def _sum_sq(u: np.ndarray) -> float:
 
 
 def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.ndarray,
-               tick: Callable[[float], None] | None = None) -> np.ndarray:
+               progress: Optional[ProgressCallback] = None) -> np.ndarray:
     """sum_k (theta[k+2 lag] - 2 theta[k+lag] + theta[k])^2 for each lag, chunk by chunk.
 
     Forms D[k+lag] - D[k] with the first differences D[k] = theta[k+lag] - theta[k]:
@@ -35,17 +37,21 @@ def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.nd
     would. Lags below half a chunk are swept together, chunk-major, one subtraction giving D for
     the chunk and its shifted copy (``b2`` holds chunk + lag values). A longer lag walks chains
     k, k + lag, k + 2 lag, ... so that each D is computed once and serves twice, and theta is
-    read once from memory. ``tick(lags_done)`` reports progress.
+    read once from memory. ``progress`` gets :class:`inskit.progress.Progress` events in lags
+    (``done`` a fraction of ``len(lags)`` while the short lags are swept together).
     """
     chunk = b1.shape[0]
     n = theta.shape[0]
     totals = np.zeros(len(lags))
     short = [(i, int(lag)) for i, lag in enumerate(lags) if 2 * lag < chunk]
-    pending = 0  # samples swept since the last tick
+    total = len(lags)
+    done = 0.0  # lags' worth of work finished
+    pending = 0  # samples swept since the last report
     for k in range(0, n, chunk):
         pending += min(chunk, n - k)
-        if tick is not None and short and pending >= 16 * chunk:
-            tick(len(short) * pending / n)
+        if progress is not None and short and pending >= 16 * chunk:
+            done += len(short) * pending / n
+            report(progress, done, total, "lag", "Allan sums")
             pending = 0
         for i, lag in short:
             w = min(chunk, n - 2 * lag - k)
@@ -55,8 +61,9 @@ def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.nd
             np.subtract(theta[k + lag:k + 2 * lag + w], theta[k:k + lag + w], out=d)
             np.subtract(d[lag:], d[:w], out=u)
             totals[i] += _sum_sq(u)
-    if tick is not None and short and pending:
-        tick(len(short) * pending / n)
+    if progress is not None and short and pending:
+        done += len(short) * pending / n
+        report(progress, done, total, "lag", "Allan sums")
     d_now, d_next = b2[:chunk], b2[chunk:2 * chunk]
     for i, lag in enumerate(lags):
         lag = int(lag)
@@ -75,6 +82,7 @@ def _sum_sq_d2(theta: np.ndarray, lags: Sequence[int], b1: np.ndarray, b2: np.nd
                 np.subtract(d_next[:w], d_now[:w], out=u)
                 totals[i] += _sum_sq(u)
                 d_now, d_next = d_next, d_now
-        if tick is not None:
-            tick(1.0)
+        if progress is not None:
+            done += 1.0
+            report(progress, done, total, "lag", "Allan sums")
     return totals

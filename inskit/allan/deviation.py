@@ -288,6 +288,18 @@ class _Progress:
         self.callback, self.n_tau, self.units = callback, n_tau, units
         self.done, self.reported = 0.0, 0
 
+    def kernel(self) -> Optional[ProgressCallback]:
+        """A callback for one kernel call, whose events count that call's lags from 0."""
+        if self.callback is None:
+            return None
+        last = [0.0]
+
+        def step(event) -> None:
+            self.add(event.done - last[0])
+            last[0] = event.done
+
+        return step
+
     def add(self, units: float) -> None:
         if self.callback is None:
             return
@@ -340,7 +352,7 @@ def _sweep(x, segs, lengths, m, t_seg, overlapping, alpha_out, identify, bar) ->
             np.cumsum(theta, out=theta)
             live = np.flatnonzero(t_seg[si] > 0)
             if overlapping:
-                sums[live, ch] += _sum_sq_d2(theta, m[live], b1, b2, bar.add)
+                sums[live, ch] += _sum_sq_d2(theta, m[live], b1, b2, bar.kernel())
             else:
                 for j in live:
                     sums[j, ch] += _sum_sq_d2(theta[::int(m[j])], (1,), b1, b2)[0]
