@@ -41,7 +41,7 @@ _EXPORTS = {
     "model_from_terms": ".model.errormodel",
     "plot_characterization": ".report.plot",
     "read_report": ".report.reportfile",
-    "tau_grid": ".allan.deviation",
+    "tau_grid": ".allan.grid",
     "write_report": ".report.reportfile",
 }
 

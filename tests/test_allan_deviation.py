@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from scipy import special
 
-from inskit.allan.deviation import allan_deviation, tau_grid
+from inskit.allan.deviation import allan_deviation
+from inskit.allan.grid import tau_grid
 from inskit.allan.edf import chi2_interval, edf_greenhall
 from inskit.errors import ConfigError, InputError, TooShortError
 

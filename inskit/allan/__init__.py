@@ -2,6 +2,7 @@
 
 * :mod:`.confidence` - the default confidence level (standard library only, for the CLI).
 * :mod:`.edf`, :mod:`._kernel` - equivalent degrees of freedom and intervals; the sums.
+* :mod:`.grid` - the tau grid a record allows.
 * :mod:`.deviation` - :func:`~.deviation.allan_deviation` and the :class:`~.deviation.AllanCurve`.
 * :mod:`.terms` - the shared bottom of the noise identification: term names, units, the AVAR
   closed forms, reason codes and the result types.

@@ -1,4 +1,5 @@
-"""Allan deviation of rate data: the tau grid, the estimators, edf and chi-squared intervals.
+"""Allan deviation of rate data: the estimators, edf and chi-squared intervals (the tau grid is
+:mod:`inskit.allan.grid`).
 
 Estimators (rate samples Omega_i, i = 0..L-1 of one gap-free segment, tau0 = 1/sample_rate_hz,
 tau = m tau0):
@@ -29,8 +30,9 @@ from ..progress import ProgressCallback, report
 from ._kernel import _CHUNK, _sum_sq_d2
 from .confidence import ONE_SIGMA
 from .edf import chi2_interval, check_alpha, edf_greenhall, identify_alpha
+from .grid import check_grid_options, choose_m
 
-__all__ = ["AllanCurve", "allan_deviation", "tau_grid"]
+__all__ = ["AllanCurve", "allan_deviation"]
 
 _FINITE_CHUNK = 1 << 20
 
@@ -112,78 +114,6 @@ class AllanCurve(ValueEquality):
         )
 
 
-def _check_options(sample_rate_hz, grid, points_per_decade, min_clusters) -> float:
-    try:
-        fs = float(sample_rate_hz)
-    except (TypeError, ValueError):
-        raise ConfigError(f"sample_rate_hz must be a number, got {sample_rate_hz!r}") from None
-    if not (np.isfinite(fs) and fs > 0):
-        raise ConfigError(f"sample_rate_hz must be positive and finite, got {sample_rate_hz!r}")
-    if grid not in ("log", "octave", "all"):
-        raise ConfigError(f"grid must be 'log', 'octave' or 'all', got {grid!r}")
-    try:
-        ppd_ok = bool(np.isfinite(float(points_per_decade)) and float(points_per_decade) > 0)
-        mc_ok = int(min_clusters) == min_clusters and int(min_clusters) >= 2
-    except (TypeError, ValueError):
-        ppd_ok = mc_ok = False
-    if not ppd_ok:
-        raise ConfigError(f"points_per_decade must be a positive number, got {points_per_decade!r}")
-    if not mc_ok:
-        raise ConfigError(f"min_clusters must be an integer >= 2, got {min_clusters!r}")
-    return fs
-
-
-def _m_grid(m_max: int, grid: str, points_per_decade: float) -> np.ndarray:
-    if grid == "all":
-        return np.arange(1, m_max + 1, dtype=np.int64)
-    if grid == "octave":
-        return 2 ** np.arange(int(np.floor(np.log2(m_max))) + 1, dtype=np.int64)
-    decades = np.log10(m_max)
-    num = int(np.ceil(points_per_decade * decades)) + 1
-    m = np.unique(np.rint(np.logspace(0.0, decades, num)).astype(np.int64))
-    return m[(m >= 1) & (m <= m_max)]
-
-
-def tau_grid(n_samples: int, sample_rate_hz: float, *, grid: str = "log",
-             points_per_decade: int = 10, min_clusters: int = 9) -> np.ndarray:
-    """Averaging times for a log of ``n_samples`` rate samples.
-
-    Parameters
-    ----------
-    n_samples : int
-        Number of samples in the log.
-    sample_rate_hz : float
-        Sample rate [Hz].
-    grid : {"log", "octave", "all"}
-        ``"log"``: log-spaced unique integer averaging factors m from 1 to
-        ``n_samples // min_clusters``, at ``points_per_decade`` per decade; ``"octave"``:
-        m = 1, 2, 4, ...; ``"all"``: every m.
-    points_per_decade : int
-        Density of the ``"log"`` grid.
-    min_clusters : int
-        Fewest whole clusters a tau must leave; 9 is the reference paper's eq. 8 (percent error
-        under 25 %).
-
-    Returns
-    -------
-    ndarray
-        ``tau_s`` [s], increasing, each an integer multiple of ``1 / sample_rate_hz``.
-
-    Raises
-    ------
-    TooShortError
-        When fewer than ``min_clusters`` samples leave no tau at all.
-    """
-    fs = _check_options(sample_rate_hz, grid, points_per_decade, min_clusters)
-    n = int(n_samples)
-    m_max = n // int(min_clusters)
-    if m_max < 1:
-        raise TooShortError(
-            f"{n} samples give fewer than {min_clusters} clusters even at tau = {1.0 / fs:g} s; "
-            f"at least {int(min_clusters)} samples are needed")
-    return _m_grid(m_max, grid, points_per_decade) / fs
-
-
 def _as_rate_array(rate) -> tuple[np.ndarray, bool]:
     x = np.asarray(rate)
     if x.dtype.kind not in "fiu":
@@ -240,45 +170,6 @@ def _check_sums_finite(adev: np.ndarray, n_terms: np.ndarray, x: np.ndarray, seg
         raise InputError(
             f"rate{f' channel {col}' if x.shape[1] > 1 else ''}: samples up to {peak:.3g} overflow "
             "the Allan sums (float64); the values are not a rate in SI units (check the scale)")
-
-
-def _largest_m(lengths: np.ndarray, min_clusters: int) -> int:
-    """Largest m with at least ``min_clusters`` clusters in all and two in one segment."""
-    def ok(m: int) -> bool:
-        return int(np.sum(lengths // m)) >= min_clusters and int(lengths.max()) >= 2 * m
-    lo, hi = 0, int(lengths.sum())  # ok(lo) holds by convention, ok(hi + 1) fails
-    while lo < hi:
-        mid = (lo + hi + 1) // 2
-        if ok(mid):
-            lo = mid
-        else:
-            hi = mid - 1
-    return lo
-
-
-def _choose_m(tau_s, lengths, fs, grid, ppd, min_clusters) -> np.ndarray:
-    lmax = int(lengths.max())
-    if tau_s is None:
-        m_max = _largest_m(lengths, int(min_clusters))
-        if m_max < 1:
-            raise TooShortError(
-                f"{int(lengths.sum())} samples (longest gap-free stretch {lmax}) are too few for "
-                f"{min_clusters} clusters at tau = {1.0 / fs:g} s; at least {int(min_clusters)} "
-                "samples are needed")
-        return _m_grid(m_max, grid, ppd)
-    tau = np.atleast_1d(np.asarray(tau_s, dtype=np.float64))
-    if tau.ndim != 1 or tau.size == 0 or not np.all(np.isfinite(tau)):
-        raise ConfigError(f"tau_s must be a non-empty 1-D array of finite times, got {tau_s!r}")
-    m = np.rint(tau * fs).astype(np.int64)  # the estimators need whole clusters of samples
-    if np.any(m < 1):
-        bad = tau[np.argmax(m < 1)]
-        raise ConfigError(f"tau_s = {bad:g} s is shorter than the sample period {1.0 / fs:g} s")
-    m = np.unique(m)
-    if 2 * m[-1] > lmax:
-        raise TooShortError(
-            f"tau_s = {m[-1] / fs:g} s needs at least {2 * m[-1]} gap-free samples (two clusters "
-            f"of {m[-1]}); the longest stretch has {lmax}")
-    return m
 
 
 class _Progress:
@@ -397,7 +288,8 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
         Averaging times [s]. Each is rounded to the nearest whole number of samples m
         (``tau_s = m / sample_rate_hz`` in the result; duplicates merge, the grid is sorted). A tau
         must leave two clusters in the longest segment; one with fewer than ``min_clusters`` is
-        computed normally (warning about it is the caller's job). Default: ``tau_grid``.
+        computed normally (warning about it is the caller's job). Default:
+        :func:`inskit.allan.grid.tau_grid`.
     overlapping : bool
         Fully overlapping estimator (default) or the reference paper's eq. 6.
     segments : sequence of (start, stop), optional
@@ -406,7 +298,8 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
         The edf is the sum of the segments' edfs (independent data). Samples outside every
         segment are ignored (they may be NaN).
     grid, points_per_decade, min_clusters
-        The default grid, as in :func:`tau_grid` (with segments: clusters counted over all).
+        The default grid, as in :func:`inskit.allan.grid.tau_grid` (with segments: clusters
+        counted over all).
     confidence : float
         Two-sided level of ``adev_low``/``adev_high``; default erf(1/sqrt(2)) (1 sigma).
     alpha : int or array of int, optional
@@ -442,13 +335,13 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
     666 at m = 1, N = 1000; within 3 % from m = 32 on), so the intervals there are slightly
     narrow. ``edf_greenhall(..., sampled_phase=True)`` gives the exact discrete value.
     """
-    fs = _check_options(sample_rate_hz, grid, points_per_decade, min_clusters)
+    fs = check_grid_options(sample_rate_hz, grid, points_per_decade, min_clusters)
     confidence = _check_confidence(confidence)
     x, one_d = _as_rate_array(rate)
     segs = _check_segments(segments, x.shape[0])
     _check_finite(x, segs)
     lengths = np.array([b - a for a, b in segs], dtype=np.int64)
-    m = _choose_m(tau_s, lengths, fs, grid, points_per_decade, min_clusters)
+    m = choose_m(tau_s, lengths, fs, grid, points_per_decade, min_clusters)
     n_tau, n_ch = m.shape[0], x.shape[1]
     alpha_out = check_alpha(alpha, n_tau, n_ch)
     identify = alpha_out is None

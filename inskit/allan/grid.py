@@ -1,0 +1,125 @@
+"""The tau grid of an Allan analysis: which averaging factors m a record allows.
+
+A tau = m / sample_rate_hz must leave whole clusters of m samples: at least ``min_clusters`` over
+the whole record (the reference paper's eq. 8: nine keep its eq. 7 error under 25 %) and two in
+one gap-free segment, as the estimators never join segments.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ConfigError, TooShortError
+
+__all__ = ["check_grid_options", "choose_m", "tau_grid"]
+
+
+def check_grid_options(sample_rate_hz, grid, points_per_decade, min_clusters) -> float:
+    try:
+        fs = float(sample_rate_hz)
+    except (TypeError, ValueError):
+        raise ConfigError(f"sample_rate_hz must be a number, got {sample_rate_hz!r}") from None
+    if not (np.isfinite(fs) and fs > 0):
+        raise ConfigError(f"sample_rate_hz must be positive and finite, got {sample_rate_hz!r}")
+    if grid not in ("log", "octave", "all"):
+        raise ConfigError(f"grid must be 'log', 'octave' or 'all', got {grid!r}")
+    try:
+        ppd_ok = bool(np.isfinite(float(points_per_decade)) and float(points_per_decade) > 0)
+        mc_ok = int(min_clusters) == min_clusters and int(min_clusters) >= 2
+    except (TypeError, ValueError):
+        ppd_ok = mc_ok = False
+    if not ppd_ok:
+        raise ConfigError(f"points_per_decade must be a positive number, got {points_per_decade!r}")
+    if not mc_ok:
+        raise ConfigError(f"min_clusters must be an integer >= 2, got {min_clusters!r}")
+    return fs
+
+
+def _m_grid(m_max: int, grid: str, points_per_decade: float) -> np.ndarray:
+    if grid == "all":
+        return np.arange(1, m_max + 1, dtype=np.int64)
+    if grid == "octave":
+        return 2 ** np.arange(int(np.floor(np.log2(m_max))) + 1, dtype=np.int64)
+    decades = np.log10(m_max)
+    num = int(np.ceil(points_per_decade * decades)) + 1
+    m = np.unique(np.rint(np.logspace(0.0, decades, num)).astype(np.int64))
+    return m[(m >= 1) & (m <= m_max)]
+
+
+def tau_grid(n_samples: int, sample_rate_hz: float, *, grid: str = "log",
+             points_per_decade: int = 10, min_clusters: int = 9) -> np.ndarray:
+    """Averaging times for a log of ``n_samples`` rate samples.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of samples in the log.
+    sample_rate_hz : float
+        Sample rate [Hz].
+    grid : {"log", "octave", "all"}
+        ``"log"``: log-spaced unique integer averaging factors m from 1 to
+        ``n_samples // min_clusters``, at ``points_per_decade`` per decade; ``"octave"``:
+        m = 1, 2, 4, ...; ``"all"``: every m.
+    points_per_decade : int
+        Density of the ``"log"`` grid.
+    min_clusters : int
+        Fewest whole clusters a tau must leave; 9 is the reference paper's eq. 8 (percent error
+        under 25 %).
+
+    Returns
+    -------
+    ndarray
+        ``tau_s`` [s], increasing, each an integer multiple of ``1 / sample_rate_hz``.
+
+    Raises
+    ------
+    TooShortError
+        When fewer than ``min_clusters`` samples leave no tau at all.
+    """
+    fs = check_grid_options(sample_rate_hz, grid, points_per_decade, min_clusters)
+    n = int(n_samples)
+    m_max = n // int(min_clusters)
+    if m_max < 1:
+        raise TooShortError(
+            f"{n} samples give fewer than {min_clusters} clusters even at tau = {1.0 / fs:g} s; "
+            f"at least {int(min_clusters)} samples are needed")
+    return _m_grid(m_max, grid, points_per_decade) / fs
+
+
+def _largest_m(lengths: np.ndarray, min_clusters: int) -> int:
+    """Largest m with at least ``min_clusters`` clusters in all and two in one segment."""
+    def ok(m: int) -> bool:
+        return int(np.sum(lengths // m)) >= min_clusters and int(lengths.max()) >= 2 * m
+    lo, hi = 0, int(lengths.sum())  # ok(lo) holds by convention, ok(hi + 1) fails
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid - 1
+    return lo
+
+
+def choose_m(tau_s, lengths, fs, grid, ppd, min_clusters) -> np.ndarray:
+    lmax = int(lengths.max())
+    if tau_s is None:
+        m_max = _largest_m(lengths, int(min_clusters))
+        if m_max < 1:
+            raise TooShortError(
+                f"{int(lengths.sum())} samples (longest gap-free stretch {lmax}) are too few for "
+                f"{min_clusters} clusters at tau = {1.0 / fs:g} s; at least {int(min_clusters)} "
+                "samples are needed")
+        return _m_grid(m_max, grid, ppd)
+    tau = np.atleast_1d(np.asarray(tau_s, dtype=np.float64))
+    if tau.ndim != 1 or tau.size == 0 or not np.all(np.isfinite(tau)):
+        raise ConfigError(f"tau_s must be a non-empty 1-D array of finite times, got {tau_s!r}")
+    m = np.rint(tau * fs).astype(np.int64)  # the estimators need whole clusters of samples
+    if np.any(m < 1):
+        bad = tau[np.argmax(m < 1)]
+        raise ConfigError(f"tau_s = {bad:g} s is shorter than the sample period {1.0 / fs:g} s")
+    m = np.unique(m)
+    if 2 * m[-1] > lmax:
+        raise TooShortError(
+            f"tau_s = {m[-1] / fs:g} s needs at least {2 * m[-1]} gap-free samples (two clusters "
+            f"of {m[-1]}); the longest stretch has {lmax}")
+    return m
