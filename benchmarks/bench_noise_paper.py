@@ -33,8 +33,8 @@ def paper(seeds):
         f = fit_terms(c, "gyro")
         m = model_from_terms(g, f, c, "gyro")
         chk = check_model(m, c)
-        w = [x for x in r if x.nominal_slope == -0.5]
-        rows.append((w[0].slope if w else np.nan, w[0].tau_to_s if w else np.nan, g.white.value / N,
+        w = g.white.region  # the -1/2 region N was read from
+        rows.append((w.slope if w else np.nan, w.tau_to_s if w else np.nan, g.white.value / N,
                      (g.bias_instability.value or np.nan) / B, g.bias_instability.tau_s or np.nan,
                      (f.terms.white.value or np.nan) / N, (f.terms.bias_instability.value or np.nan) / B,
                      g.random_walk.value is None, g.quantization.value is None, chk.within, chk.worst_ratio))
