@@ -23,7 +23,16 @@ __all__ = [
 
 
 class InskitError(Exception):
-    """Base of every error inskit raises on purpose; its message says what to do."""
+    """Base of every error inskit raises on purpose; its message says what to do.
+
+    Attributes
+    ----------
+    sample_index : int or None
+        The sample (0-based, in the order given) the error is about, when there is one; a
+        reader maps it to its own locator (a CSV line) without reading the message.
+    """
+
+    sample_index: int | None = None
 
 
 class InputError(InskitError, ValueError):

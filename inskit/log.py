@@ -7,10 +7,11 @@ readers knows which file format or device the samples came from.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Iterator
+from typing import Iterator, Mapping
 
 import numpy as np
 
+from ._frozen import ValueEquality, freeze_mapping
 from .errors import InputError
 
 __all__ = ["Channel", "Gap", "ImuLog", "QualityReport", "SourceInfo"]
@@ -40,8 +41,8 @@ class Gap:
     missing_samples: int
 
 
-@dataclass(frozen=True)
-class QualityReport:
+@dataclass(frozen=True, eq=False)
+class QualityReport(ValueEquality):
     """What a reader found in the time stamps and values of a recording.
 
     Attributes
@@ -70,8 +71,8 @@ class QualityReport:
         Number of stamps equal to their predecessor.
     non_finite : int
         Number of samples with a NaN or infinite value in any channel.
-    saturated : dict
-        Channel name -> number of samples at or beyond the sensor's full scale.
+    saturated : Mapping
+        Channel name -> number of samples at or beyond the sensor's full scale (read-only).
     temp_span_c : float or None
         Max minus min temperature [deg C] when a temperature channel exists.
     policy : str
@@ -93,15 +94,18 @@ class QualityReport:
     non_monotonic: int = 0
     duplicated: int = 0
     non_finite: int = 0
-    saturated: dict = field(default_factory=dict)
+    saturated: Mapping = field(default_factory=dict)
     temp_span_c: float | None = None
     policy: str = ""
     packet_loss: int | None = None
     warnings: tuple[str, ...] = ()
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "saturated", freeze_mapping(self.saturated))
 
-@dataclass(frozen=True)
-class SourceInfo:
+
+@dataclass(frozen=True, eq=False)
+class SourceInfo(ValueEquality):
     """Where a log came from.
 
     Attributes
@@ -113,18 +117,22 @@ class SourceInfo:
         ``"mpu6050-i2c"``, ``"array"``...
     sensor : str
         Sensor name or preset (``"mpu6050"``), or ``"unknown"``.
-    details : dict
-        Reader-specific facts (message type, instance, full-scale ranges, ...), JSON-serializable.
+    details : Mapping
+        Reader-specific facts (message type, instance, full-scale ranges, ``absent_channels``...),
+        JSON-serializable, read-only.
     """
 
     path: str = ""
     format: str = "array"
     sensor: str = "unknown"
-    details: dict = field(default_factory=dict)
+    details: Mapping = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "details", freeze_mapping(self.details))
 
 
-@dataclass(frozen=True)
-class Channel:
+@dataclass(frozen=True, eq=False)
+class Channel(ValueEquality):
     """One scalar channel of an :class:`ImuLog` (e.g. ``gyro_x``) in SI units."""
 
     name: str
@@ -133,9 +141,15 @@ class Channel:
     values: np.ndarray
 
 
-@dataclass(frozen=True)
-class ImuLog:
+@dataclass(frozen=True, eq=False)
+class ImuLog(ValueEquality):
     """A recording of IMU samples on a uniform sample clock, in SI units.
+
+    An axis the source did not have (a CSV without ``gyro_z``, an accelerometer-only stream's
+    other axes) is **absent, never zero**: its column in ``gyro_rad_s`` / ``accel_m_s2`` is NaN and
+    its name is in :attr:`absent_channels`. Use :meth:`channels` or :meth:`present_axes` to get
+    only what was measured; any computation on a whole (n, 3) array that includes an absent axis
+    gives NaN there, not a plausible number.
 
     Attributes
     ----------
@@ -145,9 +159,9 @@ class ImuLog:
     sample_rate_hz : float
         Nominal sample rate [Hz].
     gyro_rad_s : ndarray, shape (n, 3), or None
-        Angular rate about the sensor's x, y, z axes [rad/s].
+        Angular rate about the sensor's x, y, z axes [rad/s]; NaN in an absent axis.
     accel_m_s2 : ndarray, shape (n, 3), or None
-        Specific force along x, y, z [m/s^2].
+        Specific force along x, y, z [m/s^2]; NaN in an absent axis.
     temp_c : ndarray, shape (n,), or None
         Sensor temperature [deg C].
     segments : tuple of (start, stop)
@@ -200,10 +214,32 @@ class ImuLog:
 
     @property
     def absent_channels(self) -> tuple[str, ...]:
-        """Axes the source did not have (e.g. ``("gyro_z",)``). Their columns in ``gyro_rad_s`` /
-        ``accel_m_s2`` are zero-filled placeholders; readers list them in
-        ``source.details["absent_channels"]``."""
+        """Axes the source did not have (e.g. ``("gyro_z",)``); their columns in ``gyro_rad_s`` /
+        ``accel_m_s2`` are NaN. Readers list them in ``source.details["absent_channels"]``."""
         return tuple(self.source.details.get("absent_channels", ()))
+
+    def present_axes(self, kind: str) -> tuple[tuple[str, ...], np.ndarray | None]:
+        """The measured axes of one sensor and their samples.
+
+        Parameters
+        ----------
+        kind : {"gyro", "accel"}
+
+        Returns
+        -------
+        axes : tuple of str
+            Present axis letters in order, e.g. ``("x", "y")`` for a log without ``gyro_z``.
+        data : ndarray, shape (n, len(axes)), or None
+            Those columns [rad/s or m/s^2]; None when the sensor has no present axis.
+        """
+        if kind not in ("gyro", "accel"):
+            raise InputError(f"kind must be 'gyro' or 'accel', got {kind!r}")
+        data = self.gyro_rad_s if kind == "gyro" else self.accel_m_s2
+        absent = set(self.absent_channels)
+        idx = [i for i, ax in enumerate(AXES) if f"{kind}_{ax}" not in absent]
+        if data is None or not idx:
+            return (), None
+        return tuple(AXES[i] for i in idx), data[:, idx]
 
     def channels(self) -> Iterator[Channel]:
         """Yield the present channels in the order gyro x, y, z, accel x, y, z."""

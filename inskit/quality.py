@@ -4,8 +4,8 @@ Every reader (CSV, MAVLink, the I2C recorder) hands its samples, converted to SI
 :func:`make_log`, which validates them, decides the sample clock by the time-stamp policy of
 :mod:`inskit.timebase` (documented there) and writes the :class:`~inskit.log.QualityReport`.
 
-Values: NaN or infinity in any channel is an :class:`~inskit.errors.InputError` naming the
-sample index. Saturation is counted per channel as samples with ``|value| >= 0.999`` of the
+Values: NaN or infinity in any present channel is an :class:`~inskit.errors.InputError` naming
+the sample (its index also in the error's ``sample_index``); absent axes are NaN by design. Saturation is counted per channel as samples with ``|value| >= 0.999`` of the
 given full scale and warned about (not an error: the caller decides).
 """
 
@@ -13,15 +13,15 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from .errors import InputError, TooShortError
 from .log import AXES, Gap, ImuLog, QualityReport, SourceInfo
-from .timebase import split_segments, time_base
+from .timebase import about_sample, split_segments, time_base
 
-__all__ = ["MIN_SAMPLES", "SATURATION_FRACTION", "make_log"]
+__all__ = ["MIN_SAMPLES", "SATURATION_FRACTION", "make_log", "sample_index_label"]
 
 _log = logging.getLogger(__name__)
 
@@ -48,17 +48,50 @@ def _as_array(name: str, a, n: int | None, width: int | None) -> np.ndarray:
     return arr
 
 
-def _check_finite(name: str, arr: np.ndarray) -> None:
+def sample_index_label(i: int) -> str:
+    """How an error names sample ``i`` when the reader has no better locator (a line number)."""
+    return f"sample index {i}"
+
+
+def _check_finite(name: str, arr: np.ndarray, label: Callable[[int], str]) -> None:
     bad = ~np.isfinite(arr)
     if bad.any():
         rows = np.nonzero(bad.reshape(arr.shape[0], -1).any(axis=1))[0]
-        raise InputError(
-            f"{name} has {rows.size} non-finite (NaN or inf) sample(s), first at sample index "
-            f"{int(rows[0])}; remove or repair those samples"
-        )
+        i = int(rows[0])
+        raise about_sample(InputError(
+            f"{name} has {rows.size} non-finite (NaN or inf) sample(s), first at {label(i)}; "
+            "remove or repair those samples"
+        ), i)
 
 
-def _saturation(gyro, accel, gyro_fs, accel_fs) -> tuple[dict, list[str]]:
+def _absent_axes(source: SourceInfo) -> dict[str, list[int]]:
+    """Column indices of the absent axes per sensor, from ``source.details["absent_channels"]``."""
+    names = tuple(source.details.get("absent_channels", ()))
+    out: dict[str, list[int]] = {"gyro": [], "accel": []}
+    for name in names:
+        kind, _, ax = str(name).partition("_")
+        if kind not in out or ax not in AXES:
+            raise InputError(f"absent channel {name!r} is not one of gyro_x..gyro_z, accel_x..accel_z")
+        out[kind].append(AXES.index(ax))
+    return out
+
+
+def _present(arr: np.ndarray | None, absent: list[int]) -> np.ndarray | None:
+    if arr is None or not absent:
+        return arr
+    return arr[:, [i for i in range(3) if i not in absent]]
+
+
+def _blank(arr: np.ndarray | None, absent: list[int]) -> np.ndarray | None:
+    """An absent axis is NaN, never a number that could pass for a measurement."""
+    if arr is None or not absent:
+        return arr
+    arr = np.array(arr, dtype=np.float64, copy=True)
+    arr[:, absent] = np.nan
+    return arr
+
+
+def _saturation(gyro, accel, gyro_fs, accel_fs, absent: dict) -> tuple[dict, list[str]]:
     counts: dict = {}
     warns: list[str] = []
     for kind, arr, fs in (("gyro", gyro, gyro_fs), ("accel", accel, accel_fs)):
@@ -68,6 +101,8 @@ def _saturation(gyro, accel, gyro_fs, accel_fs) -> tuple[dict, list[str]]:
             raise InputError(f"{kind} full scale must be positive, got {fs}")
         hit = np.abs(arr) >= SATURATION_FRACTION * fs
         for i, ax in enumerate(AXES):
+            if i in absent[kind]:
+                continue
             c = int(hit[:, i].sum())
             counts[f"{kind}_{ax}"] = c
             if c:
@@ -99,6 +134,7 @@ def make_log(
     extra_warnings: Sequence[str] = (),
     non_finite_dropped: int = 0,
     host_t_s=None,
+    sample_label: Callable[[int], str] | None = None,
 ) -> ImuLog:
     """Validate samples, apply the time-stamp policy and build an :class:`ImuLog`.
 
@@ -135,6 +171,13 @@ def make_log(
         Host arrival stamps [s] of samples whose ``t_s`` is the sensor's clock (e.g. the record
         stamps of a .tlog); kept in ``ImuLog.host_t_s`` in place of the raw ``t_s``, with the
         same samples dropped as the channels.
+    sample_label : callable(int) -> str, optional
+        How error messages name sample ``i`` (default ``"sample index i"``); the CSV reader adds
+        the line number. The errors also carry the index as ``sample_index``.
+
+    Absent axes: the axes named in ``source.details["absent_channels"]`` (e.g. ``"gyro_z"``) are
+    not checked, not judged for saturation, and are NaN in the returned log whatever the
+    caller put in those columns.
 
     Returns
     -------
@@ -153,6 +196,44 @@ def make_log(
     """
     if timestamp_kind not in _KINDS:
         raise InputError(f"timestamp_kind must be one of {_KINDS}, got {timestamp_kind!r}")
+    label = sample_label or sample_index_label
+    absent = _absent_axes(source)
+    gyro, accel, temp, host, n = _arrays(gyro_rad_s, accel_m_s2, temp_c, host_t_s)
+    for name, arr in (("gyro_rad_s", _present(gyro, absent["gyro"])),
+                      ("accel_m_s2", _present(accel, absent["accel"])), ("temp_c", temp)):
+        if arr is not None:
+            _check_finite(name, arr, label)
+    sample_rate_hz = _rate(sample_rate_hz)
+    h = _stamps(timestamp_kind, t_s, sample_rate_hz, n, label)
+    # absent axes hold the reader's placeholder until here: the repeat test of the time base
+    # compares whole rows, and NaN never equals itself
+    tb = time_base(
+        timestamp_kind, h, n, sample_rate_hz=sample_rate_hz, rate_source=rate_source,
+        known_gaps=known_gaps, channels=(gyro, accel, temp), min_samples=MIN_SAMPLES,
+        sample_label=label,
+    )
+    if tb.keep is not None:  # exact repeated sample-clock rows dropped
+        gyro, accel, temp, host = (a[tb.keep] if a is not None else None for a in (gyro, accel, temp, host))
+    t_clock, gaps, segments = split_segments(tb)
+    report = _report(tb, gaps, timestamp_kind, gyro, accel, temp, absent, gyro_full_scale_rad_s,
+                     accel_full_scale_m_s2, packet_loss, extra_warnings, non_finite_dropped)
+    for wmsg in report.warnings:
+        _log.info("%s: %s", source.path or source.format, wmsg)
+    return ImuLog(
+        t_s=t_clock,
+        sample_rate_hz=report.sample_rate_hz,
+        gyro_rad_s=_blank(gyro, absent["gyro"]),
+        accel_m_s2=_blank(accel, absent["accel"]),
+        temp_c=temp,
+        segments=segments,
+        source=source,
+        quality=report,
+        host_t_s=tb.host_t_s if host is None else host,
+    )
+
+
+def _arrays(gyro_rad_s, accel_m_s2, temp_c, host_t_s):
+    """The sample arrays as float64 of consistent shapes, and their length."""
     if gyro_rad_s is None and accel_m_s2 is None:
         raise InputError("no gyro or accelerometer samples given; a log needs at least one")
     gyro = _as_array("gyro_rad_s", gyro_rad_s, None, 3) if gyro_rad_s is not None else None
@@ -163,51 +244,50 @@ def make_log(
     host = _as_array("host_t_s", host_t_s, n, None) if host_t_s is not None else None
     if n < MIN_SAMPLES:
         raise TooShortError(f"the log has {n} sample(s); at least {MIN_SAMPLES} are needed")
-    for name, arr in (("gyro_rad_s", gyro), ("accel_m_s2", accel), ("temp_c", temp)):
-        if arr is not None:
-            _check_finite(name, arr)
-    if sample_rate_hz is not None:
-        try:
-            sample_rate_hz = float(sample_rate_hz)
-        except (TypeError, ValueError):
-            raise InputError(f"sample_rate_hz must be a number, got {sample_rate_hz!r}") from None
-        if not (sample_rate_hz > 0 and math.isfinite(sample_rate_hz)):
-            raise InputError(f"sample_rate_hz must be positive and finite, got {sample_rate_hz}")
+    return gyro, accel, temp, host, n
+
+
+def _rate(sample_rate_hz) -> float | None:
+    if sample_rate_hz is None:
+        return None
+    try:
+        rate = float(sample_rate_hz)
+    except (TypeError, ValueError):
+        raise InputError(f"sample_rate_hz must be a number, got {sample_rate_hz!r}") from None
+    if not (rate > 0 and math.isfinite(rate)):
+        raise InputError(f"sample_rate_hz must be positive and finite, got {rate}")
+    return rate
+
+
+def _stamps(timestamp_kind: str, t_s, sample_rate_hz, n: int, label) -> np.ndarray | None:
+    """The raw stamps as a checked array (None without stamps)."""
     if timestamp_kind == "none":
         if sample_rate_hz is None:
             raise InputError("no time stamps and no sample rate: give sample_rate_hz")
         if t_s is not None:
             raise InputError('timestamp_kind="none" but t_s was given; say what the stamps are')
-        h = None
-    else:
-        if t_s is None:
-            raise InputError(f'timestamp_kind="{timestamp_kind}" needs t_s')
-        h = _as_array("t_s", t_s, n, None)
-        _check_finite("t_s", h)
-    tb = time_base(
-        timestamp_kind, h, n, sample_rate_hz=sample_rate_hz, rate_source=rate_source,
-        known_gaps=known_gaps, channels=(gyro, accel, temp), min_samples=MIN_SAMPLES,
-    )
-    if tb.keep is not None:  # exact repeated sample-clock rows dropped
-        gyro = gyro[tb.keep] if gyro is not None else None
-        accel = accel[tb.keep] if accel is not None else None
-        temp = temp[tb.keep] if temp is not None else None
-        host = host[tb.keep] if host is not None else None
+        return None
+    if t_s is None:
+        raise InputError(f'timestamp_kind="{timestamp_kind}" needs t_s')
+    h = _as_array("t_s", t_s, n, None)
+    _check_finite("t_s", h, label)
+    return h
+
+
+def _report(tb, gaps, timestamp_kind, gyro, accel, temp, absent, gyro_fs, accel_fs, packet_loss,
+            extra_warnings, non_finite_dropped) -> QualityReport:
     n = tb.j.size
-    period = tb.period_s
+    rate = 1.0 / tb.period_s
     warnings = [*extra_warnings, *tb.warnings]
-    t_clock, gaps, segments = split_segments(tb)
     if gaps:
         biggest = max(gaps, key=lambda g: g.duration_s)
         warnings.append(
             f"{len(gaps)} real gap(s) ({sum(g.missing_samples for g in gaps)} samples lost), largest "
             f"{biggest.duration_s:.6g} s at sample index {biggest.index}; segments analysed separately"
         )
-    saturated, sat_warn = _saturation(gyro, accel, gyro_full_scale_rad_s, accel_full_scale_m_s2)
+    saturated, sat_warn = _saturation(gyro, accel, gyro_fs, accel_fs, absent)
     warnings.extend(sat_warn)
-    temp_span = float(temp.max() - temp.min()) if temp is not None else None
-    rate = 1.0 / period
-    report = QualityReport(
+    return QualityReport(
         samples=int(n),
         duration_s=float(n / rate),
         sample_rate_hz=float(rate),
@@ -220,21 +300,8 @@ def make_log(
         duplicated=tb.duplicated,
         non_finite=int(non_finite_dropped),
         saturated=saturated,
-        temp_span_c=temp_span,
+        temp_span_c=float(temp.max() - temp.min()) if temp is not None else None,
         policy=tb.policy,
         packet_loss=packet_loss,
         warnings=tuple(warnings),
-    )
-    for wmsg in warnings:
-        _log.info("%s: %s", source.path or source.format, wmsg)
-    return ImuLog(
-        t_s=t_clock,
-        sample_rate_hz=float(rate),
-        gyro_rad_s=gyro,
-        accel_m_s2=accel,
-        temp_c=temp,
-        segments=segments,
-        source=source,
-        quality=report,
-        host_t_s=tb.host_t_s if host is None else host,
     )

@@ -67,20 +67,21 @@ separately downstream, and the raw stamps are kept in ``ImuLog.host_t_s``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.ndimage import minimum_filter1d
 
 # the host-arrival envelope lives in _envelope; its constants are part of this module's policy
 from ._envelope import DRAIN_FACTOR, ENVELOPE_WINDOW_S, MIN_STEP, _host_arrival
-from .errors import InputError, TimestampError, TooShortError
+from ._frozen import ValueEquality
+from .errors import InputError, InskitError, TimestampError, TooShortError
 from .log import Gap
 
 __all__ = [
     "DRAIN_FACTOR", "ENVELOPE_WINDOW_S", "GAP_FACTOR", "MIN_STEP", "RATE_MISMATCH", "TimeBase",
-    "split_segments", "time_base",
+    "about_sample", "split_segments", "time_base",
 ]
 
 #: A sample-clock stamp step above this many periods is a real gap.
@@ -89,20 +90,33 @@ GAP_FACTOR = 1.5
 RATE_MISMATCH = 0.02
 
 
+Label = Callable[[int], str]
+
+
+def _index_label(i: int) -> str:
+    return f"sample index {i}"
+
+
+def about_sample(err: InskitError, index: int) -> InskitError:
+    """``err`` with ``sample_index`` set: the sample it is about, as data rather than text."""
+    err.sample_index = int(index)
+    return err
+
+
 # ---------------------------------------------------------------- sample-clock stamps
 
 
-def _sample_clock(h: np.ndarray, values: np.ndarray, min_samples: int):
+def _sample_clock(h: np.ndarray, values: np.ndarray, min_samples: int, label: Label = _index_label):
     """Return (keep mask, period, per-sample missing-before counts, dropped count)."""
     dt = np.diff(h)
     back = np.nonzero(dt < 0)[0]
     if back.size:
         i = int(back[0]) + 1
-        raise TimestampError(
-            f"{back.size} sample-clock stamp(s) go backwards, first at sample index {i} "
+        raise about_sample(TimestampError(
+            f"{back.size} sample-clock stamp(s) go backwards, first at {label(i)} "
             f"({h[i]:.9g} s after {h[i - 1]:.9g} s); a sensor clock cannot do that: the file is "
             "reordered or joined"
-        )
+        ), i)
     keep = np.ones(h.size, dtype=bool)
     eq = np.nonzero(dt == 0)[0]
     dropped = 0
@@ -110,10 +124,10 @@ def _sample_clock(h: np.ndarray, values: np.ndarray, min_samples: int):
         same = np.all(values[eq + 1] == values[eq], axis=1)
         if not same.all():
             i = int(eq[~same][0]) + 1
-            raise TimestampError(
+            raise about_sample(TimestampError(
                 f"{int((~same).sum())} sample-clock stamp(s) repeat with different values, "
-                f"first at sample index {i} (t = {h[i]:.9g} s); the time base is ambiguous"
-            )
+                f"first at {label(i)} (t = {h[i]:.9g} s); the time base is ambiguous"
+            ), i)
         keep[eq + 1] = False
         dropped = int(eq.size)
         h = h[keep]
@@ -138,8 +152,8 @@ def _sample_clock(h: np.ndarray, values: np.ndarray, min_samples: int):
 # ---------------------------------------------------------------- the policy
 
 
-@dataclass(frozen=True)
-class TimeBase:
+@dataclass(frozen=True, eq=False)
+class TimeBase(ValueEquality):
     """The sample clock decided for one recording.
 
     Sample ``i`` (of those kept) is at ``t0_s + j[i] * period_s`` [s]; ``j`` jumps by the number
@@ -174,6 +188,7 @@ def time_base(
     known_gaps: Sequence[Gap] = (),
     channels: Sequence[np.ndarray | None] = (),
     min_samples: int,
+    sample_label: Label | None = None,
 ) -> TimeBase:
     """Apply the time-stamp policy (module docstring) to one recording of ``n`` samples.
 
@@ -181,7 +196,8 @@ def time_base(
     ``"none"``; ``sample_rate_hz`` [Hz] (validated, required without stamps), ``rate_source``,
     ``known_gaps`` (used only without stamps) are as in :func:`inskit.quality.make_log`;
     ``channels`` are the sample values (a sample-clock row is an exact repeat only when all of
-    them repeat); ``min_samples`` is the fewest samples accepted after repeats are dropped.
+    them repeat); ``min_samples`` is the fewest samples accepted after repeats are dropped;
+    ``sample_label(i)`` names sample ``i`` in error messages (default ``"sample index i"``).
 
     Raises
     ------
@@ -190,126 +206,125 @@ def time_base(
     TooShortError
         Too few distinct samples left.
     TimestampError
-        Stamps that do not allow a uniform sample clock.
+        Stamps that do not allow a uniform sample clock; ``sample_index`` says where.
     """
+    label = sample_label or _index_label
+    if timestamp_kind == "none":
+        return _no_stamps(n, sample_rate_hz, rate_source, known_gaps)
+    dt = np.diff(h)
+    common = dict(non_monotonic=int((dt < 0).sum()), duplicated=int((dt == 0).sum()))
+    if timestamp_kind == "sample-clock":
+        tb = _sample_clock_base(h, channels, min_samples, label, **common)
+    else:
+        tb = _host_arrival_base(h, dt, sample_rate_hz, label, **common)
+    if sample_rate_hz and abs(1.0 / tb.period_s / sample_rate_hz - 1.0) > RATE_MISMATCH:
+        warning = (f"stamps give {1 / tb.period_s:.6g} Hz but the nominal rate is "
+                   f"{sample_rate_hz:.6g} Hz ({rate_source}); the stamped rate is used")
+        tb = replace(tb, warnings=(*tb.warnings, warning))
+    return tb
+
+
+def _no_stamps(n: int, sample_rate_hz: float, rate_source: str, known_gaps: Sequence[Gap]) -> TimeBase:
+    """Sample ``i`` at ``i / rate``, shifted by the gaps the reader knows of."""
+    missing = np.zeros(n, dtype=np.int64)
+    for g in sorted(known_gaps, key=lambda g: g.index):
+        if not 0 < g.index < n or g.missing_samples < 1:
+            raise InputError(f"known gap at index {g.index} is outside the log or empty")
+        missing[g.index] += int(g.missing_samples)
+    policy = f"no time stamps: uniform at {sample_rate_hz:.6g} Hz ({rate_source})"
+    if known_gaps:
+        policy += f"; {len(known_gaps)} gap(s) known to the reader"
+    return TimeBase(period_s=1.0 / sample_rate_hz, t0_s=0.0, j=np.arange(n) + np.cumsum(missing),
+                    keep=None, rate_source=rate_source, policy=policy, warnings=(), jitter_s=0.0,
+                    max_latency_s=0.0, non_monotonic=0, duplicated=0, host_t_s=None)
+
+
+def _sample_clock_base(h, channels, min_samples: int, label: Label, *, non_monotonic: int,
+                       duplicated: int) -> TimeBase:
+    """Stamps of the sensor's own clock: fitted period, gaps where a step exceeds GAP_FACTOR."""
+    warnings: list[str] = []
+    stacked = np.column_stack([a for a in channels if a is not None])
+    keep, period, miss_steps, dropped = _sample_clock(h, stacked, min_samples, label)
+    if dropped:
+        warnings.append(f"{dropped} exact repeated sample(s) (same stamp, same values) dropped")
+        h = h[keep]
+        if h.size < min_samples:
+            raise TooShortError(f"{h.size} distinct samples left; need {min_samples}")
+    else:
+        keep = None
+    j = np.concatenate(([0], np.cumsum(miss_steps + 1)))
+    t0 = float(np.mean(h - j * period))
+    jitter = float(np.sqrt(np.mean((h - (t0 + j * period)) ** 2)))
+    if jitter > 0.25 * period:
+        warnings.append(
+            f"sample-clock stamps scatter {jitter:.3g} s RMS about the uniform clock "
+            f"({jitter / period:.2f} periods); are they host arrival stamps?"
+        )
+    n_gaps = int((miss_steps > 0).sum())
+    policy = (
+        f"sample-clock stamps: uniform {1 / period:.6g} Hz clock fitted to the stamps; "
+        f"{n_gaps} real gap(s); jitter {jitter:.3g} s RMS"
+    )
+    return TimeBase(period_s=period, t0_s=t0, j=np.asarray(j, dtype=np.int64), keep=keep,
+                    rate_source="timestamps", policy=policy, warnings=tuple(warnings),
+                    jitter_s=jitter, max_latency_s=0.0, non_monotonic=non_monotonic,
+                    duplicated=duplicated, host_t_s=h)
+
+
+def _host_arrival_base(h, dt, sample_rate_hz, label: Label, *, non_monotonic: int,
+                       duplicated: int) -> TimeBase:
+    """Host arrival stamps: the sample clock under the lower envelope (module docstring)."""
     warnings: list[str] = []
     nominal_period = 1.0 / sample_rate_hz if sample_rate_hz else None
-    non_monotonic = duplicated = 0
-    jitter = max_latency = 0.0
-    keep = None
-
-    if timestamp_kind == "none":
-        period = nominal_period
-        missing = np.zeros(n, dtype=np.int64)
-        for g in sorted(known_gaps, key=lambda g: g.index):
-            if not 0 < g.index < n or g.missing_samples < 1:
-                raise InputError(f"known gap at index {g.index} is outside the log or empty")
-            missing[g.index] += int(g.missing_samples)
-        j = np.arange(n) + np.cumsum(missing)
-        t0 = 0.0
-        policy = f"no time stamps: uniform at {sample_rate_hz:.6g} Hz ({rate_source})"
-        if known_gaps:
-            policy += f"; {len(known_gaps)} gap(s) known to the reader"
-        final_rate_source = rate_source
-    else:
-        dt = np.diff(h)
-        non_monotonic = int((dt < 0).sum())
-        duplicated = int((dt == 0).sum())
-        final_rate_source = "timestamps"
-        if timestamp_kind == "sample-clock":
-            stacked = np.column_stack([a for a in channels if a is not None])
-            keep, period, miss_steps, dropped = _sample_clock(h, stacked, min_samples)
-            if dropped:
-                warnings.append(
-                    f"{dropped} exact repeated sample(s) (same stamp, same values) dropped"
-                )
-                h = h[keep]
-                n = h.size
-                if n < min_samples:
-                    raise TooShortError(f"{n} distinct samples left; need {min_samples}")
-            else:
-                keep = None
-            j = np.concatenate(([0], np.cumsum(miss_steps + 1)))
-            t0 = float(np.mean(h - j * period))
-            jitter = float(np.sqrt(np.mean((h - (t0 + j * period)) ** 2)))
-            if jitter > 0.25 * period:
-                warnings.append(
-                    f"sample-clock stamps scatter {jitter:.3g} s RMS about the uniform clock "
-                    f"({jitter / period:.2f} periods); are they host arrival stamps?"
-                )
-            n_gaps = int((miss_steps > 0).sum())
-            policy = (
-                f"sample-clock stamps: uniform {1 / period:.6g} Hz clock fitted to the stamps; "
-                f"{n_gaps} real gap(s); jitter {jitter:.3g} s RMS"
-            )
-        else:
-            period, t0, j, host_gaps, possible, resolution, steps, w = _host_arrival(
-                h, nominal_period
-            )
-            r = h - j * period
-            # Lateness above the local floor: the running minimum centred over two windows.
-            floor = minimum_filter1d(r, size=2 * w + 1, mode="nearest")
-            lat = r - floor
-            max_latency = float(lat.max())
-            jitter = float(np.sqrt(np.mean((lat - lat.mean()) ** 2)))
-            wander = float(np.max(np.abs(floor - np.median(floor))))
-            if non_monotonic:
-                back = np.nonzero(dt < 0)[0] + 1
-                # Reordered delivery leaves the lower envelope in place; a clock stepped back
-                # (or joined logs) drops it for good.
-                drop = h[back - 1] - h[back]
-                stepped = back[steps[back] <= -np.maximum(period, 0.5 * drop)]
-                if stepped.size:
-                    i = int(stepped[0])
-                    raise TimestampError(
-                        f"{non_monotonic} host stamp(s) go backwards, first at sample index "
-                        f"{int(back[0])}; at index {i} the time base steps back by "
-                        f"{h[i - 1] - h[i]:.6g} s for good: the host clock was reset or logs were "
-                        "joined; split the log there or ignore the stamps and give sample_rate_hz"
-                    )
-                warnings.append(
-                    f"{non_monotonic} host stamp(s) go backwards (first at sample index "
-                    f"{int(back[0])}, largest {float(-dt.min()):.3g} s) but the sample clock is "
-                    "consistent: treated as arrival-order noise"
-                )
-            if possible:
-                warnings.append(
-                    f"{possible} step(s) of the arrival floor of {MIN_STEP:g} to {resolution:.3g} periods: "
-                    "buffering or a few lost samples, which host stamps cannot tell apart; "
-                    "treated as buffering"
-                )
-            if wander > 5 * period:
-                warnings.append(
-                    f"arrival floor wanders {wander:.3g} s about the fitted sample clock "
-                    "(sensor or host clock drift, or a lasting backlog)"
-                )
-            policy = (
-                f"host arrival stamps: uniform {1 / period:.6g} Hz sample clock fitted to the "
-                f"lower envelope; {len(host_gaps)} real gap(s) (threshold "
-                f"{resolution * period:.3g} s); bursts up to {max_latency:.3g} s treated as "
-                f"latency; floor wander {wander:.3g} s"
-            )
-        if sample_rate_hz and abs(1.0 / period / sample_rate_hz - 1.0) > RATE_MISMATCH:
-            warnings.append(
-                f"stamps give {1 / period:.6g} Hz but the nominal rate is {sample_rate_hz:.6g} Hz "
-                f"({rate_source}); the stamped rate is used"
-            )
-        t0 = float(t0)
-
-    return TimeBase(
-        period_s=period,
-        t0_s=t0,
-        j=np.asarray(j, dtype=np.int64),
-        keep=keep,
-        rate_source=final_rate_source,
-        policy=policy,
-        warnings=tuple(warnings),
-        jitter_s=jitter,
-        max_latency_s=max_latency,
-        non_monotonic=non_monotonic,
-        duplicated=duplicated,
-        host_t_s=h,
+    period, t0, j, host_gaps, possible, resolution, steps, w = _host_arrival(h, nominal_period)
+    r = h - j * period
+    # Lateness above the local floor: the running minimum centred over two windows.
+    floor = minimum_filter1d(r, size=2 * w + 1, mode="nearest")
+    lat = r - floor
+    max_latency = float(lat.max())
+    jitter = float(np.sqrt(np.mean((lat - lat.mean()) ** 2)))
+    wander = float(np.max(np.abs(floor - np.median(floor))))
+    if non_monotonic:
+        back = np.nonzero(dt < 0)[0] + 1
+        # Reordered delivery leaves the lower envelope in place; a clock stepped back
+        # (or joined logs) drops it for good.
+        drop = h[back - 1] - h[back]
+        stepped = back[steps[back] <= -np.maximum(period, 0.5 * drop)]
+        first = int(back[0])
+        if stepped.size:
+            i = int(stepped[0])
+            raise about_sample(TimestampError(
+                f"{non_monotonic} host stamp(s) go backwards, first at {label(first)}; "
+                f"at index {i} the time base steps back by "
+                f"{h[i - 1] - h[i]:.6g} s for good: the host clock was reset or logs were "
+                "joined; split the log there or ignore the stamps and give sample_rate_hz"
+            ), first)
+        warnings.append(
+            f"{non_monotonic} host stamp(s) go backwards (first at sample index "
+            f"{first}, largest {float(-dt.min()):.3g} s) but the sample clock is "
+            "consistent: treated as arrival-order noise"
+        )
+    if possible:
+        warnings.append(
+            f"{possible} step(s) of the arrival floor of {MIN_STEP:g} to {resolution:.3g} periods: "
+            "buffering or a few lost samples, which host stamps cannot tell apart; "
+            "treated as buffering"
+        )
+    if wander > 5 * period:
+        warnings.append(
+            f"arrival floor wanders {wander:.3g} s about the fitted sample clock "
+            "(sensor or host clock drift, or a lasting backlog)"
+        )
+    policy = (
+        f"host arrival stamps: uniform {1 / period:.6g} Hz sample clock fitted to the "
+        f"lower envelope; {len(host_gaps)} real gap(s) (threshold "
+        f"{resolution * period:.3g} s); bursts up to {max_latency:.3g} s treated as "
+        f"latency; floor wander {wander:.3g} s"
     )
+    return TimeBase(period_s=period, t0_s=float(t0), j=np.asarray(j, dtype=np.int64), keep=None,
+                    rate_source="timestamps", policy=policy, warnings=tuple(warnings),
+                    jitter_s=jitter, max_latency_s=max_latency, non_monotonic=non_monotonic,
+                    duplicated=duplicated, host_t_s=h)
 
 
 def split_segments(tb: TimeBase) -> tuple[np.ndarray, tuple[Gap, ...], tuple[tuple[int, int], ...]]:

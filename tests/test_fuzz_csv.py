@@ -58,7 +58,15 @@ def _check_valid(log: ImuLog) -> None:
     assert n >= 9 and log.sample_rate_hz > 0 and math.isfinite(log.sample_rate_hz)
     assert np.all(np.isfinite(log.t_s)) and np.all(np.diff(log.t_s) > 0)
     for a in (log.gyro_rad_s, log.accel_m_s2, log.temp_c):
-        assert a is None or (a.shape[0] == n and np.all(np.isfinite(a)))
+        assert a is None or a.shape[0] == n
+    # every measured value is finite; an absent axis is NaN throughout (never a made-up number)
+    for ch in log.channels():
+        assert np.all(np.isfinite(ch.values)), ch.name
+    for name in log.absent_channels:
+        kind, ax = name.split("_")
+        data = log.gyro_rad_s if kind == "gyro" else log.accel_m_s2
+        assert data is None or np.all(np.isnan(data[:, "xyz".index(ax)])), name
+    assert log.temp_c is None or np.all(np.isfinite(log.temp_c))
     segs = log.segments
     assert segs[0][0] == 0 and segs[-1][1] == n
     assert all(a < b for a, b in segs) and all(segs[k][1] == segs[k + 1][0] for k in range(len(segs) - 1))

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 import yaml
@@ -66,7 +66,7 @@ def _term(term, kind: str) -> dict:
 def _details(node, key: str = ""):
     """Reader facts as found in the source. A number whose key does not name its unit (a raw
     header field such as ``Fs``) is kept as the text it was, so no bare number hides in the report."""
-    if isinstance(node, dict):
+    if isinstance(node, Mapping):  # SourceInfo.details is a read-only mapping
         return {k: _details(v, str(k)) for k, v in node.items()}
     if isinstance(node, (list, tuple)):
         return [_details(v, key) for v in node]

@@ -15,6 +15,9 @@ full-scale ranges (default the power-on ``+-250 deg/s`` and ``+-2 g``); saturati
 judged against the 16-bit limits. Numbers are parsed in one pass with :func:`numpy.fromstring`;
 only when that fails is the text walked line by line, to name the first bad line.
 
+An axis the layout lacks (no ``gyro_z`` column) is absent: NaN in the log and listed in
+``ImuLog.absent_channels``, never zeros.
+
 Rows that are *all* zero at the end of a stamped file (stamp and every value exactly 0, after
 real data) are the unwritten tail of a preallocated array, not samples (no MPU6050 at rest reads 0 on
 every axis and 0 deg C): they are dropped with a warning naming the lines.
@@ -25,6 +28,7 @@ from __future__ import annotations
 import math
 import os
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -72,6 +76,8 @@ def _read_text(path) -> tuple[str, str]:
     except UnicodeDecodeError as exc:
         line = raw.count(b"\n", 0, exc.start) + 1
         raise FormatError(f"{name}: line {line}: not UTF-8 text (byte {exc.start})") from None
+    if "\r" in text:
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
     return text, name
 
 
@@ -156,13 +162,61 @@ def read_csv(
     accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
     temp_unit = _unit(_TEMP_UNITS, temp_unit, "temp_unit")
     text, where = _read_text(path)
-    if "\r" in text:
-        text = text.replace("\r\n", "\n").replace("\r", "\n")
+    head = _head(text, where, delimiter)
+    raw_layout = bool("fs" in {k.lower() for k in head.meta}
+                      and {"ax", "gx"} & {n.lower() for n in head.names})
+    plan = _plan_columns(head.names, columns, gyro_unit, accel_unit, time_unit, temp_unit,
+                         raw_layout, where)
+    data, line_no = _numbers(text, head, where)
+    warns: list[str] = []
+    details: dict = {"columns": head.names, "delimiter": head.delimiter if head.delimiter is not None
+                     else "whitespace"}
+    if head.meta:
+        details["header"] = head.meta
+    used = sorted({c for c, _ in plan.gyro.values()} | {c for c, _ in plan.accel.values()}
+                  | ({plan.time[0]} if plan.time else set()) | ({plan.temp[0]} if plan.temp else set()))
+    data, line_no = _drop_zero_tail(data, line_no, used, plan.time is not None, warns, details)
+    _check_finite(data, line_no, used, head.names, where)
+    sensor_name, gyro, accel, temp, gyro_fs, accel_fs = _scaled(
+        data, plan, sensor, gyro_range_dps, accel_range_g, warns, details)
+    t, kind, rate, rate_source = _time(data, plan, head.meta, sample_rate_hz, timestamps, where, warns)
+    fmt = "tomisuarez2-raw-csv" if raw_layout else "csv"
+    source = SourceInfo(path=where, format=fmt, sensor=sensor_name or "unknown", details=details)
+
+    def at_line(i: int) -> str:  # make_log names a sample by its index; a user wants the line
+        return f"sample index {i} (line {int(line_no[min(i, line_no.size - 1)])})"
+
+    try:
+        return make_log(
+            gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t, sample_rate_hz=rate,
+            rate_source=rate_source, timestamp_kind=kind, source=source,
+            gyro_full_scale_rad_s=gyro_fs, accel_full_scale_m_s2=accel_fs, extra_warnings=warns,
+            sample_label=at_line,
+        )
+    except InskitError as exc:
+        err = type(exc)(f"{where}: {exc}")
+        err.sample_index = exc.sample_index
+        raise err from None
+
+
+@dataclass(frozen=True)
+class _Head:
+    """The lines before the data block, and what they say about it."""
+
+    lines: list
+    ends: list  # offset of the character after each line
+    row: int  # index of the header row in ``lines``
+    meta: dict  # key,value preamble (``Fs,100``)
+    delimiter: str | None
+    names: list
+    trailing: bool  # every row ends with a delimiter
+
+
+def _head(text: str, where: str, delimiter) -> _Head:
     if not text.strip():
         raise FormatError(f"{where}: empty file")
     # only the head is split into lines: the data block stays one string for the fast parser
-    lines = []
-    ends = []
+    lines, ends = [], []
     pos = 0
     while len(lines) < _MAX_PREAMBLE + 1 and pos < len(text):
         e = text.find("\n", pos)
@@ -172,43 +226,41 @@ def read_csv(
         pos = e + 1
     hdr, meta, d = _preamble(lines, where, delimiter)
     names = _fields(lines[hdr].strip(), d)
-    trailing = d is not None and names and names[-1] == "" and len(names) > 1
+    trailing = bool(d is not None and names and names[-1] == "" and len(names) > 1)
     if trailing:
         names = names[:-1]
     if len(set(n.lower() for n in names)) != len(names) or any(n == "" for n in names):
         raise FormatError(f"{where}: line {hdr + 1}: empty or repeated column names: {_show(lines[hdr])}")
-    raw_layout = "fs" in {k.lower() for k in meta} and {"ax", "gx"} & {n.lower() for n in names}
-    plan = _plan_columns(names, columns, gyro_unit, accel_unit, time_unit, temp_unit,
-                         bool(raw_layout), where)
+    return _Head(lines, ends, hdr, meta, d, names, trailing)
 
-    # -- the numbers
-    block = text[ends[hdr]:].rstrip()
-    if trailing:
+
+def _numbers(text: str, head: _Head, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """The data block as an (n, columns) float array and the file line of each row."""
+    d = head.delimiter
+    block = text[head.ends[head.row]:].rstrip()
+    if head.trailing:
         block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
     if '"' in block:
         block = block.replace('"', "")
     if d == ";" and "," in block and "." not in block:
         block = block.replace(",", ".")  # decimal comma
-    ncols = len(names)
+    ncols = len(head.names)
     data = _parse_fast(block, ncols, d)
     if data is not None:
-        line_no = np.arange(data.shape[0], dtype=np.int64) + hdr + 2
+        line_no = np.arange(data.shape[0], dtype=np.int64) + head.row + 2
     else:
-        data, line_no = _parse_slow(block.split("\n"), hdr + 2, ncols, d, where)
+        data, line_no = _parse_slow(block.split("\n"), head.row + 2, ncols, d, where)
     if data.shape[0] == 0:
         raise FormatError(f"{where}: header but no data rows")
-    warns: list[str] = []
-    details: dict = {"columns": names, "delimiter": d if d is not None else "whitespace"}
-    if meta:
-        details["header"] = meta
+    return data, line_no
 
-    # -- unwritten zero tail of a preallocated array
-    used = sorted({c for c, _ in plan.gyro.values()} | {c for c, _ in plan.accel.values()}
-                  | ({plan.time[0]} if plan.time else set()) | ({plan.temp[0]} if plan.temp else set()))
+
+def _drop_zero_tail(data, line_no, used, stamped: bool, warns: list, details: dict):
+    """Drop the unwritten zero tail of a preallocated array (module docstring)."""
     # Only with a time column: stamps falling back to 0 with every value 0 are padding; a
     # zero reading alone (a quiet axis, raw counts) is data.
     zero = ~np.any(data[:, used] != 0, axis=1)
-    if plan.time is not None and zero[-1] and not zero.all():
+    if stamped and zero[-1] and not zero.all():
         first = int(data.shape[0] - np.argmin(zero[::-1]))
         warns.append(
             f"lines {int(line_no[first])}-{int(line_no[-1])} ({data.shape[0] - first} rows) are all "
@@ -216,16 +268,23 @@ def read_csv(
         )
         details["dropped_zero_rows"] = [int(line_no[first]), int(line_no[-1])]
         data, line_no = data[:first], line_no[:first]
+    return data, line_no
 
+
+def _check_finite(data, line_no, used, names, where: str) -> None:
     bad = ~np.isfinite(data[:, used])
     if bad.any():
         r = int(np.nonzero(bad.any(axis=1))[0][0])
-        raise InputError(
+        err = InputError(
             f"{where}: line {int(line_no[r])}: non-finite value (NaN or inf) in "
             f"{names[used[int(np.argmax(bad[r]))]]}; {int(bad.any(axis=1).sum())} such row(s)"
         )
+        err.sample_index = r
+        raise err
 
-    # -- units and scales
+
+def _scaled(data, plan, sensor, gyro_range_dps, accel_range_g, warns: list, details: dict):
+    """(sensor name, gyro, accel, temp, gyro full scale, accel full scale) in SI units."""
     need_raw = any(u == "lsb" for _, u in (*plan.gyro.values(), *plan.accel.values())) or (
         plan.temp is not None and plan.temp[1] == "lsb")
     preset = None
@@ -256,8 +315,11 @@ def read_csv(
         temp = data[:, col].copy()
         if unit == "lsb":
             temp = _presets.temp_c_from_counts(preset, temp)
+    return sensor_name, gyro, accel, temp, gyro_fs, accel_fs
 
-    # -- time base
+
+def _time(data, plan, meta: dict, sample_rate_hz, timestamps, where: str, warns: list):
+    """(stamps [s] or None, timestamp kind, nominal rate [Hz] or None, where the rate came from)."""
     rate = sample_rate_hz
     rate_source = "option"
     fs = next((float(v) for k, v in meta.items() if k.lower() == "fs"), None)
@@ -278,25 +340,12 @@ def read_csv(
         raise ConfigError(
             f"{where}: no time column and no sample rate; give sample_rate_hz or a t_s column"
         )
-    fmt = "tomisuarez2-raw-csv" if raw_layout else "csv"
-    source = SourceInfo(path=where, format=fmt, sensor=sensor_name or "unknown", details=details)
-    try:
-        return make_log(
-            gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t, sample_rate_hz=rate,
-            rate_source=rate_source, timestamp_kind=kind, source=source,
-            gyro_full_scale_rad_s=gyro_fs, accel_full_scale_m_s2=accel_fs, extra_warnings=warns,
-        )
-    except InskitError as exc:
-        msg = re.sub(
-            r"sample index (\d+)",
-            lambda m: f"sample index {m[1]} (line {int(line_no[min(int(m[1]), line_no.size - 1)])})",
-            str(exc),
-        )
-        raise type(exc)(f"{where}: {msg}") from None
+    return t, kind, rate, rate_source
 
 
 def _channels(data, axes: dict, kind: str, preset, range_value, warns):
-    """Three SI columns (absent axes zero), full scale [SI] or None, details, absent channels."""
+    """Three SI columns, full scale [SI] or None, details, absent channels (their columns hold a
+    placeholder here; make_log turns them to NaN)."""
     n = data.shape[0]
     out = np.zeros((n, 3))
     units = {u for _, u in axes.values()}
@@ -331,10 +380,10 @@ def _channels(data, axes: dict, kind: str, preset, range_value, warns):
     for i, ax in enumerate(AXES):
         if ax in axes:
             out[:, i] = data[:, axes[ax][0]] * scale
-    # ImuLog holds three axes per sensor; downstream skips the absent ones by name
+    # ImuLog holds three axes per sensor; an absent one is NaN there and listed by name
     absent = [f"{kind}_{ax}" for ax in AXES if ax not in axes]
     if absent:
-        warns.append(f"{', '.join(absent)} not in the file: filled with 0, do not analyse")
+        warns.append(f"{', '.join(absent)} not in the file: absent (NaN in the log, not analysed)")
     return out, fs, details, absent
 
 
