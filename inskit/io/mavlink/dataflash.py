@@ -10,7 +10,9 @@ Sources (REFERENCE.md section 8, ArduPilot ``LogStructure.h``):
   with ``SampleUS``.
 * ``ISBH`` + ``ISBD``: the batch sampler. Each ISBH (``N``, ``type`` 0 accel / 1 gyro,
   ``instance``, ``mul``, ``smp_cnt``, ``SampleUS``, ``smp_rate``) is followed by ISBD records with
-  the same ``N`` and ``seqno`` 0.., 32 int16 samples per axis each; value = raw / mul.
+  the same ``N`` and ``seqno`` 0.., 32 int16 samples per axis each; value = raw / mul. Records
+  are paired by position (an ISBD belongs to the ISBH before it), since ``N`` is a uint16 that
+  wraps and may repeat (:func:`pair_batches`).
 
 Units come from FMTU/UNIT/MULT when the log has them; otherwise TimeUS/SampleUS are
 microseconds, gyro rad/s, accel m/s/s, temperature degC.
@@ -40,6 +42,10 @@ _UNIT_FACTORS = {
     "temp": {"degC": 1.0},
 }
 _DEFAULT = {"time": 1e-6, "gyro": 1.0, "accel": 1.0, "temp": 1.0}
+
+
+#: key of the record offsets [bytes from the start of the file] in a decoded column table
+OFFSET = "_offset"
 
 
 @dataclass
@@ -75,7 +81,9 @@ def _load_fast(path: str, progress=None) -> _Log:
     formats = {f.name: f for t, f in idx.formats.items() if t in idx.offsets}
 
     def dec(fmt: DataflashFormat) -> dict:
-        return decode_records(buf, idx.offsets[fmt.type], fmt)
+        out = decode_records(buf, idx.offsets[fmt.type], fmt)
+        out[OFFSET] = np.asarray(idx.offsets[fmt.type], dtype=np.int64)
+        return out
 
     return _Log(path, formats, idx.fmtu, idx.units, idx.mults, idx.skipped_runs,
                 idx.skipped_bytes, idx.truncated, dec)
@@ -103,13 +111,14 @@ def _load_pymavlink(path: str, progress=None) -> _Log:
 
     def _dec(fmt: DataflashFormat) -> dict:
         r.rewind()
-        rows = []
+        rows, starts = [], []
         while True:
             m = r.recv_match(type=fmt.name)
             if m is None:
                 break
             rows.append([getattr(m, c) for c in fmt.columns])
-        out = {}
+            starts.append(r.offset - fmt.length)  # DFReader leaves offset at the record's end
+        out = {OFFSET: np.array(starts, dtype=np.int64)}
         for i, c in enumerate(fmt.columns):
             col = [row[i] for row in rows]
             if fmt.format[i] == "a":
@@ -319,22 +328,58 @@ def _read(path, message, imu, fast, progress):
     return finish(path=path, fmt="dataflash", details=details, t_s=t_s, warnings=warns, **kw)
 
 
+def pair_batches(h_offset: np.ndarray, h_n: np.ndarray, d_offset: np.ndarray,
+                 d_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The ISBD records of each ISBH header, by file position.
+
+    The batch sampler writes one ISBH and then that batch's ISBD records, so an ISBD belongs to
+    the last ISBH before it in the file; matching on ``N`` alone is wrong because ``N`` is a
+    uint16 that wraps after 65,536 batches and can repeat. An ISBD whose ``N`` differs from that
+    header's (or that comes before any header) belongs to no batch.
+
+    Parameters
+    ----------
+    h_offset, h_n : ndarray, shape (H,)
+        File offsets [bytes] and ``N`` of the ISBH records, in file order.
+    d_offset, d_n : ndarray, shape (D,)
+        The same for the ISBD records.
+
+    Returns
+    -------
+    order : ndarray of int
+        ISBD record indices grouped by header (in file order within a header).
+    starts : ndarray of int, shape (H + 1,)
+        Header ``k`` owns ``order[starts[k]:starts[k + 1]]``.
+
+    Linear in H + D after the search of each ISBD's header (``searchsorted`` on sorted offsets).
+    """
+    owner = np.searchsorted(np.asarray(h_offset), np.asarray(d_offset), side="right") - 1
+    ok = owner >= 0
+    ok[ok] = np.asarray(h_n)[owner[ok]] == np.asarray(d_n)[ok]
+    kept = np.flatnonzero(ok)  # file order, so owners are non-decreasing: groups are runs
+    counts = np.bincount(owner[kept], minlength=len(h_offset))
+    starts = np.concatenate(([0], np.cumsum(counts)))
+    return kept, starts
+
+
 def _batch(log, spec, path, details, warns):
     h = log.columns("ISBH")
     d = log.columns("ISBD")
+    order, starts = pair_batches(h[OFFSET], h["N"], d[OFFSET], d["N"])
     t_parts, v_parts = [], []
     incomplete = 0
     rate = None
     for k in np.flatnonzero(spec.rows):
-        n_id, cnt = h["N"][k], int(h["smp_cnt"][k])
+        cnt = int(h["smp_cnt"][k])
         mul, r = float(h["mul"][k]), float(h["smp_rate"][k])
-        blk = np.flatnonzero(d["N"] == n_id)
+        blk = order[starts[k]:starts[k + 1]]
         blk = blk[np.argsort(d["seqno"][blk], kind="stable")]
-        if (mul <= 0 or r <= 0 or cnt <= 0 or blk.size * 32 < cnt
-                or not np.array_equal(d["seqno"][blk][: (cnt + 31) // 32], np.arange((cnt + 31) // 32))):
+        need = (cnt + 31) // 32  # 32 samples per ISBD
+        if (mul <= 0 or r <= 0 or cnt <= 0 or blk.size < need
+                or not np.array_equal(d["seqno"][blk][:need], np.arange(need))):
             incomplete += 1
             continue
-        blk = blk[: (cnt + 31) // 32]
+        blk = blk[:need]
         xyz = np.stack([d[a][blk].reshape(-1)[:cnt] for a in ("x", "y", "z")], axis=1)
         v_parts.append(xyz.astype(np.float64) / mul)
         t_parts.append(float(h["SampleUS"][k]) * 1e-6 + np.arange(cnt) / r)
