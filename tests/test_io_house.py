@@ -156,3 +156,158 @@ def test_imulog_quality_source_equality_and_hash(tmp_path):
         a.source.details["x"] = 1  # read-only: a frozen result cannot change under a hash
     with pytest.raises(TypeError):
         a.quality.saturated["gyro_x"] = 1
+
+
+# ------------------------------------------------------------------ one progress signature
+
+def _collect():
+    events = []
+    return events, events.append
+
+
+def _check_bytes(events, path):
+    from inskit.progress import Progress
+
+    size = path.stat().st_size
+    assert events and all(isinstance(e, Progress) and e.unit == "B" and e.total == size for e in events)
+    assert [e.done for e in events] == sorted(e.done for e in events) and events[-1].done == size
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_mavlink_readers_report_bytes(tmp_path, fast):
+    from inskit.io.mavlink import read_tlog
+
+    data, _, _ = mavgen.make_dataflash(n=60, instances=(0,))
+    p = tmp_path / "a.bin"
+    p.write_bytes(data)
+    events, cb = _collect()
+    read_dataflash(p, fast=fast, progress=cb)
+    _check_bytes(events, p)
+    tl, _ = mavgen.make_tlog(n=60, messages=("SCALED_IMU2",))
+    p = tmp_path / "a.tlog"
+    p.write_bytes(tl)
+    events, cb = _collect()
+    read_tlog(p, fast=fast, progress=cb)
+    _check_bytes(events, p)
+
+
+def test_csv_reader_reports_bytes(tmp_path):
+    from inskit.io.csv import read_csv
+
+    p = _csv_without_gyro_z(tmp_path / "a.csv", n=100)
+    events, cb = _collect()
+    read_csv(p, progress=cb)
+    _check_bytes(events, p)
+
+
+def test_mpu6050_recorder_reports_progress_events(tmp_path):
+    from inskit.io.mpu6050 import EmulatedMpu6050, record_mpu6050
+
+    events, cb = _collect()
+    s = record_mpu6050(EmulatedMpu6050(seed=1), tmp_path / "a.csv", duration_s=3.0, progress=cb)
+    assert s.samples == 150
+    assert all(e.unit == "sample" and e.total == 150 for e in events) and events[-1].done == 150
+    assert {"samples", "elapsed_s", "gaps", "overflows"} <= set(events[-1].detail)
+    assert events[-1].detail["samples"] == 150 and events[-1].detail["elapsed_s"] == 3.0
+
+    def stop(event):  # open-ended: no total; stop it as Ctrl-C would
+        assert event.total is None
+        if event.detail["samples"] >= 100:
+            raise KeyboardInterrupt
+
+    s = record_mpu6050(EmulatedMpu6050(seed=1), tmp_path / "b.csv", progress=stop)
+    assert s.interrupted and s.samples >= 100
+
+
+def test_mavlink_recorder_progress_event(tmp_path):
+    from inskit.io.mavlink.live import _Meter, _Recorder, _TlogWriter
+
+    class Conn:
+        mav = None
+
+    rec = _Recorder(Conn(), _TlogWriter(str(tmp_path / "f.tlog")), 100.0)
+    rec.frames, rec.lost, rec.imu = 50, 2, {"RAW_IMU": 40}
+    rec.t_heartbeat = 10.0
+    meter = _Meter(t_open=9.0)
+    events, cb = _collect()
+    assert meter.due(9.0)
+    meter.emit(rec, 12.0, None, cb)
+    (e,) = events
+    assert (e.done, e.total, e.unit) == (2.0, None, "s")  # open-ended: 2 s since the heartbeat
+    assert e.detail["frames"] == 50 and e.detail["lost"] == 2 and e.detail["samples"] == 40
+    assert e.detail["rate_hz"] == pytest.approx(50 / 3.0)  # first interval: since the link opened
+    assert not meter.due(12.5)
+    rec.writer.close()
+
+
+# ------------------------------------------------------------------ recorder policy and summary
+
+def test_bus_given_as_digits_is_a_bus_number(tmp_path):
+    from inskit.errors import DeviceError
+    from inskit.io.mpu6050 import record_mpu6050
+
+    with pytest.raises(DeviceError, match=r"/dev/i2c-987 does not exist"):
+        record_mpu6050("987", tmp_path / "x.csv")  # what `--bus 987` passes through
+
+
+def test_emulator_needs_a_duration_in_the_library(tmp_path):
+    from inskit.errors import ConfigError
+    from inskit.io.mpu6050 import record_mpu6050
+
+    with pytest.raises(ConfigError, match="duration"):
+        record_mpu6050(None, tmp_path / "x.csv", emulate=True)
+    assert not (tmp_path / "x.csv").exists()
+    s = record_mpu6050(None, tmp_path / "x.csv", emulate=True, duration_s=2.0)
+    assert s.samples == 100 and s.source == "mpu6050"
+
+
+def test_cli_passes_the_bus_string_through(tmp_path, capsys):
+    import signal
+
+    from inskit.cli import main
+
+    saved = signal.getsignal(signal.SIGTERM)
+    try:
+        code = main(["record", "mpu6050", "--bus", "987", "--out", str(tmp_path / "x.csv"), "-q"])
+    finally:
+        signal.signal(signal.SIGTERM, saved)
+    assert code == 2 and "/dev/i2c-987 does not exist" in capsys.readouterr().err
+
+
+def test_one_summary_type_for_both_recorders(tmp_path):
+    from inskit.io import mpu6050
+    from inskit.io.recording import RecordSummary
+
+    a = mpu6050.record_mpu6050(None, tmp_path / "a.csv", emulate=True, duration_s=1.0)
+    b = mpu6050.record_mpu6050(None, tmp_path / "a.csv", emulate=True, duration_s=1.0)
+    assert type(a) is RecordSummary and mpu6050.RecordSummary is RecordSummary
+    assert a == b and hash(a) == hash(b)
+    m = RecordSummary(out_path="x.tlog", source="mavlink", frames=3, imu_messages={"RAW_IMU": 2})
+    assert m != a and hash(m) == hash(RecordSummary(out_path="x.tlog", source="mavlink", frames=3,
+                                                    imu_messages={"RAW_IMU": 2}))
+    assert json.loads(json.dumps(m.to_dict()))["imu_messages"] == {"RAW_IMU": 2}
+    with pytest.raises(TypeError):
+        m.imu_messages["RAW_IMU"] = 5
+    from inskit.io.mavlink.live import _nothing_recorded
+
+    assert type(_nothing_recorded(str(tmp_path / "x.tlog"))) is RecordSummary
+
+
+# ------------------------------------------------------------------ one dispatch by content
+
+def test_one_dispatch_for_load_and_read_mavlink_log(tmp_path):
+    from inskit.io import load
+    from inskit.io.detect import log_kind
+    from inskit.io.mavlink import read_mavlink_log
+
+    data, _, _ = mavgen.make_dataflash(n=60, instances=(0,))
+    df = tmp_path / "flight.log"  # ArduPilot names DataFlash logs .log too
+    df.write_bytes(data)
+    assert log_kind(df) == "dataflash"
+    assert load(df).source.format == "dataflash" == read_mavlink_log(df).source.format
+    tl, _ = mavgen.make_tlog(n=60, messages=("SCALED_IMU2",))
+    bare = tmp_path / "telemetry"  # no suffix: a tlog by its first frame
+    bare.write_bytes(tl)
+    assert log_kind(bare) == "tlog" and load(bare).source.format == "tlog"
+    text = _csv_without_gyro_z(tmp_path / "imu.log", n=100)
+    assert log_kind(text) == "text" and load(text).source.format == "csv"

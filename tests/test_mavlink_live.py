@@ -31,21 +31,21 @@ SENDER = HERE / "mav_sender.py"
 IMU_TYPES = {"HIGHRES_IMU", "SCALED_IMU", "RAW_IMU", "SCALED_IMU2", "SCALED_IMU3"}
 
 WRAPPER = r"""
-import dataclasses, json, signal, sys
+import json, signal, sys
 def _term(*_):
     raise KeyboardInterrupt
 signal.signal(signal.SIGTERM, _term)
 from inskit.errors import InskitError
 from inskit.io.mavlink.live import record_mavlink
 kw = json.loads(sys.argv[1])
-def progress(stats):
-    print(json.dumps(stats), file=sys.stderr, flush=True)
+def progress(event):
+    print(json.dumps(dict(event.detail)), file=sys.stderr, flush=True)
 try:
     s = record_mavlink(progress=progress, **kw)
 except InskitError as exc:
     print(json.dumps({"error": type(exc).__name__, "message": str(exc)}))
     sys.exit(2)
-print(json.dumps(dataclasses.asdict(s)))
+print(json.dumps(s.to_dict()))
 """
 
 

@@ -385,8 +385,9 @@ def test_interrupt_closes_the_file_with_everything(tmp_path):
     emu = EmulatedMpu6050(clock=clock, source=index_source)
     path = tmp_path / "rec.csv"
 
-    def progress(stats):
-        assert stats["total_samples"] is None
+    def progress(event):
+        stats = event.detail
+        assert event.total is None
         assert stats["elapsed_s"] == stats["samples"] / 50.0  # no gaps here
         if stats["samples"] >= 1234:
             raise KeyboardInterrupt
@@ -420,8 +421,8 @@ def test_recording_file_never_lags_more_than_one_second(tmp_path):
     path = tmp_path / "rec.csv"
     seen = []  # (clock time, rows handed to the writer)
 
-    def progress(stats):
-        rows = stats["samples"]
+    def progress(event):
+        rows = event.detail["samples"]
         now = clock.monotonic()
         seen.append((now, rows))
         with open(path, "rb") as f:

@@ -6,7 +6,6 @@ import signal
 import sys
 from pathlib import Path
 
-from ..errors import ConfigError
 from ._common import EXIT_OK, Parser, int_auto, status_line
 
 
@@ -57,8 +56,8 @@ def run_mavlink(args) -> int:
 
     _sigterm_as_interrupt()
 
-    progress, done = status_line(args, lambda st: f"{st.get('frames', 0)} frames, "
-                                  f"{st.get('rate_hz', 0.0):.1f} Hz, lost {st.get('lost', 0)}")
+    progress, done = status_line(args, lambda ev: f"{ev.detail.get('frames', 0)} frames, "
+                                  f"{ev.detail.get('rate_hz', 0.0):.1f} Hz, lost {ev.detail.get('lost', 0)}")
 
     try:
         summary = record_mavlink(
@@ -80,22 +79,15 @@ def run_mpu6050(args) -> int:
 
     _sigterm_as_interrupt()
 
-    progress, done = status_line(args, lambda st: f"{st.get('samples', 0)} samples, "
-                                  f"{st.get('elapsed_s', 0.0):.0f} s, gaps {st.get('gaps', 0)}, "
-                                  f"overflows {st.get('overflows', 0)}")
-
-    bus = int(args.bus) if args.bus.isdigit() else args.bus
-    if args.emulate:
-        from ..io.mpu6050.emulator import EmulatedMpu6050
-
-        if args.duration_s is None:
-            raise ConfigError("--emulate runs on a virtual clock as fast as the CPU allows: give --duration-s")
-        bus = EmulatedMpu6050(seed=0)
+    progress, done = status_line(args, lambda ev: f"{ev.detail.get('samples', 0)} samples, "
+                                  f"{ev.detail.get('elapsed_s', 0.0):.0f} s, gaps {ev.detail.get('gaps', 0)}, "
+                                  f"overflows {ev.detail.get('overflows', 0)}")
     try:
         summary = record_mpu6050(
-            bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
+            args.bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
             gyro_range_dps=args.gyro_range_dps, accel_range_g=args.accel_range_g,
             dlpf_hz=args.dlpf_hz, duration_s=args.duration_s, progress=progress,
+            emulate=args.emulate,
         )
     finally:
         done()

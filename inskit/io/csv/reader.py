@@ -35,6 +35,7 @@ import numpy as np
 
 from ...errors import ConfigError, FormatError, InskitError, InputError, MissingFileError
 from ...log import AXES, ImuLog, SourceInfo
+from ...progress import ProgressCallback, report
 from ...quality import make_log
 from ...units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
 from .. import presets as _presets
@@ -59,7 +60,7 @@ _TEMP_UNITS = {"c": "c", "degc": "c", "deg_c": "c", "lsb": "lsb"}
 _TS_KINDS = (None, "host-arrival", "sample-clock", "ignore")
 
 
-def _read_text(path) -> tuple[str, str]:
+def _read_text(path) -> tuple[str, str, int]:
     name = os.fspath(path)
     try:
         raw = Path(name).read_bytes()
@@ -78,7 +79,7 @@ def _read_text(path) -> tuple[str, str]:
         raise FormatError(f"{name}: line {line}: not UTF-8 text (byte {exc.start})") from None
     if "\r" in text:
         text = text.replace("\r\n", "\n").replace("\r", "\n")
-    return text, name
+    return text, name, len(raw)
 
 
 def _unit(table: dict, value, what: str):
@@ -104,6 +105,7 @@ def read_csv(
     timestamps: str | None = None,
     gyro_range_dps: float | None = None,
     accel_range_g: float | None = None,
+    progress: ProgressCallback | None = None,
 ) -> ImuLog:
     """Read a delimited-text IMU log.
 
@@ -136,6 +138,9 @@ def read_csv(
     gyro_range_dps, accel_range_g : float, optional
         Full-scale ranges [deg/s], [g] of the sensor (default the preset's power-on ranges
         for raw counts); needed for a saturation count of scaled data.
+    progress : callable(Progress), optional
+        Called with an :class:`inskit.progress.Progress` of the bytes read (unit ``"B"``); the
+        file is read in one piece, so once it is in memory.
 
     Returns
     -------
@@ -161,7 +166,8 @@ def read_csv(
     gyro_unit = _unit(_GYRO_UNITS, gyro_unit, "gyro_unit")
     accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
     temp_unit = _unit(_TEMP_UNITS, temp_unit, "temp_unit")
-    text, where = _read_text(path)
+    text, where, size = _read_text(path)
+    report(progress, size, size, "B", f"reading {os.path.basename(where)}")
     head = _head(text, where, delimiter)
     raw_layout = bool("fs" in {k.lower() for k in head.meta}
                       and {"ax", "gx"} & {n.lower() for n in head.names})

@@ -21,13 +21,16 @@ microseconds, gyro rad/s, accel m/s/s, temperature degC.
 from __future__ import annotations
 
 import mmap
+import os
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..._frozen import ValueEquality
 from ...errors import FormatError, InskitError
 from ...log import ImuLog
+from ...progress import report
 from ...units import RAD_PER_DEG
 from .dataflash_fast import DataflashFormat, decode_records, scan_dataflash
 from .messages import DATAFLASH_NAME_RE as _NAME_RE
@@ -76,8 +79,7 @@ def _load_fast(path: str, progress=None) -> _Log:
         except ValueError:  # empty file
             buf = b""
     idx = scan_dataflash(buf)
-    if progress is not None:
-        progress(100)
+    report(progress, len(buf), len(buf), "B", f"reading {os.path.basename(path)}")
     formats = {f.name: f for t, f in idx.formats.items() if t in idx.offsets}
 
     def dec(fmt: DataflashFormat) -> dict:
@@ -92,8 +94,14 @@ def _load_fast(path: str, progress=None) -> _Log:
 def _load_pymavlink(path: str, progress=None) -> _Log:
     from pymavlink import DFReader
 
+    size = os.path.getsize(path)
+    stage = f"reading {os.path.basename(path)}"
+
+    def percent(pct: int) -> None:  # DFReader reports whole percents of the file indexed
+        report(progress, size * pct / 100, size, "B", stage)
+
     try:
-        r = DFReader.DFReader_binary(path, progress_callback=progress)
+        r = DFReader.DFReader_binary(path, progress_callback=None if progress is None else percent)
     except Exception as e:  # pymavlink raises bare exceptions on damaged FMT records
         raise FormatError(f"{path}: pymavlink cannot read this DataFlash log ({e}); try fast=True") from None
     formats = {}
@@ -174,8 +182,8 @@ def _factor(log: _Log, fmt: DataflashFormat, col: str, kind: str, warns: list) -
     return _UNIT_FACTORS[kind][label] * mult
 
 
-@dataclass(frozen=True)
-class _Spec:
+@dataclass(frozen=True, eq=False)
+class _Spec(ValueEquality):
     name: str  # DataFlash message name (or ISBH for the batch sampler)
     kind: str  # IMU, GYR, ACC, ISB_GYR, ISB_ACC
     instance: int
@@ -274,8 +282,8 @@ def read_dataflash(path, *, message=None, imu=None, fast=True, progress=None) ->
     fast : bool
         Use the vectorized reader (:mod:`inskit.io.mavlink.dataflash_fast`, values identical to
         pymavlink); ``False`` decodes through pymavlink's DFReader.
-    progress : callable, optional
-        Called with a percentage (int 0-100).
+    progress : callable(Progress), optional
+        Called with an :class:`inskit.progress.Progress` of the bytes read (unit ``"B"``).
 
     Returns
     -------

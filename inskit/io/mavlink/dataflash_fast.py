@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..._frozen import ValueEquality, freeze_mapping
 from ...errors import FormatError
 
 __all__ = ["DataflashFormat", "DataflashIndex", "decode_records", "scan_dataflash"]
@@ -105,8 +106,8 @@ class DataflashFormat:
         return dt
 
 
-@dataclass(frozen=True)
-class DataflashIndex:
+@dataclass(frozen=True, eq=False)
+class DataflashIndex(ValueEquality):
     """Where the records of a DataFlash log are, and what was skipped on the way.
 
     Attributes
@@ -138,6 +139,10 @@ class DataflashIndex:
     trailing_bytes: int = 0
     truncated: int = 0
     size: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("offsets", "formats", "units", "mults", "fmtu"):
+            object.__setattr__(self, name, freeze_mapping(getattr(self, name)))
 
     def type_id(self, name: str) -> int | None:
         """Type id of the message named ``name``, or None."""

@@ -17,13 +17,14 @@ import os
 import socket
 import struct
 import time
-from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 from ...errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileError
+from ...progress import ProgressCallback, report
+from ..recording import RecordSummary
 from .messages import LIVE_REQUESTED_IMU, RADIO_SOURCE, TLOG_IMU_MESSAGES
 
-__all__ = ["RecordSummary", "record_mavlink"]
+__all__ = ["record_mavlink"]
 
 _log = logging.getLogger(__name__)
 
@@ -35,40 +36,6 @@ _GCS_HEARTBEAT_PERIOD_S = 1.0
 _DATA_STREAM_RETRY_S = 1.0  # REQUEST_DATA_STREAM has no ACK: repeat it while no IMU data comes
 _DATA_STREAM_ATTEMPTS = 3
 _SELECT_MAX_S = 0.05
-
-
-@dataclass(frozen=True)
-class RecordSummary:
-    """What a recording wrote and received.
-
-    Attributes
-    ----------
-    out_path : str
-        The .tlog written.
-    frames : int
-        MAVLink frames written to it.
-    imu_messages : dict of str to int
-        Count of each IMU message type received (only the types seen).
-    lost : int
-        Frames missing according to the sequence numbers, per (system, component), uint8 wrap.
-    corrupted : int
-        Pieces of the byte stream that failed to parse (bad CRC, bad prefix); not written.
-    duration_s : float
-        Wall-clock time from the vehicle's first heartbeat to the end of the recording [s].
-    interrupted : bool
-        True when Ctrl-C / SIGTERM (KeyboardInterrupt) ended the recording.
-    stream_request : str
-        How the IMU stream was asked for and what the vehicle answered.
-    """
-
-    out_path: str
-    frames: int
-    imu_messages: dict[str, int] = field(default_factory=dict)
-    lost: int = 0
-    corrupted: int = 0
-    duration_s: float = 0.0
-    interrupted: bool = False
-    stream_request: str = ""
 
 
 class _TlogWriter:
@@ -186,6 +153,29 @@ class _LinkClosed(Exception):
     pass
 
 
+class _Meter:
+    """Progress about once a second: rates over the last interval."""
+
+    def __init__(self, t_open: float) -> None:
+        self.t_open = t_open
+        self.t_last = t_open - 10.0
+        self.frames = self.imu = 0
+
+    def due(self, now: float) -> bool:
+        return now - self.t_last >= _PROGRESS_PERIOD_S
+
+    def emit(self, rec: "_Recorder", now: float, duration_s: float | None,
+             progress: ProgressCallback) -> None:
+        dt = now - self.t_last if self.t_last > self.t_open else now - self.t_open
+        n_imu = sum(rec.imu.values())
+        recorded_s = 0.0 if rec.t_heartbeat is None else now - rec.t_heartbeat
+        report(progress, recorded_s, duration_s, "s", "recording", elapsed_s=now - self.t_open,
+               frames=rec.frames, rate_hz=(rec.frames - self.frames) / max(dt, 1e-9),
+               imu_rate_hz=(n_imu - self.imu) / max(dt, 1e-9), samples=n_imu, lost=rec.lost,
+               corrupted=rec.corrupted)
+        self.frames, self.imu, self.t_last = rec.frames, n_imu, now
+
+
 class _Recorder:
     """The receive loop's state: counters, the stream-request state machine, timers."""
 
@@ -208,6 +198,7 @@ class _Recorder:
         self.any_ack = False
         self.ds_sent = 0
         self.interval_us = max(1, int(round(1.0e6 / imu_rate_hz)))  # 0 would mean 'default'
+        self.t_heartbeat: float | None = None  # monotonic time of the vehicle's first heartbeat
 
     # -- receiving ------------------------------------------------------------------------
     def on_message(self, msg: Any, now_unix_s: float) -> None:
@@ -279,6 +270,66 @@ class _Recorder:
                 self.ds_sent += 1
                 self.sent_at = now
 
+    # -- the receive loop -------------------------------------------------------------------
+    def run(self, connect: str, duration_s: float | None, heartbeat_timeout_s: float,
+            progress: ProgressCallback | None) -> None:
+        """Receive until the duration is over or the link closes; KeyboardInterrupt and
+        DeviceTimeoutError (no heartbeat) propagate."""
+        from pymavlink import mavutil
+
+        t_open = time.monotonic()
+        t_flush = t_gcs_hb = t_open - 10.0
+        meter = _Meter(t_open)
+        while True:
+            now = time.monotonic()
+            if now - t_gcs_hb >= _GCS_HEARTBEAT_PERIOD_S:
+                # Some autopilots (PX4) only stream to a link that shows a GCS heartbeat.
+                self.conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS,
+                                             mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                t_gcs_hb = now
+            if self.target is None:
+                if now - t_open >= heartbeat_timeout_s:
+                    raise DeviceTimeoutError(
+                        f"no MAVLink heartbeat on {connect} within {heartbeat_timeout_s:g} s "
+                        f"(is the vehicle sending to this address/port, at this baud rate?)")
+            else:
+                if self.t_heartbeat is None:
+                    self.t_heartbeat = now
+                    self.phase = "interval"
+                self.step_request(now)
+                if duration_s is not None and now - self.t_heartbeat >= duration_s:
+                    return
+            if now - t_flush >= _FLUSH_PERIOD_S:
+                self.writer.flush()
+                t_flush = now
+            if progress is not None and meter.due(now):
+                meter.emit(self, now, duration_s, progress)
+            if not self._receive(connect):
+                return
+
+    def _receive(self, connect: str) -> bool:
+        """One message (or a short wait for one); False when the link is gone."""
+        try:
+            msg = self.conn.recv_msg()
+        except _LinkClosed:
+            _log.warning("MAVLink connection %s closed by the other side; stopping", connect)
+            return False
+        except OSError as exc:  # serial unplugged, socket reset
+            _log.warning("MAVLink connection %s failed (%s); stopping", connect, exc)
+            return False
+        if msg is None:
+            self.conn.select(_SELECT_MAX_S)
+        else:
+            self.on_message(msg, time.time())
+        return True
+
+    def summary(self, out: str, t_end: float, interrupted: bool) -> RecordSummary:
+        return RecordSummary(
+            out_path=out, source="mavlink", frames=self.frames, imu_messages=dict(self.imu),
+            samples=sum(self.imu.values()), lost=self.lost, corrupted=self.corrupted,
+            duration_s=0.0 if self.t_heartbeat is None else max(0.0, t_end - self.t_heartbeat),
+            interrupted=interrupted, stream_request=self.describe_request())
+
     def describe_request(self) -> str:
         if self.target is None:
             return "no answer: no vehicle heartbeat, nothing requested"
@@ -297,7 +348,7 @@ class _Recorder:
 def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int = 57600,
                    duration_s: float | None = None, imu_rate_hz: float = 200.0,
                    heartbeat_timeout_s: float = 10.0,
-                   progress: Callable[[dict[str, Any]], None] | None = None) -> RecordSummary:
+                   progress: ProgressCallback | None = None) -> RecordSummary:
     """Record every MAVLink frame of a live connection to a .tlog, asking for the IMU stream.
 
     Parameters
@@ -319,16 +370,19 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
         rounded to whole Hz, when no COMMAND_ACK accepts the command within about a second.
     heartbeat_timeout_s : float
         How long to wait for the vehicle's first HEARTBEAT [s].
-    progress : callable, optional
-        Called about once a second with a dict: ``elapsed_s``, ``frames``, ``rate_hz`` (frames/s
-        in the last interval), ``imu_rate_hz`` (IMU messages/s in the last interval), ``lost``,
-        ``corrupted``.
+    progress : callable(Progress), optional
+        Called about once a second with an :class:`inskit.progress.Progress`: ``done`` seconds
+        recorded since the first heartbeat, ``total`` = ``duration_s`` (None when open-ended),
+        unit ``"s"``; ``detail`` has ``elapsed_s`` (since the link opened), ``frames``,
+        ``rate_hz`` (frames/s in the last interval), ``imu_rate_hz`` (IMU messages/s in the
+        last interval), ``samples`` (IMU messages), ``lost``, ``corrupted``.
 
     Returns
     -------
     RecordSummary
-        Also returned, with ``interrupted=True``, after a KeyboardInterrupt (Ctrl-C, or SIGTERM
-        turned into one by the caller); the file then holds every frame received before it.
+        ``source="mavlink"``. Also returned, with ``interrupted=True``, after a
+        KeyboardInterrupt (Ctrl-C, or SIGTERM turned into one by the caller); the file then
+        holds every frame received before it.
 
     Raises
     ------
@@ -345,67 +399,19 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
                                            and 0 < value < float("inf")):
             raise ConfigError(f"{name} must be a positive number of "
                               f"{'Hz' if name.endswith('hz') else 'seconds'}, got {value!r}")
-    from pymavlink import mavutil
-
     out = os.fspath(out_path)
     try:
         conn = _open(connect, baud)
     except KeyboardInterrupt:
-        return RecordSummary(out_path=out, frames=0, interrupted=True,
-                             stream_request="no answer: interrupted before any request")
+        return _nothing_recorded(out)
     interrupted = no_heartbeat = False
     rec: _Recorder | None = None
     writer: _TlogWriter | None = None
-    t_heartbeat: float | None = None
     t_end = time.monotonic()
     try:
         writer = _TlogWriter(out)
         rec = _Recorder(conn, writer, float(imu_rate_hz))
-        t_open = time.monotonic()
-        t_flush = t_progress = t_gcs_hb = t_open - 10.0
-        last_frames = last_imu = 0
-        while True:
-            now = time.monotonic()
-            if now - t_gcs_hb >= _GCS_HEARTBEAT_PERIOD_S:
-                # Some autopilots (PX4) only stream to a link that shows a GCS heartbeat.
-                conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS,
-                                        mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-                t_gcs_hb = now
-            if rec.target is None:
-                if now - t_open >= heartbeat_timeout_s:
-                    raise DeviceTimeoutError(
-                        f"no MAVLink heartbeat on {connect} within {heartbeat_timeout_s:g} s "
-                        f"(is the vehicle sending to this address/port, at this baud rate?)")
-            else:
-                if t_heartbeat is None:
-                    t_heartbeat = now
-                    rec.phase = "interval"
-                rec.step_request(now)
-                if duration_s is not None and now - t_heartbeat >= duration_s:
-                    break
-            if now - t_flush >= _FLUSH_PERIOD_S:
-                writer.flush()
-                t_flush = now
-            if progress is not None and now - t_progress >= _PROGRESS_PERIOD_S:
-                dt = now - t_progress if t_progress > t_open else now - t_open
-                n_imu = sum(rec.imu.values())
-                progress({"elapsed_s": now - t_open, "frames": rec.frames,
-                          "rate_hz": (rec.frames - last_frames) / max(dt, 1e-9),
-                          "imu_rate_hz": (n_imu - last_imu) / max(dt, 1e-9),
-                          "lost": rec.lost, "corrupted": rec.corrupted})
-                last_frames, last_imu, t_progress = rec.frames, n_imu, now
-            try:
-                msg = conn.recv_msg()
-            except _LinkClosed:
-                _log.warning("MAVLink connection %s closed by the other side; stopping", connect)
-                break
-            except OSError as exc:  # serial unplugged, socket reset
-                _log.warning("MAVLink connection %s failed (%s); stopping", connect, exc)
-                break
-            if msg is None:
-                conn.select(_SELECT_MAX_S)
-                continue
-            rec.on_message(msg, time.time())
+        rec.run(connect, duration_s, heartbeat_timeout_s, progress)
     except KeyboardInterrupt:
         interrupted = True
     except DeviceTimeoutError:
@@ -421,10 +427,10 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
         finally:
             conn.close()
     if rec is None or writer is None:  # interrupted before the file existed
-        return RecordSummary(out_path=out, frames=0, interrupted=interrupted,
-                             stream_request="no answer: interrupted before any request")
-    return RecordSummary(
-        out_path=out, frames=rec.frames, imu_messages=dict(rec.imu), lost=rec.lost,
-        corrupted=rec.corrupted,
-        duration_s=0.0 if t_heartbeat is None else max(0.0, t_end - t_heartbeat),
-        interrupted=interrupted, stream_request=rec.describe_request())
+        return _nothing_recorded(out, interrupted)
+    return rec.summary(out, t_end, interrupted)
+
+
+def _nothing_recorded(out: str, interrupted: bool = True) -> RecordSummary:
+    return RecordSummary(out_path=out, source="mavlink", interrupted=interrupted,
+                         stream_request="no answer: interrupted before any request")

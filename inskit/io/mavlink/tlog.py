@@ -35,6 +35,7 @@ import numpy as np
 
 from ...errors import ConfigError, FormatError
 from ...log import ImuLog
+from ...progress import report
 from ...units import (CDEGC_TO_DEGC, MG_TO_M_S2, MPU6050_ACCEL_LSB_PER_G, MPU6050_GYRO_LSB_PER_DPS,
                      MRAD_TO_RAD, RAD_PER_DEG, STANDARD_GRAVITY_M_S2)
 # shared with the vectorized reader, which must classify frames exactly as this one does
@@ -93,8 +94,10 @@ def _scan_tlog(path: str, progress=None) -> _TlogScan:
         mf = _open_tlog(path)
     except Exception as e:  # pymavlink raises bare exceptions on unreadable input
         raise FormatError(f"{path}: cannot read as a MAVLink telemetry log ({e})") from None
-    size = max(os.path.getsize(path), 1)
-    pct = -1
+    size = os.path.getsize(path)
+    stage = f"reading {os.path.basename(path)}"
+    step = max(size // 100, 1)  # an event per percent, not per frame
+    next_report = 0
     try:
         while True:
             try:
@@ -104,11 +107,10 @@ def _scan_tlog(path: str, progress=None) -> _TlogScan:
                 break
             if m is None:
                 break
-            if progress is not None:
-                p = int(100 * mf.f.tell() / size)
-                if p != pct:
-                    pct = p
-                    progress(p)
+            if progress is not None and mf.f.tell() >= next_report:
+                done = mf.f.tell()
+                report(progress, done, size, "B", stage)
+                next_report = done + step
             mtype = m.get_type()
             if mtype == "BAD_DATA":
                 scan.bad_data += 1
@@ -152,8 +154,8 @@ def _scan_tlog_fast(path: str, progress=None) -> _TlogScan | None:
     if res is None:
         return None
     rows, autopilot, loss, counts, truncated = res
-    if progress is not None:
-        progress(100)
+    size = os.path.getsize(path)
+    report(progress, size, size, "B", f"reading {os.path.basename(path)}")
     return _TlogScan(rows=rows, autopilot=autopilot, loss=Counter(loss), bad_data=0,
                      counts=Counter(counts), fast=True,
                      stopped="the last frame is cut off by the end of the file (truncated log)"
@@ -207,8 +209,8 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     fast : bool
         Try the vectorized reader (:mod:`inskit.io.mavlink.tlog_fast`, values identical to pymavlink) on
         clean files; damaged files always go through pymavlink's resynchronising parser.
-    progress : callable, optional
-        Called with the percentage of the file read (int 0-100).
+    progress : callable(Progress), optional
+        Called with an :class:`inskit.progress.Progress` of the bytes read (unit ``"B"``).
 
     Returns
     -------

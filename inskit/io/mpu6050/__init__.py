@@ -2,9 +2,10 @@
 recorder to the canonical CSV (:mod:`.recorder`) and an emulated chip on a virtual clock
 (:mod:`.emulator`)."""
 
+from ..recording import RecordingError, RecordSummary
 from .driver import FifoBlock, Mpu6050
 from .emulator import EmulatedMpu6050, EmulatorViolation, NoiseSpec, VirtualClock
-from .recorder import RecordingError, RecordSummary, open_i2c_bus, record_mpu6050
+from .recorder import open_i2c_bus, record_mpu6050
 from .registers import (DLPF_CFG_BY_ACCEL_BW_HZ, DLPF_CFG_BY_GYRO_BW_HZ, FIFO_SIZE_BYTES, SAMPLE_BYTES,
                         achievable_sample_rates_hz, gyro_output_rate_hz)
 

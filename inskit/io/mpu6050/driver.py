@@ -22,6 +22,7 @@ from typing import Callable, TypeVar
 
 import numpy as np
 
+from ..._frozen import ValueEquality
 from ...errors import ConfigError, DeviceError
 from ...units import (
     MPU6050_ACCEL_LSB_PER_G,
@@ -52,8 +53,8 @@ _WAKE_WAIT_S = 0.05
 T = TypeVar("T")
 
 
-@dataclass(frozen=True)
-class FifoBlock:
+@dataclass(frozen=True, eq=False)
+class FifoBlock(ValueEquality):
     """Samples read from the FIFO in one :meth:`Mpu6050.read_samples` call, in SI units.
 
     Attributes

@@ -95,8 +95,9 @@ class VirtualClock:
 class NoiseSpec:
     """Per-axis white noise + constant bias of the emulated sensor, in SI units.
 
-    Densities are one-sided [unit/sqrt(Hz)]: the per-sample standard deviation at sample rate fs is
-    density * sqrt(fs) (white noise whose ADEV is density / sqrt(tau), REFERENCE section 5).
+    Densities follow the IEEE Std 952 convention of ``docs/conventions.md`` [unit/sqrt(Hz)]: the
+    per-sample standard deviation at sample rate fs is density * sqrt(fs)
+    (:func:`inskit.units.per_sample_std`), white noise whose ADEV is density / sqrt(tau).
     Defaults: datasheet noise densities (PS 6.1: 0.005 deg/s/sqrt(Hz); PS 6.2: 400 ug/sqrt(Hz)),
     a chip lying flat (z up) with a gyro bias well inside the +-20 deg/s ZRO tolerance.
     """

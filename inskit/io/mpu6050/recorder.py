@@ -11,9 +11,10 @@ Ending a recording:
 * Ctrl-C (KeyboardInterrupt; the CLI turns SIGTERM into one): the file is closed with every
   sample read so far and the summary says ``interrupted=True``.
 * A persistent bus error (DeviceError after the retries): the file is closed with every sample
-  read so far and :class:`RecordingError` (a DeviceError) is raised; its ``summary`` attribute
-  holds the :class:`RecordSummary` (with ``error`` set). Raising, rather than returning, makes the
-  CLI exit with status 2 and one line, and no caller can mistake a truncated log for a full one.
+  read so far and :class:`~inskit.io.recording.RecordingError` (a DeviceError) is raised; its
+  ``summary`` attribute holds the :class:`~inskit.io.recording.RecordSummary` (with ``error``
+  set). Raising, rather than returning, makes the CLI exit with status 2 and one line, and no
+  caller can mistake a truncated log for a full one.
 """
 
 from __future__ import annotations
@@ -22,14 +23,15 @@ import logging
 import math
 import os
 import time
-from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
 from ...errors import ConfigError, DeviceError
+from ...progress import ProgressCallback, report
 from ..csv.writer import CANONICAL_COLUMNS, CanonicalCsvWriter
+from ..recording import RecordingError, RecordSummary
 from .driver import Mpu6050
+from .emulator import EmulatedMpu6050
 from .registers import FIFO_SIZE_BYTES, SAMPLE_BYTES
 
 __all__ = ["RecordSummary", "RecordingError", "open_i2c_bus", "record_mpu6050"]
@@ -42,69 +44,11 @@ _MAX_POLL_S = 0.2
 _FIFO_FILL_FRACTION = 0.25
 
 
-@dataclass(frozen=True)
-class RecordSummary:
-    """What a recording produced.
-
-    Attributes
-    ----------
-    out_path : str
-        The canonical CSV written.
-    samples : int
-        Rows written.
-    gaps : tuple of (int, int)
-        ``(sample_index, missing_samples)``: index of the first row after the gap, and the
-        samples lost there (estimated from host time, exact within one sample).
-    overflows : int
-        FIFO overflows (each gives a gap).
-    retries : int
-        Bus transfers retried after a transient OSError (and FIFO resyncs after a failed read).
-    duration_s : float
-        Sample-clock span [s]: (samples + missing samples) / sample_rate_hz.
-    interrupted : bool
-        True if stopped by KeyboardInterrupt (Ctrl-C, or SIGTERM through the CLI).
-    host_rate_hz : float or None
-        The chip's sample rate measured with the host clock over the gap-free segments [Hz]
-        (None if too short to tell); compare with ``sample_rate_hz`` (``clock_ratio``).
-    sample_rate_hz : float
-        Configured rate [Hz].
-    clock_ratio : float or None
-        host_rate_hz / sample_rate_hz: 1.01 means the chip's clock runs 1 % fast.
-    resyncs : int
-        FIFO resynchronizations after a failed FIFO read (each gives a gap).
-    error : str or None
-        The persistent error that ended the recording, if any.
-    """
-
-    out_path: str
-    samples: int
-    gaps: tuple[tuple[int, int], ...]
-    overflows: int
-    retries: int
-    duration_s: float
-    interrupted: bool
-    host_rate_hz: float | None
-    sample_rate_hz: float
-    clock_ratio: float | None = None
-    resyncs: int = 0
-    error: str | None = None
-
-    @property
-    def missing_samples(self) -> int:
-        """Total samples lost in gaps."""
-        return sum(m for _, m in self.gaps)
-
-
-class RecordingError(DeviceError):
-    """The bus failed persistently during a recording; ``summary`` describes what was saved."""
-
-    def __init__(self, message: str, summary: RecordSummary) -> None:
-        super().__init__(message)
-        self.summary = summary
-
-
 def open_i2c_bus(bus_number: int | str):
     """Open ``/dev/i2c-<bus_number>`` (or a device path such as ``/dev/i2c-1``) with smbus2.
+
+    A string of digits (``"1"``, as typed on a command line) is a bus number, any other string
+    a device path.
 
     Raises
     ------
@@ -115,6 +59,8 @@ def open_i2c_bus(bus_number: int | str):
         import smbus2
     except ImportError as exc:  # pragma: no cover - smbus2 is a dependency
         raise DeviceError("smbus2 is not installed: pip install smbus2") from exc
+    if isinstance(bus_number, str) and bus_number.strip().isdigit():
+        bus_number = int(bus_number)
     node = bus_number if isinstance(bus_number, str) else f"/dev/i2c-{bus_number}"
     try:
         return smbus2.SMBus(bus_number)
@@ -142,17 +88,19 @@ def record_mpu6050(
     dlpf_hz: int | None = 42,
     duration_s: float | None = None,
     clock=None,
-    progress: Callable[[dict], None] | None = None,
+    progress: ProgressCallback | None = None,
     max_retries: int = 3,
+    emulate: bool = False,
 ) -> RecordSummary:
     """Record an MPU6050 through its FIFO into a canonical CSV.
 
     Parameters
     ----------
     bus : int, str or bus object
-        I2C bus number or device path (opens ``smbus2.SMBus(bus)``, closed at the end), or an
-        object with smbus2.SMBus's methods (left open), e.g.
-        :class:`~inskit.io.mpu6050.emulator.EmulatedMpu6050`.
+        I2C bus number (an int, or a string of digits such as ``"1"``) or device path such as
+        ``"/dev/i2c-1"`` (opened with smbus2, closed at the end), or an object with
+        smbus2.SMBus's methods (left open), e.g. :class:`~inskit.io.mpu6050.emulator.EmulatedMpu6050`.
+        Ignored with ``emulate=True``.
     out_path : str or os.PathLike
         CSV to write (columns ``t_s, gyro_*_rad_s, accel_*_m_s2, temp_c``); replaced if it exists.
     address, sample_rate_hz, gyro_range_dps, accel_range_g, dlpf_hz
@@ -162,12 +110,18 @@ def record_mpu6050(
     clock : object, optional
         ``monotonic()`` and ``sleep(s)``; by default the bus's own ``clock`` attribute if it has
         one (the emulator's virtual clock), else the :mod:`time` module.
-    progress : callable, optional
-        Called after each poll with a dict: ``samples`` (rows written), ``total_samples``
-        (None without a duration), ``elapsed_s`` (sample-clock time recorded, gaps included),
-        ``gaps``, ``missing_samples``, ``overflows``, ``retries``.
+    progress : callable(Progress), optional
+        Called after each poll with an :class:`inskit.progress.Progress`: ``done`` sample slots
+        recorded (rows and missing samples), ``total`` the slots of ``duration_s`` (None without
+        a duration), unit ``"sample"``; ``detail`` has ``samples`` (rows written), ``elapsed_s``
+        (sample-clock time recorded, gaps included), ``gaps``, ``missing_samples``,
+        ``overflows``, ``retries``.
     max_retries : int
         Retries of a failing transfer before the error counts as persistent.
+    emulate : bool
+        Record from an :class:`~inskit.io.mpu6050.emulator.EmulatedMpu6050` (seed 0) on its
+        virtual clock instead of ``bus``: a dry run of the whole chain. The virtual clock runs as
+        fast as the CPU allows, so a duration is required.
 
     Returns
     -------
@@ -182,11 +136,16 @@ def record_mpu6050(
     RecordingError
         The bus failed persistently mid-recording; the CSV holds everything read before.
     """
-    if clock is None:
-        clock = getattr(bus, "clock", None) or time
     if duration_s is not None and not (isinstance(duration_s, (int, float))
                                        and math.isfinite(duration_s) and duration_s > 0):
         raise ConfigError(f"duration must be a positive number of seconds, got {duration_s!r}")
+    if emulate:
+        if duration_s is None:
+            raise ConfigError("the emulator runs on a virtual clock as fast as the CPU allows: "
+                              "give a duration (--duration-s, duration_s=)")
+        bus = EmulatedMpu6050(seed=0)
+    if clock is None:
+        clock = getattr(bus, "clock", None) or time
     owns_bus = isinstance(bus, (int, str)) and not isinstance(bus, bool)
     if owns_bus:
         bus = open_i2c_bus(bus)
@@ -254,11 +213,9 @@ def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSumm
                     slot += n
                 else:
                     writer.maybe_flush()
-                if progress is not None:
-                    progress({"samples": writer.rows, "total_samples": target,
-                              "elapsed_s": slot / rate, "gaps": len(gaps),
-                              "missing_samples": slot - writer.rows,
-                              "overflows": mpu.overflows, "retries": mpu.retries})
+                report(progress, slot, target, "sample", "recording", samples=writer.rows,
+                       elapsed_s=slot / rate, gaps=len(gaps), missing_samples=slot - writer.rows,
+                       overflows=mpu.overflows, retries=mpu.retries)
         except KeyboardInterrupt:
             interrupted = True
             log.info("recording interrupted after %d samples", writer.rows)
@@ -272,6 +229,7 @@ def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSumm
     host_rate = rate_samples / rate_span_s if rate_span_s >= 10.0 else None
     summary = RecordSummary(
         out_path=out_path,
+        source="mpu6050",
         samples=rows,
         gaps=tuple(gaps),
         overflows=mpu.overflows,
