@@ -311,3 +311,27 @@ def test_one_dispatch_for_load_and_read_mavlink_log(tmp_path):
     assert log_kind(bare) == "tlog" and load(bare).source.format == "tlog"
     text = _csv_without_gyro_z(tmp_path / "imu.log", n=100)
     assert log_kind(text) == "text" and load(text).source.format == "csv"
+
+
+# ------------------------------------------------------------------ the sample index is data
+
+def test_errors_carry_the_sample_index_and_the_csv_line(tmp_path):
+    from inskit.errors import InputError, TimestampError
+    from inskit.io.csv import read_csv
+    from inskit.log import SourceInfo
+    from inskit.quality import make_log
+
+    t = np.arange(40) * 0.01
+    t[25] = t[23]  # sample 25 goes back in time; header is line 1, so it is on line 27
+    rows = np.column_stack([t, np.zeros(40)])
+    p = tmp_path / "back.csv"
+    np.savetxt(p, rows, delimiter=",", header="t_s,gyro_x_rad_s", comments="", fmt="%.6f")
+    with pytest.raises(TimestampError) as e:
+        read_csv(p, timestamps="sample-clock")
+    assert e.value.sample_index == 25 and "sample index 25 (line 27)" in str(e.value)
+    g = np.zeros((30, 3))
+    g[17, 1] = np.nan
+    with pytest.raises(InputError) as e:
+        make_log(gyro_rad_s=g, sample_rate_hz=10.0, rate_source="option", timestamp_kind="none",
+                 source=SourceInfo())
+    assert e.value.sample_index == 17 and "sample index 17" in str(e.value)
