@@ -124,12 +124,11 @@ def _sensor_blocks(log: ImuLog, sensors) -> list[tuple[str, np.ndarray, list[str
     bad = set(sensors) - {"gyro", "accel"}
     if bad:
         raise ConfigError(f"unknown sensor(s) {sorted(bad)}; choose from gyro, accel")
-    absent = set(log.absent_channels)
     blocks = []
-    for kind, data in (("gyro", log.gyro_rad_s), ("accel", log.accel_m_s2)):
-        axes = [i for i, ax in enumerate("xyz") if f"{kind}_{ax}" not in absent]
-        if kind in sensors and data is not None and axes:
-            blocks.append((kind, data[:, axes], [("xyz")[i] for i in axes]))
+    for kind in ("gyro", "accel"):
+        axes, data = log.present_axes(kind)  # an absent axis is not analysed (its column is NaN)
+        if kind in sensors and data is not None:
+            blocks.append((kind, data, list(axes)))
     if not blocks:
         raise ConfigError(f"the log has none of the asked sensors {list(sensors)}")
     return blocks

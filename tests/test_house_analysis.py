@@ -328,6 +328,22 @@ def test_readme_recipe_on_a_log_without_gyro_z_fails_clearly():
         inskit.allan_deviation(gyro, 100.0)
 
 
+def test_readme_recipe_on_a_csv_without_gyro_z(tmp_path):
+    # the reader leaves the absent axis NaN; the README's call names it, characterize skips it
+    n = 6000
+    rng = np.random.default_rng(8)
+    rows = "".join(f"{i / 100:.2f},{rng.normal(0, 1e-3):.6g},{rng.normal(0, 1e-3):.6g}\n" for i in range(n))
+    path = tmp_path / "no_gz.csv"
+    path.write_text("t_s,gyro_x_rad_s,gyro_y_rad_s\n" + rows)
+    log = inskit.load(path)
+    with pytest.raises(InputError, match=r"sample 0, channel 2 is nan.*absent axis") as err:
+        inskit.allan_deviation(log.gyro_rad_s, log.sample_rate_hz, segments=log.segments)
+    assert len(str(err.value).splitlines()) == 1
+    axes, gyro = log.present_axes("gyro")
+    curve = inskit.allan_deviation(gyro, log.sample_rate_hz, segments=log.segments)
+    assert axes == ("x", "y") and np.all(np.isfinite(curve.adev)) and np.all(curve.adev > 0)
+
+
 def test_samples_that_overflow_the_sums_are_refused_not_returned_as_inf():
     # finite samples of 1e200 square to inf in float64: the ADEV would be inf or NaN
     x = np.random.default_rng(1).normal(size=(1000, 2))

@@ -156,7 +156,8 @@ def _check_finite(x: np.ndarray, segs: list[tuple[int, int]]) -> None:
                 where = f"sample {s + row}" + (f", channel {col}" if x.shape[1] > 1 else "")
                 raise InputError(
                     f"rate {where} is {blk[row, col]} (the first non-finite value; an absent axis "
-                    "reads as NaN): analyse only the channels present, drop non-finite samples or "
+                    "reads as NaN): analyse only the channels present (ImuLog.present_axes), drop "
+                    "non-finite samples or "
                     "pass segments that exclude them")
 
 
