@@ -38,7 +38,8 @@ def check_output_path(path, what: str, suffixes: Sequence[str] = DOCUMENT_SUFFIX
     if path.is_dir():
         raise OutputError(f"{what} {path}: is a directory")
     if not path.parent.is_dir():
-        raise OutputError(f"{what} {path}: directory {path.parent} does not exist")
+        why = "is a file, not a directory" if path.parent.exists() else "does not exist"
+        raise OutputError(f"{what} {path}: directory {path.parent} {why}")
     return path
 
 
