@@ -60,8 +60,8 @@ def run_mavlink(args) -> int:
 
     _sigterm_as_interrupt()
 
-    progress, done = status_line(args, lambda st: f"{st.get('frames', 0)} frames, "
-                                  f"{st.get('rate_hz', 0.0):.1f} Hz, lost {st.get('lost', 0)}")
+    progress, done = status_line(args, lambda ev: f"{ev.detail.get('frames', 0)} frames, "
+                                  f"{ev.detail.get('rate_hz', 0.0):.1f} Hz, lost {ev.detail.get('lost', 0)}")
 
     try:
         summary = record_mavlink(
@@ -83,30 +83,29 @@ def run_mpu6050(args) -> int:
 
     _sigterm_as_interrupt()
 
-    progress, done = status_line(args, lambda st: f"{st.get('samples', 0)} samples, "
-                                  f"{st.get('elapsed_s', 0.0):.0f} s, gaps {st.get('gaps', 0)}, "
-                                  f"overflows {st.get('overflows', 0)}")
-
-    bus = int(args.bus) if args.bus.isdigit() else args.bus
-    if args.emulate:
-        from ..io.mpu6050.emulator import EmulatedMpu6050
-
+    progress, done = status_line(args, lambda ev: f"{ev.detail.get('samples', 0)} samples, "
+                                  f"{ev.detail.get('elapsed_s', 0.0):.0f} s, gaps {ev.detail.get('gaps', 0)}, "
+                                  f"overflows {ev.detail.get('overflows', 0)}")
+    bus, emulate = args.bus, args.emulate
+    if args.model is not None:
+        if not args.emulate:
+            raise ConfigError("--model draws emulated samples: it needs --emulate")
         if args.duration_s is None:
-            raise ConfigError("--emulate runs on a virtual clock as fast as the CPU allows: give --duration-s")
-        source = None
-        if args.model is not None:
-            from ..model.imu import load_model
-            from ..sim.emulation import mpu6050_source
+            raise ConfigError("the emulator runs on a virtual clock as fast as the CPU allows: "
+                              "give a duration (--duration-s, duration_s=)")
+        from ..io.mpu6050.emulator import EmulatedMpu6050
+        from ..model.imu import load_model
+        from ..sim.emulation import mpu6050_source
 
-            source = mpu6050_source(load_model(args.model), seed=0)
-        bus = EmulatedMpu6050(seed=0, source=source)
-    elif args.model is not None:
-        raise ConfigError("--model draws emulated samples: it needs --emulate")
+        # the emulated chip drawing from the report's model is handed to the recorder as its bus
+        bus = EmulatedMpu6050(seed=0, source=mpu6050_source(load_model(args.model), seed=0))
+        emulate = False
     try:
         summary = record_mpu6050(
             bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
             gyro_range_dps=args.gyro_range_dps, accel_range_g=args.accel_range_g,
             dlpf_hz=args.dlpf_hz, duration_s=args.duration_s, progress=progress,
+            emulate=emulate,
         )
     finally:
         done()
