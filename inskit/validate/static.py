@@ -4,8 +4,9 @@ Drift validation integrates a log whose true attitude does not change; a log tha
 judged as drift. Rates are averaged over blocks of ``block_s`` (1 s) and compared with the median
 rate of the log (the bias). Under the model the block means scatter by about the Allan deviation at
 ``block_s``; a block that departs by more than ``factor`` (50) times that is motion, not noise.
-Why 50: bias wander of real static MPU6050 logs keeps 1-s means within 10 ADEV(1 s) of the median
-in the bundled logs, while a slow hand rotation (10 deg/s) is several hundred times the floor.
+Why 50: in the three bundled static MPU6050 logs the 1-s means stay within 4.1 ADEV(1 s) of the
+median (bias wander included), while the bundled 90-degree hand rotation reaches 3700 ADEV(1 s) and
+a slow turn of 10 deg/s is ~1300 times a typical floor (ADEV(1 s) ~ 1.3e-4 rad/s).
 """
 
 from __future__ import annotations
