@@ -204,3 +204,13 @@ def test_predicted_drift_after_calibration_matches_closed_forms(terms):
     for c in (10.0, 60.0):
         got = predicted_sigma_rad(ch, h, c, 100.0) ** 2
         np.testing.assert_allclose(got, _closed_form_var(n, gms, k, h, c), rtol=1e-6)
+
+
+def test_a_model_without_noise_terms_is_refused():
+    from inskit.model.errormodel import ErrorModel
+
+    empty = ErrorModel(kind="gyro", rate_unit="rad/s", white_si_per_sqrt_hz=0.0, gauss_markov=(),
+                       random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0)
+    log = static_log(gyro_channel(), 300.0, seed=8)
+    with pytest.raises(InputError, match="predicts no drift for gyro_x, gyro_y, gyro_z"):
+        validate_drift(log, imu_model(empty), calibration_s=10.0, check_static=False)

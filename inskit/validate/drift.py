@@ -233,6 +233,11 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
             raise TooShortError(f"{_where(log)}: horizons {', '.join(f'{h:g}' for h in short)} s leave "
                                 f"fewer than {min_windows} independent windows after a "
                                 f"{calibration_s:g} s calibration")
+    model_rate = float(getattr(model, "sample_rate_hz", fs) or fs)
+    if abs(fs / model_rate - 1.0) > 0.01:
+        # white density is rate-free in theory; an MPU6050's low-pass filter and aliasing are not
+        warnings.append(f"the log's rate ({fs:g} Hz) differs from the characterized log's "
+                        f"({model_rate:g} Hz): the sensor's filtering may differ between them")
     for name in names:
         tau_max = getattr(model[name], "tau_max_s", None)
         if tau_max is not None and math.isfinite(tau_max) and hor_n[-1] / fs > tau_max:
@@ -258,6 +263,10 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
 
     sig_h = np.column_stack([predict(i)[0] for i in axes])  # (horizons, axes)
     curve = np.column_stack([predict(i)[1] for i in axes])
+    empty = [names[j] for j in range(len(axes)) if not np.all(np.isfinite(sig_h[:, j]) & (sig_h[:, j] > 0))]
+    if empty:
+        raise InputError(f"the model ({model.report_path or 'in memory'}) predicts no drift for "
+                         f"{', '.join(empty)} (no noise term): there is nothing to validate")
     results, errors = [], []
     pvals = []
     for j, n in enumerate(hor_n):
