@@ -114,3 +114,22 @@ def test_real_log_with_its_ekf_config(tmp_path, capsys):
     assert main(["validate", str(log), "--model", str(tmp_path / "r.json"), "--ekf-config",
                  str(tmp_path / "r.json")]) == 2
     _one_line_error(capsys, "expected 'inskit.ekf_config/1'")
+
+
+def test_rotation_log_cli(tmp_path, capsys):
+    # the bundled 90-degree rotation log against the model of the bundled static log (same sensor
+    # preset): pass, with every part of the bound in the report (tests/test_validate_real.py)
+    from pathlib import Path
+
+    tomi = Path(__file__).resolve().parent / "data" / "tomisuarez2-ImuCalibration"
+    assert main(["characterize", str(tomi / "static-7.5min-100hz-raw.csv"), "--sensors", "gyro", "-q",
+                 "-o", str(tmp_path / "r.json")]) == 0
+    capsys.readouterr()
+    rc = main(["validate", str(tomi / "rotation-90deg-about-x-100hz-raw.csv"), "--model",
+               str(tmp_path / "r.json"), "--rotation", "-o", str(tmp_path / "rot.json")])
+    assert rc == 0, capsys.readouterr()
+    doc = json.loads((tmp_path / "rot.json").read_text())
+    assert doc["verdict"] == "pass" and doc["mismatch"]["unit"] == "rad"
+    assert doc["mismatch"]["value"] <= doc["bound"]["value"]
+    parts = doc["bound_parts"]
+    assert sum(p["value"] for p in parts.values()) == pytest.approx(doc["bound"]["value"])

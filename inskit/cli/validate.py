@@ -24,6 +24,12 @@ def register(sub) -> None:
                    help="fewest independent windows per horizon (default 4)")
     v.add_argument("--significance", type=float, default=0.01,
                    help="false-rejection rate of the verdict (default 0.01)")
+    v.add_argument("--rotation", action="store_true",
+                   help="the log is at rest, rotated, at rest again: check that the integrated gyro carries "
+                   "the start's gravity onto the end's within the model's drift and the sensor preset's "
+                   "tolerances (instead of the static drift check)")
+    v.add_argument("--sensor-preset", default="mpu6050",
+                   help="preset whose tolerances bound --rotation (default mpu6050)")
     v.add_argument("--ekf-config", type=Path,
                    help="also run this filterpy EKF config (inskit export-ekf-config, attitude layout) "
                    "over the log and test its NIS; the verdict then needs both")
@@ -49,6 +55,28 @@ def _format(result) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _run_rotation(args, log, model) -> int:
+    import math
+
+    from ..errors import ConfigError
+    from ..validate import write_validation
+    from ..validate.gravity import validate_gravity
+
+    if args.plot or args.ekf_config:
+        raise ConfigError("--rotation writes no plot and runs no EKF; drop --plot / --ekf-config")
+    r = validate_gravity(log, model, sensor=args.sensor_preset, significance=args.significance)
+    deg = math.degrees
+    print(f"rotation {deg(r.rotation_angle_rad):.2f} deg integrated over {r.integration_s:.1f} s; gravity "
+          f"mismatch {deg(r.mismatch_rad):.2f} deg, bound {deg(r.bound_rad):.2f} deg (drift "
+          f"{deg(r.drift_rad):.2f}, gyro scale {deg(r.gyro_scale_rad):.2f}, accel offset "
+          f"{deg(r.accel_offset_rad):.2f}, accel scale {deg(r.accel_scale_rad):.2f})")
+    print(f"verdict: {r.verdict}")
+    if args.output:
+        write_validation(r, args.output)
+        print(f"report written to {args.output}", file=sys.stderr)
+    return EXIT_OK if r.passed else EXIT_VERDICT
+
+
 def run(args) -> int:
     from ..io import load
     from ..model.imu import load_model
@@ -67,6 +95,8 @@ def run(args) -> int:
 
     if args.output:
         check_output_path(args.output, "validation report")
+    if args.rotation:
+        return _run_rotation(args, log, model)
     if args.plot:
         from ..validate.plot import check_plot_path
 

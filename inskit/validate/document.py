@@ -10,7 +10,8 @@ import math
 from .. import __version__
 from ..docfile import write_document
 
-__all__ = ["SCHEMA", "ekf_to_dict", "overall_verdict", "validation_to_dict", "write_validation"]
+__all__ = ["SCHEMA", "ekf_to_dict", "gravity_to_dict", "overall_verdict", "validation_to_dict",
+           "write_validation"]
 
 SCHEMA = "inskit.validation/1"
 
@@ -102,6 +103,27 @@ def overall_verdict(result, ekf=None) -> str:
     return "pass" if ok else "fail"
 
 
+def gravity_to_dict(check) -> dict:
+    """The ``inskit.validation/1`` document of a :class:`~inskit.validate.gravity.GravityCheck`."""
+    rad = lambda v: _q(v, "rad")  # noqa: E731
+    return {
+        "schema": SCHEMA,
+        "inskit_version": __version__,
+        "kind": "rest-rotation-rest gravity",
+        "verdict": check.verdict,
+        "mismatch": rad(check.mismatch_rad),
+        "bound": rad(check.bound_rad),
+        "bound_parts": {"drift": rad(check.drift_rad), "gyro_scale": rad(check.gyro_scale_rad),
+                        "accel_offset": rad(check.accel_offset_rad), "accel_scale": rad(check.accel_scale_rad)},
+        "rotation_angle": rad(check.rotation_angle_rad),
+        "first_rest_s": [_num(v) for v in check.first_rest_s],
+        "last_rest_s": [_num(v) for v in check.last_rest_s],
+        "integration_s": _num(check.integration_s),
+    }
+
+
 def write_validation(result, path, ekf=None):
-    """Write the report of ``result`` (and ``ekf``) to ``path`` (.json, .yaml, .yml); returns it."""
-    return write_document(validation_to_dict(result, ekf), path, "validation report")
+    """Write the report of ``result`` (a DriftValidation, and ``ekf``; or a GravityCheck) to
+    ``path`` (.json, .yaml, .yml); returns it."""
+    doc = gravity_to_dict(result) if hasattr(result, "mismatch_rad") else validation_to_dict(result, ekf)
+    return write_document(doc, path, "validation report")
