@@ -78,8 +78,11 @@ def test_monte_carlo_agrees_with_analytic(kw):
     for term, sig in mc.contributions_rad.items():
         zt = (sig / an.contributions_rad[term] - 1.0) / mc.sigma_rel_uncertainty
         assert np.abs(zt).max() < Z, term
-    # percentiles of |error| of a Gaussian: the median is 0.6745 sigma (to MC precision, wider)
-    assert np.abs(mc.percentiles_rad[50.0] / an.sigma_rad / 0.67449 - 1).max() < 0.15
+    # the median of |error| of a Gaussian is 0.67449 sigma; a sample median of R values has the
+    # relative std sqrt(p(1-p)) / (sqrt(R) f(m) m) with f(m) = 2 phi(0.67449) the density of |X|
+    m = 0.67449
+    rel = 0.5 / (math.sqrt(400) * 2 * math.exp(-m * m / 2) / math.sqrt(2 * math.pi) * m)
+    assert np.abs(mc.percentiles_rad[50.0] / an.sigma_rad / m - 1).max() < Z * rel
 
 
 def test_monte_carlo_each_term_alone_matches_closed_form():

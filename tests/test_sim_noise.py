@@ -115,3 +115,16 @@ def test_sensor_output_lsb_and_full_scale():
 def test_model_by_axis_names_the_missing_channel():
     with pytest.raises(InputError, match="gyro_z"):
         model_by_axis({"gyro_x": _model(), "gyro_y": _model()})
+
+
+def test_coarse_bias_step_is_exact_at_its_multiples():
+    # bias pairs drawn every h = 25 samples: the angle at multiples of h keeps the exact law
+    sigma, tc, k, t_s = 1e-3, 2.0, 2e-4, 6.0
+    gen = NoiseGenerator([_model(gms=[(sigma, tc)], k=k)], FS, runs=R, rng=8, bias_step=25)
+    expect = 2 * sigma**2 * tc**2 * (t_s / tc - 1 + math.exp(-t_s / tc)) + k**2 * t_s**3 / 3
+    theta = np.zeros(R)
+    for _ in range(int(t_s * FS) // 25):
+        theta += gen.increments(25)[0].sum(axis=1)
+    assert float(np.var(theta, ddof=1)) == pytest.approx(expect, rel=BOUND)
+    with pytest.raises(InputError):
+        gen.increments(10)

@@ -52,6 +52,9 @@ class MonteCarloPlan:
     time_s : ndarray
         Output times [s].
     calibration_samples : int
+        Calibration at rest, in samples.
+    chunk : int
+        Samples advanced at a time (divides the stride or is a multiple of it).
     memory_bytes : int
         Peak memory the kept statistics and working arrays need (estimate).
     """
@@ -60,7 +63,15 @@ class MonteCarloPlan:
     stride: int
     time_s: np.ndarray
     calibration_samples: int
+    chunk: int
     memory_bytes: int
+
+    @property
+    def calibration_s(self) -> float:
+        """The calibration length actually simulated [s] (whole samples)."""
+        return self.calibration_samples / self.sample_rate_hz
+
+    sample_rate_hz: float = 1.0
 
 
 def _available_bytes() -> int:
@@ -106,8 +117,14 @@ def plan_monte_carlo(duration_s: float, sample_rate_hz: float, runs: int, *, tim
         fit = max(0, (limit - 60 * _CHUNK_ELEMENTS * _BYTES * 4) // per_run)
         raise InputError(f"{runs} runs with {n_out} output times need ~{need / 1e9:.2g} GB, more than the "
                          f"{limit / 1e9:.2g} GB at hand; at most {fit} runs would fit (or ask fewer output times)")
+    target = max(1, _CHUNK_ELEMENTS // int(runs))
+    # chunks tile the run exactly (the noise's bias step is one chunk)
+    chunk = stride * _divisor_near(n_out, max(1, target // stride)) if stride <= target \
+        else _divisor_near(stride, target)
+    cal = int(round(calibration_s * sample_rate_hz))
     return MonteCarloPlan(samples=n, stride=stride, time_s=np.arange(1, n_out + 1) * stride / sample_rate_hz,
-                          calibration_samples=int(round(calibration_s * sample_rate_hz)), memory_bytes=need)
+                          calibration_samples=cal, chunk=chunk, memory_bytes=need,
+                          sample_rate_hz=float(sample_rate_hz))
 
 
 def monte_carlo_drift(models: Sequence[ErrorModel], sample_rate_hz: float, *, duration_s: float, runs: int,
@@ -151,15 +168,15 @@ def monte_carlo_drift(models: Sequence[ErrorModel], sample_rate_hz: float, *, du
     if len(models) != 3:
         raise InputError(f"the drift simulation takes the three gyro axes, got {len(models)} models")
     traj = trajectory if trajectory is not None else Static()
-    gen = NoiseGenerator(models, sample_rate_hz, runs, seed, turn_on_bias_si=turn_on_bias_si)
+    plan = plan_monte_carlo(duration_s, sample_rate_hz, runs, times=times, calibration_s=calibration_s,
+                            memory_limit_bytes=memory_limit_bytes)
+    gen = NoiseGenerator(models, sample_rate_hz, runs, seed, turn_on_bias_si=turn_on_bias_si,
+                         bias_step=math.gcd(plan.chunk, plan.calibration_samples))
     terms = gen.terms if contributions else ()
     if calibration_s > 0:  # the estimate holds the constant turn-on bias exactly: its share is 0
         terms = tuple(t for t in terms if t != "turn_on_bias")
-    plan = plan_monte_carlo(duration_s, sample_rate_hz, runs, times=times, calibration_s=calibration_s,
-                            terms=len(terms), memory_limit_bytes=memory_limit_bytes)
     dt = 1.0 / sample_rate_hz
     r = int(runs)
-    target = max(1, _CHUNK_ELEMENTS // r)
     total_work = plan.calibration_samples + plan.samples
     done = 0
     bias_hat = np.zeros((3, r))
@@ -167,7 +184,7 @@ def monte_carlo_drift(models: Sequence[ErrorModel], sample_rate_hz: float, *, du
     if plan.calibration_samples:
         left = plan.calibration_samples
         while left:
-            m = min(left, target)
+            m = min(left, plan.chunk)
             if terms:
                 inc, parts = gen.increments(m, by_term=True)
                 for t in terms:
@@ -183,7 +200,7 @@ def monte_carlo_drift(models: Sequence[ErrorModel], sample_rate_hz: float, *, du
         for t in terms:
             term_hat[t] /= cal_s
     stride = plan.stride
-    m = stride * max(1, target // stride) if stride <= target else _divisor_near(stride, target)
+    m = plan.chunk
     q0 = traj.attitude(np.array([0]), dt)
     truth_sd = None
     if q0 is None:  # no closed form: the truth is the same integrator on the clean rates

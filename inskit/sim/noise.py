@@ -88,17 +88,30 @@ class NoiseGenerator:
     include : sequence of str, optional
         Only these of :data:`TERM_NAMES` (default: all the model has).
 
+    bias_step : int
+        Draw the bias pairs (GM, random walk) exactly every ``bias_step`` samples (Van Loan over
+        h = bias_step dt) and spread each step's bias angle evenly over its samples. 1 (default):
+        every sample, exact at the sample level (what an Allan analysis needs). Larger: exact at
+        every multiple of h (the bias value and its integrated angle have the exact joint law);
+        inside a step the angle is interpolated, off by the bias's wander over h (std ~ q h^1.5,
+        orders below the white noise's N sqrt(h) for MEMS gyros). The drift Monte Carlo uses it
+        with h = its chunk, whose ends are the output times: two normals per h instead of per sample.
+
     Notes
     -----
     State between calls: each bias, the last quantization draw, the turn-on biases; so
-    ``increments(a)`` then ``increments(b)`` is one record of a + b samples.
+    ``increments(a)`` then ``increments(b)`` is one record of a + b samples (multiples of
+    ``bias_step``).
     """
 
     def __init__(self, models: Sequence[ErrorModel], sample_rate_hz: float, runs: int = 1,
                  rng: np.random.Generator | int | None = None, *,
                  turn_on_bias_si: Sequence[float] | None = None,
-                 include: Sequence[str] | None = None) -> None:
+                 include: Sequence[str] | None = None, bias_step: int = 1) -> None:
         f = float(sample_rate_hz)
+        if int(bias_step) < 1:
+            raise ConfigError(f"bias_step must be a whole number of samples >= 1, got {bias_step!r}")
+        self.bias_step = int(bias_step)
         if not (f > 0 and math.isfinite(f)):
             raise ConfigError(f"the sample rate must be a positive number of Hz, got {sample_rate_hz!r}")
         if int(runs) < 1:
@@ -121,11 +134,11 @@ class NoiseGenerator:
         self._q_last = [np.zeros(r) for _ in self.models]
         self._pairs, self._joint = [], []
         for c, m in enumerate(self.models):
-            full = _pairs(m, self.dt_s)
+            full = _pairs(m, self.dt_s * self.bias_step)
             self._pairs.append([(name, p) for name, p in full if name in keep])
             # without the split by term, white noise rides in the first pair's angle noise (the
             # joint Qd of [angle, bias] with N^2 dt on the angle, model.discrete): a normal fewer
-            if full and full[0][0] in keep and self._white[c] > 0:
+            if full and full[0][0] in keep and self._white[c] > 0 and self.bias_step == 1:
                 self._joint.append([_pairs(m, self.dt_s, m.white_si_per_sqrt_hz)[0]] + self._pairs[c][1:])
             else:
                 self._joint.append(None)
@@ -158,17 +171,18 @@ class NoiseGenerator:
         the total), for the contribution of each term to the drift.
         """
         n = int(n)
-        if n < 0:
-            raise InputError(f"cannot draw {n} samples")
+        if n < 0 or n % self.bias_step:
+            raise InputError(f"cannot draw {n} samples (a multiple of bias_step = {self.bias_step} is needed)")
         r = self.runs
         rng = self.rng
-        total = np.zeros((len(self.models), r, n))
+        total = np.zeros((len(self.models), r, n))  # each channel's white noise is drawn into it
         parts = {t: np.zeros((len(self.models), r, n)) for t in self.terms} if by_term else None
         for c in range(len(self.models)):
             joint = None if by_term else self._joint[c]
             if self._white[c] > 0 and joint is None:
-                w = self._white[c] * rng.standard_normal((r, n))
-                total[c] += w
+                w = total[c]  # drawn in place: the white noise is most of the work
+                rng.standard_normal(out=w)
+                w *= self._white[c]
                 if by_term:
                     parts["white"][c] = w
             for i, (name, p) in enumerate(joint or self._pairs[c]):
@@ -194,6 +208,14 @@ class NoiseGenerator:
 
     def _pair_step(self, c: int, i: int, p: _Pair, n: int) -> np.ndarray:
         """Increments of one bias pair over n samples, advancing its state."""
+        bs = self.bias_step
+        if bs > 1:
+            coarse = self._pair_steps(c, i, p, n // bs)
+            return np.repeat(coarse * (1.0 / bs), bs, axis=-1)
+        return self._pair_steps(c, i, p, n)
+
+    def _pair_steps(self, c: int, i: int, p: _Pair, n: int) -> np.ndarray:
+        """Angle of one bias pair over each of n of its steps, advancing its state."""
         z = self.rng.standard_normal((2, self.runs, n))
         inc = p.sqrt_qd[0, 0] * z[0]
         inc += p.sqrt_qd[0, 1] * z[1]

@@ -139,7 +139,9 @@ def simulate_drift(model: ImuErrorModel, *, duration_s: float, runs: int = 1000,
                                turn_on_bias_si=turn_on_bias_si, calibration_s=calibration_s, times=times,
                                percentiles=DEFAULT_PERCENTILES, progress=progress,
                                memory_limit_bytes=memory_limit_bytes)
-    an = analytic_drift(models, plan.time_s, turn_on_bias_si=turn_on_bias_si, calibration_s=calibration_s)
+    # the Monte Carlo calibrates over whole chunks: predict for the length it simulated
+    cal = plan.calibration_s if monte_carlo else float(calibration_s)
+    an = analytic_drift(models, plan.time_s, turn_on_bias_si=turn_on_bias_si, calibration_s=cal)
     settings = {
         "duration_s": float(plan.time_s[-1]),
         "sample_rate_hz": f,
@@ -148,7 +150,7 @@ def simulate_drift(model: ImuErrorModel, *, duration_s: float, runs: int = 1000,
         "trajectory": traj.to_dict(),
         "turn_on_bias": (None if turn_on_bias_si is None else
                          {ax: {"value": float(v), "unit": "rad/s"} for ax, v in zip(AXES, turn_on_bias_si)}),
-        "calibration_s": float(calibration_s),
+        "calibration_s": cal,
         "coning_correction": True,
         "source_report": model.report_path,
     }
