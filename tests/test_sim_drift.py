@@ -126,3 +126,17 @@ def test_memory_refused_before_starting_and_bad_sizes():
         plan_monte_carlo(0.0, 100.0, 10)
     with pytest.raises(ConfigError):
         plan_monte_carlo(10.0, 100.0, 0)
+
+
+def test_log_rates_trajectory_truth_is_the_clean_integration():
+    from inskit.sim.trajectory import LogRates
+
+    fs = 50.0
+    t = np.arange(int(20 * fs)) / fs
+    rates = np.stack([0.3 * np.sin(0.7 * t), 0.2 * np.cos(0.4 * t), 0.1 + 0.05 * t / 20], axis=1)
+    traj = LogRates(rate_rad_s=rates, sample_rate_hz=fs, source="synthetic")
+    mc = monte_carlo_drift([MODEL] * 3, fs, duration_s=20.0, runs=300, seed=6, times=10, trajectory=traj)
+    an = analytic_drift([MODEL] * 3, mc.time_s)  # isotropic model: rotation invariant (see above)
+    assert np.abs(_z(mc, an)).max() < Z
+    with pytest.raises(InputError):
+        monte_carlo_drift([MODEL] * 3, fs, duration_s=30.0, runs=10, seed=6, trajectory=traj)

@@ -1,0 +1,114 @@
+"""Benchmark: inskit's drift Monte Carlo against integrating the same rates with ahrs AngularRate.
+
+    python benchmarks/bench_drift.py                 # 1000 runs of 1 h at 100 Hz (issue 8 section 5)
+    python benchmarks/bench_drift.py --runs 200 --hours 0.25 --peer-runs 2
+
+inskit: ``monte_carlo_drift`` as ``inskit simulate`` runs it (noise drawn, coning-corrected
+integration, statistics streamed, each term's share), all runs at once. Peer:
+``ahrs.filters.AngularRate`` (closed-form quaternion step) run by run on rates drawn by the same
+noise generator; a few peer runs of ``--peer-seconds`` are timed and scaled linearly to the run
+length (the peer is one Python step per sample). On those shared runs the script also prints the
+largest attitude difference between the two integrations (inskit with and without its coning
+correction; the peer has none). Memory flat in duration: the peak RSS after a run a tenth as long,
+then after the full one. Last: the analytic prediction of the same hour. Last line: ``ratio NNNx``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import resource
+import time
+
+import numpy as np
+
+from inskit.model.errormodel import ErrorModel, GaussMarkov
+from inskit.sim.drift import analytic_drift
+from inskit.sim.montecarlo import monte_carlo_drift
+from inskit.sim.noise import NoiseGenerator
+from inskit.sim.strapdown import Strapdown, quat_conjugate, quat_multiply, quat_to_rotation_vector
+
+
+def mpu6050_like() -> list[ErrorModel]:
+    """Datasheet white density 0.005 deg/s/sqrt(Hz) (PS-MPU-6000A 6.1) and a bias GM of
+    0.005 deg/s, T = 100 s, on each axis."""
+    m = ErrorModel(kind="gyro", rate_unit="rad/s", white_si_per_sqrt_hz=math.radians(0.005),
+                   gauss_markov=(GaussMarkov(sigma_si=math.radians(0.005), correlation_time_s=100.0),),
+                   random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0)
+    return [m, m, m]
+
+
+def peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # kB on Linux
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--hours", type=float, default=1.0)
+    ap.add_argument("--rate-hz", type=float, default=100.0)
+    ap.add_argument("--peer-runs", type=int, default=3)
+    ap.add_argument("--peer-seconds", type=float, default=300.0)
+    args = ap.parse_args()
+    from ahrs.filters import AngularRate
+
+    models = mpu6050_like()
+    fs, dur = args.rate_hz, args.hours * 3600.0
+    n = int(round(dur * fs))
+
+    # --- shared runs: the same rates through both integrators ------------------------------
+    n_peer = int(round(args.peer_seconds * fs))
+    gen = NoiseGenerator(models, fs, runs=args.peer_runs, rng=7)
+    rates = gen.rates(n_peer)  # (3, runs, n)
+    peer_s, worst, worst_nc = [], 0.0, 0.0
+    for r in range(args.peer_runs):
+        g = rates[:, r, :].T.copy()
+        # AngularRate's batch mode starts from q0 and uses gyr[1:], so a leading zero row makes
+        # its q[k] the attitude after the first k samples, as inskit's
+        gyr = np.vstack([np.zeros((1, 3)), g])
+        t0 = time.perf_counter()
+        peer = AngularRate(gyr=gyr, frequency=fs, q0=np.array([1.0, 0.0, 0.0, 0.0])).Q[1:]
+        peer_s.append(time.perf_counter() - t0)
+        for coning in (True, False):
+            mine = Strapdown(1, coning=coning).update(g[None] / fs)[0]
+            d = quat_to_rotation_vector(quat_multiply(mine, quat_conjugate(peer)))
+            big = float(np.max(np.linalg.norm(d, axis=1)))
+            if coning:
+                worst = max(worst, big)
+            else:
+                worst_nc = max(worst_nc, big)
+    peer_run_s = float(np.mean(peer_s)) * n / n_peer
+    print(f"peer ahrs AngularRate: {args.peer_runs} runs of {args.peer_seconds:g} s at {fs:g} Hz, "
+          f"{np.mean(peer_s):.2f} s each -> {peer_run_s:.1f} s per {dur:g} s run "
+          f"({1e6 * np.mean(peer_s) / n_peer:.1f} us per update)")
+    print(f"largest attitude difference on the shared runs: {worst:.3g} rad with inskit's coning "
+          f"correction, {worst_nc:.3g} rad without it")
+
+    # --- memory flat in duration: a run a tenth as long first ------------------------------
+    monte_carlo_drift(models, fs, duration_s=dur / 10, runs=args.runs, seed=1)
+    rss_short = peak_rss_mb()
+    t0 = time.perf_counter()
+    mc = monte_carlo_drift(models, fs, duration_s=dur, runs=args.runs, seed=1)
+    mine_s = time.perf_counter() - t0
+    rss_long = peak_rss_mb()
+    per_run = mine_s / args.runs
+    print(f"inskit Monte Carlo: {args.runs} runs of {dur:g} s at {fs:g} Hz in {mine_s:.1f} s "
+          f"({per_run * 1e3:.1f} ms per run, {1e9 * mine_s / (args.runs * n):.0f} ns per update, "
+          f"noise drawn, each term's share kept)")
+    print(f"peak RSS: {rss_short:.0f} MB after {dur / 10:g} s runs, {rss_long:.0f} MB after {dur:g} s runs")
+
+    t0 = time.perf_counter()
+    an = analytic_drift(models, mc.time_s)
+    t_an = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    analytic_drift(models, np.arange(1, int(dur) + 1, dtype=float))
+    t_an_s = time.perf_counter() - t0
+    rel = np.abs(mc.sigma_rad / an.sigma_rad - 1).max() / mc.sigma_rel_uncertainty
+    print(f"analytic prediction of {dur:g} s at {fs:g} Hz: {t_an * 1e3:.0f} ms at the {len(mc.time_s)} "
+          f"output times, {t_an_s * 1e3:.0f} ms at every second; Monte Carlo within "
+          f"{rel:.2f} of its own sigma of it")
+    print(f"ratio {peer_run_s / per_run:.0f}x")
+
+
+if __name__ == "__main__":
+    main()
