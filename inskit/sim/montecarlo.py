@@ -178,7 +178,7 @@ def monte_carlo_drift(models: Sequence[ErrorModel], sample_rate_hz: float, *, du
     dt = 1.0 / sample_rate_hz
     r = int(runs)
     total_work = plan.calibration_samples + plan.samples
-    done = 0
+    done = reported = 0
     bias_hat = np.zeros((3, r))
     term_hat = {t: np.zeros((3, r)) for t in terms}  # each term's part of the estimate
     if plan.calibration_samples:
@@ -240,7 +240,6 @@ def monte_carlo_drift(models: Sequence[ErrorModel], sample_rate_hz: float, *, du
                 term_out[t][:, j] = term_angle[t].T
         if stride > ln and (a + ln) % stride:
             done += ln
-            report(progress, done, total_work, "sample", "Monte Carlo")
             continue
         if stride > ln:
             q = q[:, -1:]
@@ -251,7 +250,9 @@ def monte_carlo_drift(models: Sequence[ErrorModel], sample_rate_hz: float, *, du
         errors[:, j:k] = quat_to_rotation_vector(quat_multiply(q, quat_conjugate(q_true)[None]))
         j = k
         done += ln
-        report(progress, done, total_work, "sample", "Monte Carlo")
+        if done - reported >= total_work / 500 or done == total_work:  # a bar needs no more
+            reported = done
+            report(progress, done, total_work, "sample", "Monte Carlo")
     contrib = {t: np.sqrt(np.mean(term_out[t] ** 2, axis=0)).T for t in terms}
     sigma = np.sqrt(np.mean(errors**2, axis=0)).T
     absd = np.abs(errors)
