@@ -60,29 +60,35 @@ def main() -> None:
     n_peer = int(round(args.peer_seconds * fs))
     gen = NoiseGenerator(models, fs, runs=args.peer_runs, rng=7)
     rates = gen.rates(n_peer)  # (3, runs, n)
-    peer_s, worst, worst_nc = [], 0.0, 0.0
-    for r in range(args.peer_runs):
-        g = rates[:, r, :].T.copy()
-        # AngularRate's batch mode starts from q0 and uses gyr[1:], so a leading zero row makes
-        # its q[k] the attitude after the first k samples, as inskit's
-        gyr = np.vstack([np.zeros((1, 3)), g])
-        t0 = time.perf_counter()
-        peer = AngularRate(gyr=gyr, frequency=fs, q0=np.array([1.0, 0.0, 0.0, 0.0])).Q[1:]
-        peer_s.append(time.perf_counter() - t0)
-        for coning in (True, False):
-            mine = Strapdown(1, coning=coning).update(g[None] / fs)[0]
-            d = quat_to_rotation_vector(quat_multiply(mine, quat_conjugate(peer)))
-            big = float(np.max(np.linalg.norm(d, axis=1)))
-            if coning:
-                worst = max(worst, big)
-            else:
-                worst_nc = max(worst_nc, big)
-    peer_run_s = float(np.mean(peer_s)) * n / n_peer
-    print(f"peer ahrs AngularRate: {args.peer_runs} runs of {args.peer_seconds:g} s at {fs:g} Hz, "
-          f"{np.mean(peer_s):.2f} s each -> {peer_run_s:.1f} s per {dur:g} s run "
-          f"({1e6 * np.mean(peer_s) / n_peer:.1f} us per update)")
-    print(f"largest attitude difference on the shared runs: {worst:.3g} rad with inskit's coning "
-          f"correction, {worst_nc:.3g} rad without it")
+
+    def peer_runs(check: bool) -> float:
+        """Mean peer time per run of n_peer samples [s]; with check, the attitude differences."""
+        times, worst, worst_nc = [], 0.0, 0.0
+        for r in range(args.peer_runs):
+            g = rates[:, r, :].T.copy()
+            # AngularRate's batch mode starts from q0 and uses gyr[1:], so a leading zero row makes
+            # its q[k] the attitude after the first k samples, as inskit's
+            gyr = np.vstack([np.zeros((1, 3)), g])
+            t0 = time.perf_counter()
+            peer = AngularRate(gyr=gyr, frequency=fs, q0=np.array([1.0, 0.0, 0.0, 0.0])).Q[1:]
+            times.append(time.perf_counter() - t0)
+            if check:
+                for coning in (True, False):
+                    mine = Strapdown(1, coning=coning).update(g[None] / fs)[0]
+                    d = quat_to_rotation_vector(quat_multiply(mine, quat_conjugate(peer)))
+                    big = float(np.max(np.linalg.norm(d, axis=1)))
+                    if coning:
+                        worst = max(worst, big)
+                    else:
+                        worst_nc = max(worst_nc, big)
+        if check:
+            print(f"largest attitude difference on the shared runs: {worst:.3g} rad with inskit's coning "
+                  f"correction, {worst_nc:.3g} rad without it")
+        return float(np.mean(times))
+
+    # the peer is timed before and after inskit: on a shared machine the load drifts, and the
+    # mean of the two brackets the conditions inskit ran in
+    peer_before = peer_runs(check=True)
 
     # --- memory flat in duration: a run a tenth as long first ------------------------------
     monte_carlo_drift(models, fs, duration_s=dur / 10, runs=args.runs, seed=1)
@@ -96,6 +102,13 @@ def main() -> None:
           f"({per_run * 1e3:.1f} ms per run, {1e9 * mine_s / (args.runs * n):.0f} ns per update, "
           f"noise drawn, each term's share kept)")
     print(f"peak RSS: {rss_short:.0f} MB after {dur / 10:g} s runs, {rss_long:.0f} MB after {dur:g} s runs")
+
+    peer_after = peer_runs(check=False)
+    peer_mean = 0.5 * (peer_before + peer_after)
+    peer_run_s = peer_mean * n / n_peer
+    print(f"peer ahrs AngularRate: {args.peer_runs} runs of {args.peer_seconds:g} s at {fs:g} Hz, "
+          f"{peer_before:.2f} s each before and {peer_after:.2f} s after inskit -> {peer_run_s:.1f} s per "
+          f"{dur:g} s run ({1e6 * peer_mean / n_peer:.1f} us per update)")
 
     t0 = time.perf_counter()
     an = analytic_drift(models, mc.time_s)

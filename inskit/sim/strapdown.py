@@ -141,9 +141,17 @@ def _step_components(dx, dy, dz, previous, coning: bool):
     px, py, pz = dx, dy, dz
     if coning:
         c = CONING_COEFFICIENT
-        qx, qy, qz = (np.concatenate([p[:, None], a[:, :-1]], axis=1) for p, a in zip(previous, (dx, dy, dz)))
-        px, py, pz = (dx + c * (qy * dz - qz * dy), dy + c * (qz * dx - qx * dz),
-                      dz + c * (qx * dy - qy * dx))
+        px, py, pz = dx.copy(), dy.copy(), dz.copy()
+        # sample k against sample k-1 within the chunk, then the first against the last one fed
+        ax, ay, az = dx[:, :-1], dy[:, :-1], dz[:, :-1]
+        bx, by, bz = dx[:, 1:], dy[:, 1:], dz[:, 1:]
+        px[:, 1:] += c * (ay * bz - az * by)
+        py[:, 1:] += c * (az * bx - ax * bz)
+        pz[:, 1:] += c * (ax * by - ay * bx)
+        qx, qy, qz = previous
+        px[:, 0] += c * (qy * dz[:, 0] - qz * dy[:, 0])
+        py[:, 0] += c * (qz * dx[:, 0] - qx * dz[:, 0])
+        pz[:, 0] += c * (qx * dy[:, 0] - qy * dx[:, 0])
     a2 = px * px + py * py + pz * pz
     w, s = _half_angle_series(a2)
     big = a2 > _SERIES_MAX_ANGLE2
