@@ -128,3 +128,12 @@ def test_coarse_bias_step_is_exact_at_its_multiples():
     assert float(np.var(theta, ddof=1)) == pytest.approx(expect, rel=BOUND)
     with pytest.raises(InputError):
         gen.increments(10)
+
+
+def test_white_folded_into_the_gm_pair_keeps_the_law():
+    # without by_term the white noise rides in the GM pair's angle noise (one normal fewer)
+    n_density, sigma, tc, t_s = 1e-3, 1e-3, 2.0, 4.0
+    gen = NoiseGenerator([_model(white=n_density, gms=[(sigma, tc)])], FS, runs=R, rng=9)
+    assert gen._joint[0] is not None
+    expect = n_density**2 * t_s + 2 * sigma**2 * tc**2 * (t_s / tc - 1 + math.exp(-t_s / tc))
+    assert _angle_var(gen, int(t_s * FS), chunks=3) == pytest.approx(expect, rel=BOUND)

@@ -148,7 +148,7 @@ class NoiseGenerator:
         sig0 = turn_on_bias_si if (turn_on_bias_si is not None and "turn_on_bias" in keep) else [0.0] * len(self.models)
         if any(not (s >= 0 and math.isfinite(s)) for s in sig0):
             raise ConfigError(f"turn-on bias stds must be finite and >= 0, got {list(sig0)}")
-        self.turn_on_bias_si = np.array([s * self.rng.standard_normal(r) if s > 0 else np.zeros(r) for s in sig0])
+        self.turn_on_bias_values_si = np.array([s * self.rng.standard_normal(r) if s > 0 else np.zeros(r) for s in sig0])
 
     @property
     def terms(self) -> tuple[str, ...]:
@@ -160,7 +160,7 @@ class NoiseGenerator:
             if self._q[c] > 0:
                 have.add("quantization")
             have.update(name for name, _ in self._pairs[c])
-            if np.any(self.turn_on_bias_si[c] != 0):
+            if np.any(self.turn_on_bias_values_si[c] != 0):
                 have.add("turn_on_bias")
         return tuple(t for t in TERM_NAMES if t in have)
 
@@ -197,8 +197,8 @@ class NoiseGenerator:
                 total[c] += qinc
                 if by_term:
                     parts["quantization"][c] = qinc
-            if np.any(self.turn_on_bias_si[c] != 0):
-                tb = (self.turn_on_bias_si[c] * self.dt_s)[:, None]
+            if np.any(self.turn_on_bias_values_si[c] != 0):
+                tb = (self.turn_on_bias_values_si[c] * self.dt_s)[:, None]
                 total[c] += tb
                 if by_term:
                     parts["turn_on_bias"][c] = tb
