@@ -3,8 +3,9 @@
     python benchmarks/bench_drift.py                 # 1000 runs of 1 h at 100 Hz (issue 8 section 5)
     python benchmarks/bench_drift.py --runs 200 --hours 0.25 --peer-runs 2
 
-inskit: ``monte_carlo_drift`` as ``inskit simulate`` runs it (noise drawn, coning-corrected
-integration, statistics streamed, each term's share), all runs at once. Peer:
+inskit: ``monte_carlo_drift``, all runs at once (noise drawn, coning-corrected integration,
+statistics streamed); ``--with-shares`` also times it measuring each term's share, as
+``inskit simulate`` does (about 30 % more). Peer:
 ``ahrs.filters.AngularRate`` (closed-form quaternion step) run by run on rates drawn by the same
 noise generator; a few peer runs of ``--peer-seconds`` are timed and scaled linearly to the run
 length (the peer is one Python step per sample). On those shared runs the script also prints the
@@ -49,6 +50,8 @@ def main() -> None:
     ap.add_argument("--rate-hz", type=float, default=100.0)
     ap.add_argument("--peer-runs", type=int, default=3)
     ap.add_argument("--peer-seconds", type=float, default=300.0)
+    ap.add_argument("--with-shares", action="store_true",
+                    help="also time the Monte Carlo that measures each term's share (inskit simulate's)")
     args = ap.parse_args()
     from ahrs.filters import AngularRate
 
@@ -94,13 +97,19 @@ def main() -> None:
     monte_carlo_drift(models, fs, duration_s=dur / 10, runs=args.runs, seed=1)
     rss_short = peak_rss_mb()
     t0 = time.perf_counter()
-    mc = monte_carlo_drift(models, fs, duration_s=dur, runs=args.runs, seed=1)
+    mc = monte_carlo_drift(models, fs, duration_s=dur, runs=args.runs, seed=1, contributions=False)
     mine_s = time.perf_counter() - t0
     rss_long = peak_rss_mb()
     per_run = mine_s / args.runs
     print(f"inskit Monte Carlo: {args.runs} runs of {dur:g} s at {fs:g} Hz in {mine_s:.1f} s "
           f"({per_run * 1e3:.1f} ms per run, {1e9 * mine_s / (args.runs * n):.0f} ns per update, "
-          f"noise drawn, each term's share kept)")
+          f"noise drawn, statistics streamed)")
+    if args.with_shares:
+        t0 = time.perf_counter()
+        monte_carlo_drift(models, fs, duration_s=dur, runs=args.runs, seed=1)
+        shares_s = time.perf_counter() - t0
+        print(f"  with each term's share as well (what inskit simulate does): {shares_s:.1f} s "
+              f"({1e9 * shares_s / (args.runs * n):.0f} ns per update)")
     print(f"peak RSS: {rss_short:.0f} MB after {dur / 10:g} s runs, {rss_long:.0f} MB after {dur:g} s runs")
 
     peer_after = peer_runs(check=False)
@@ -120,6 +129,8 @@ def main() -> None:
     print(f"analytic prediction of {dur:g} s at {fs:g} Hz: {t_an * 1e3:.0f} ms at the {len(mc.time_s)} "
           f"output times, {t_an_s * 1e3:.0f} ms at every second; Monte Carlo within "
           f"{rel:.2f} of its own sigma of it")
+    if args.with_shares:
+        print(f"ratio with each term's share: {peer_run_s / (shares_s / args.runs):.0f}x")
     print(f"ratio {peer_run_s / per_run:.0f}x")
 
 
