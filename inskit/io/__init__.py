@@ -20,6 +20,8 @@ _TEXT_SUFFIXES = (".csv", ".txt", ".tsv", ".dat", ".log")
 _BUNDLED = ("data", "tomisuarez2-ImuCalibration", "static-7.5min-100hz-raw.csv")
 # DataFlash logs start with a FMT message: head bytes 0xA3 0x95, then message type 0x80 (FMT)
 _DATAFLASH_HEAD = b"\xa3\x95\x80"
+_ULOG_HEAD = b"ULog\x01\x12\x35"
+_ROS_SUFFIXES = (".bag", ".db3", ".mcap")
 
 
 def _sniff(path: str) -> str | None:
@@ -30,6 +32,8 @@ def _sniff(path: str) -> str | None:
         raise MissingFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
     if head.startswith(_DATAFLASH_HEAD):
         return "dataflash"
+    if head.startswith(_ULOG_HEAD):
+        return "ulog"
     if head and b"\x00" not in head:
         try:
             head.decode("utf-8")
@@ -51,8 +55,10 @@ def load(path, **options) -> ImuLog:
     path : str or os.PathLike
         ``.csv`` ``.txt`` ``.tsv`` (delimited text, :func:`inskit.io.csvlog.read_csv`),
         ``.tlog`` (MAVLink telemetry, ``inskit.io.mavlink.read_tlog``), ``.bin`` / ``.BIN``
-        (ArduPilot DataFlash, ``inskit.io.mavlink.read_dataflash``). Other names are sniffed:
-        DataFlash by its FMT header, text by being UTF-8 without NUL bytes.
+        (ArduPilot DataFlash, ``inskit.io.mavlink.read_dataflash``), ``.ulg`` (PX4 ULog,
+        :func:`inskit.io.ulog.read_ulog`), ``.bag`` / ``.db3`` / ``.mcap`` or a ROS 2 bag folder
+        (:func:`inskit.io.rosbag.read_rosbag`). Other names are sniffed: DataFlash by its FMT
+        header, ULog by its magic, text by being UTF-8 without NUL bytes.
     **options
         Passed to the reader (see each reader's parameters).
 
@@ -72,11 +78,15 @@ def load(path, **options) -> ImuLog:
     p = Path(name)
     if not p.exists():
         raise MissingFileError(f"{name}: no such file")
-    if p.is_dir():
-        raise MissingFileError(f"{name}: is a directory, not a log file")
+    if p.is_dir() and not (p / "metadata.yaml").is_file():
+        raise MissingFileError(f"{name}: is a directory, not a log file (nor a ROS 2 bag folder)")
     suffix = p.suffix.lower()
     kind = None
-    if suffix in _TEXT_SUFFIXES:
+    if p.is_dir() or suffix in _ROS_SUFFIXES:
+        kind = "rosbag"
+    elif suffix == ".ulg":
+        kind = "ulog"
+    elif suffix in _TEXT_SUFFIXES:
         kind = "text"
     elif suffix == ".tlog":
         kind = "tlog"
@@ -88,6 +98,14 @@ def load(path, **options) -> ImuLog:
         from .csvlog import read_csv
 
         return _call(read_csv, name, "delimited text", options)
+    if kind == "ulog":
+        from .ulog import read_ulog
+
+        return _call(read_ulog, name, "PX4 ULog .ulg", options)
+    if kind == "rosbag":
+        from .rosbag import read_rosbag
+
+        return _call(read_rosbag, name, "ROS bag", options)
     if kind in ("tlog", "dataflash"):
         try:
             from . import mavlink
@@ -97,7 +115,8 @@ def load(path, **options) -> ImuLog:
         return _call(reader, name, "MAVLink .tlog" if kind == "tlog" else "DataFlash .bin", options)
     raise FormatError(
         f"{name}: unknown log format (suffix {suffix or 'none'!r}); supported: delimited text "
-        "(.csv, .txt, .tsv), MAVLink telemetry (.tlog), ArduPilot DataFlash (.bin)"
+        "(.csv, .txt, .tsv), MAVLink telemetry (.tlog), ArduPilot DataFlash (.bin), PX4 ULog (.ulg), "
+        "ROS bags (.bag, .db3, .mcap, a ROS 2 bag folder)"
     )
 
 

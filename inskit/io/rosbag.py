@@ -1,0 +1,243 @@
+"""IMU samples from ROS bags: ``sensor_msgs/Imu`` in ROS 1 ``.bag`` and ROS 2 (``.db3``, ``.mcap``).
+
+Read with the ``rosbags`` library (no ROS install). A ROS 2 bag is named by its folder (the one
+holding ``metadata.yaml``) or by one storage file (``.db3`` or ``.mcap``).
+
+``sensor_msgs/Imu`` (ROS ``common_msgs``; REP 103 and REP 145 for frames and units):
+``angular_velocity`` [rad/s], ``linear_acceleration`` [m/s^2], ``header.stamp`` (sec + nanosec)
+the time the sample was taken: the **sample clock** here. The three covariance fields (row-major
+3x3; ``[0] = -1`` means "not provided", REP 145) are kept as metadata in
+``source.details["covariance"]``, as given by the driver (often a constant, not a measurement).
+When every header stamp is zero or the stamps do not advance (drivers that never fill them),
+the bag's receive stamps are used instead as host-arrival stamps, with a warning. ``t_s`` counts
+from the first stamp, kept as ``source.details["t0_ns"]`` (ns since the Unix epoch, or the sim clock).
+
+Topic choice: ``topic``; with none, the only ``sensor_msgs/Imu`` topic, else an error that lists
+them with their message counts and rates.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, FormatError, MissingFileError
+from ..log import ImuLog, SourceInfo
+from ..quality import make_log
+
+__all__ = ["IMU_MSGTYPE", "BagTopic", "list_bag_topics", "read_rosbag"]
+
+IMU_MSGTYPE = "sensor_msgs/msg/Imu"
+ROS_SUFFIXES = (".bag", ".db3", ".mcap")
+_NS = 1e-9
+
+
+@dataclass(frozen=True)
+class BagTopic:
+    """One topic of a bag.
+
+    Attributes
+    ----------
+    topic : str
+    msgtype : str
+        ROS 2 style type name (``sensor_msgs/msg/Imu``; rosbags uses it for ROS 1 too).
+    count : int
+        Messages.
+    rate_hz : float
+        Mean message rate from the bag's receive stamps [Hz] (IMU topics only, else 0).
+    """
+
+    topic: str
+    msgtype: str
+    count: int
+    rate_hz: float = 0.0
+
+    def describe(self) -> str:
+        """One line, e.g. ``/imu0 (sensor_msgs/msg/Imu, 2000 msgs, 200 Hz)``."""
+        rate = f", {self.rate_hz:.4g} Hz" if self.rate_hz else ""
+        return f"{self.topic} ({self.msgtype}, {self.count} msgs{rate})"
+
+
+def _bag_path(path) -> Path:
+    p = Path(os.fspath(path))
+    if not p.exists():
+        raise MissingFileError(f"{p}: no such file or folder")
+    if p.is_dir():
+        if not (p / "metadata.yaml").is_file():
+            raise FormatError(f"{p}: a folder without metadata.yaml is not a ROS 2 bag; name the bag "
+                              "folder or one .db3/.mcap storage file")
+    elif p.suffix.lower() not in ROS_SUFFIXES:
+        raise FormatError(f"{p}: not a ROS bag name (.bag, .db3, .mcap or a ROS 2 bag folder)")
+    elif p.stat().st_size == 0:
+        raise FormatError(f"{p}: empty file (0 bytes), not a ROS bag")
+    return p
+
+
+class _Bag:
+    """An opened bag; every failure of rosbags (and of the storage libraries below it) becomes a
+    FormatError naming the file."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.reader = None
+
+    def __enter__(self):
+        try:
+            from rosbags.highlevel import AnyReader
+            from rosbags.typesys import Stores, get_typestore
+        except ImportError as exc:  # pragma: no cover - rosbags is a dependency
+            raise FormatError(f"{self.path}: the ROS bag reader needs rosbags ({exc})") from None
+        ros1 = self.path.suffix.lower() == ".bag"
+        # bags without embedded definitions (older ROS 2 .db3) are decoded with the standard types
+        store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+        try:
+            self.reader = AnyReader([self.path], default_typestore=store)
+            self.reader.open()
+        except Exception as e:  # rosbags raises its own, sqlite3, struct, yaml... errors
+            raise FormatError(f"{self.path}: cannot read as a ROS bag ({type(e).__name__}: {e})") from None
+        return self
+
+    def __exit__(self, *exc):
+        if self.reader is not None:
+            try:
+                self.reader.close()
+            except Exception:  # closing a damaged bag may fail again; the first error is reported
+                pass
+        return False
+
+    def topics(self) -> list[BagTopic]:
+        out = []
+        try:
+            for name, info in sorted(self.reader.topics.items()):
+                rate = 0.0
+                if info.msgtype == IMU_MSGTYPE:
+                    stamps = np.array([ts for _, ts, _ in self.reader.messages(connections=info.connections)],
+                                      dtype=np.float64) * _NS
+                    if stamps.size > 1 and stamps[-1] > stamps[0]:
+                        rate = float((stamps.size - 1) / (stamps[-1] - stamps[0]))
+                out.append(BagTopic(name, str(info.msgtype), int(info.msgcount or 0), rate))
+        except Exception as e:
+            raise FormatError(f"{self.path}: damaged ROS bag ({type(e).__name__}: {e})") from None
+        return out
+
+
+def list_bag_topics(path) -> list[BagTopic]:
+    """Every topic of a bag (IMU topics with their rates).
+
+    Raises
+    ------
+    MissingFileError, FormatError
+    """
+    p = _bag_path(path)
+    with _Bag(p) as bag:
+        return bag.topics()
+
+
+def _cov(msg) -> dict:
+    out = {}
+    for field in ("orientation_covariance", "angular_velocity_covariance", "linear_acceleration_covariance"):
+        c = np.asarray(getattr(msg, field), dtype=np.float64).ravel()
+        out[field] = None if c.size == 0 or c[0] == -1 else [float(v) for v in c]
+    return out
+
+
+def read_rosbag(path, *, topic: str | None = None) -> ImuLog:
+    """Read one ``sensor_msgs/Imu`` topic of a ROS 1 or ROS 2 bag into an :class:`ImuLog`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ROS 1 ``.bag``; ROS 2 bag folder, or its ``.db3`` / ``.mcap`` storage file.
+    topic : str, optional
+        The IMU topic (default: the only one).
+
+    Returns
+    -------
+    ImuLog
+        Gyro [rad/s] and accelerometer [m/s^2]; header stamps as the sample clock; the driver's
+        covariances in ``source.details["covariance"]`` (first message; ``changed`` says whether
+        later messages differ).
+
+    Raises
+    ------
+    MissingFileError, FormatError
+        No such bag; damaged; no IMU topic, or not the one asked (the message lists the IMU topics
+        and their rates).
+    """
+    p = _bag_path(path)
+    with _Bag(p) as bag:
+        topics = bag.topics()
+        imu = [t for t in topics if t.msgtype == IMU_MSGTYPE]
+        listed = "; ".join(t.describe() for t in imu)
+        if not imu:
+            others = "; ".join(t.describe() for t in topics) or "no topics"
+            raise FormatError(f"{p}: no {IMU_MSGTYPE} topic; the bag has: {others}")
+        if topic is None:
+            if len(imu) > 1:
+                raise ConfigError(f"{p}: several IMU topics, choose one with --topic: {listed}")
+            chosen = imu[0]
+        else:
+            match = [t for t in imu if t.topic == topic]
+            if not match:
+                raise FormatError(f"{p}: no IMU topic {topic!r}; the IMU topics are: {listed}")
+            chosen = match[0]
+        conns = [c for c in bag.reader.connections if c.topic == chosen.topic]
+        n = chosen.count
+        stamp = np.empty(n, dtype=np.int64)
+        recv = np.empty(n, dtype=np.int64)
+        gyro = np.empty((n, 3))
+        accel = np.empty((n, 3))
+        cov0 = None
+        changed = False
+        frame = ""
+        i = 0
+        try:
+            for conn, ts, raw in bag.reader.messages(connections=conns):
+                if i >= n:
+                    break
+                m = bag.reader.deserialize(raw, conn.msgtype)
+                st = m.header.stamp
+                stamp[i] = int(st.sec) * 1_000_000_000 + int(st.nanosec)
+                recv[i] = ts
+                w, a = m.angular_velocity, m.linear_acceleration
+                gyro[i] = (w.x, w.y, w.z)
+                accel[i] = (a.x, a.y, a.z)
+                if cov0 is None:
+                    cov0, frame = _cov(m), str(m.header.frame_id)
+                elif not changed and i % 97 == 0:  # a sparse check: covariances are rarely per-sample
+                    changed = _cov(m) != cov0
+                i += 1
+        except Exception as e:
+            raise FormatError(f"{p}: damaged message {i} on {chosen.topic} ({type(e).__name__}: {e})") from None
+    stamp, recv, gyro, accel = stamp[:i], recv[:i], gyro[:i], accel[:i]
+    warns = []
+    if i < n:
+        warns.append(f"{chosen.topic}: {n - i} of {n} message(s) could not be read")
+    kind = "sample-clock"
+    t0_ns = int(stamp[0]) if i else 0
+    t = (stamp - t0_ns) * _NS  # integer difference first: epoch ns do not fit a float exactly
+    if i > 1 and (np.all(stamp == 0) or not np.any(np.diff(stamp) > 0)):
+        warns.append(f"{chosen.topic}: header stamps are not filled in; using the bag's receive "
+                     "stamps as host-arrival times")
+        kind = "host-arrival"
+        t0_ns = int(recv[0])
+        t = (recv - t0_ns) * _NS
+    if i > 1 and kind == "sample-clock" and np.any(np.diff(stamp) < 0):
+        order = np.argsort(stamp, kind="stable")
+        warns.append(f"{chosen.topic}: {int((np.diff(stamp) < 0).sum())} message(s) recorded out of "
+                     "header-stamp order; put in stamp order")
+        t, gyro, accel, recv = t[order], gyro[order], accel[order], recv[order]
+    details = {
+        "topic": chosen.topic, "frame_id": frame, "covariance": cov0,
+        "covariance_changed": bool(changed), "t0_ns": t0_ns,
+        "imu_topics": [t_.describe() for t_ in imu],
+        "time_base": "header.stamp (sample clock)" if kind == "sample-clock" else "bag receive time",
+    }
+    src = SourceInfo(path=str(p), format="rosbag1" if p.suffix.lower() == ".bag" else "rosbag2",
+                     sensor="unknown", details=details)
+    return make_log(gyro_rad_s=gyro, accel_m_s2=accel, t_s=t, sample_rate_hz=chosen.rate_hz or None,
+                    rate_source="timestamps", timestamp_kind=kind, source=src, extra_warnings=warns,
+                    host_t_s=(recv - t0_ns) * _NS if kind == "sample-clock" else None)

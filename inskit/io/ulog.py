@@ -1,0 +1,365 @@
+"""IMU samples from PX4 ULog files (``.ulg``), read with pyulog.
+
+Topics read (PX4 ``msg/*.msg`` definitions; every stamp is in microseconds of the flight
+controller's boot clock, the sample clock here):
+
+``sensor_combined``
+    ``gyro_rad[0..2]`` [rad/s], ``accelerometer_m_s2[0..2]`` [m/s^2]; ``timestamp`` is the gyro
+    sample time, the accelerometer's is ``timestamp + accelerometer_timestamp_relative``
+    (``INT32_MAX`` = no accelerometer sample). Each gyro value is the mean over
+    ``gyro_integral_dt`` [us; float seconds before PX4 v1.9]. The gyro stamp is the sample clock; the accelerometer's offset
+    from it is reported in ``source.details``.
+``vehicle_imu`` (per instance)
+    ``delta_angle[0..2]`` [rad] over ``delta_angle_dt`` [us] and ``delta_velocity[0..2]`` [m/s]
+    over ``delta_velocity_dt`` [us]. A delta angle over ``dt`` divided by ``dt`` is exactly the
+    mean rate over that interval (not a point sample); when the intervals tile the time axis, the
+    Allan variance of these means at ``tau = m dt`` equals the Allan variance of the underlying
+    rate at that tau (a cluster average of contiguous interval means is the mean over the cluster).
+    Stamp: ``timestamp_sample`` (end of the interval).
+``sensor_gyro`` / ``sensor_accel`` (per instance)
+    ``x, y, z`` [rad/s] / [m/s^2], ``temperature`` [degC], ``device_id``; stamp ``timestamp_sample``.
+``sensor_gyro_fifo`` / ``sensor_accel_fifo`` (per instance)
+    ``samples`` raw int16 values ``x[i], y[i], z[i]`` times ``scale`` [rad/s] / [m/s^2], ``dt``
+    [us] apart; ``timestamp_sample`` is the time of the last sample in the message (PX4
+    ``PX4Gyroscope::updateFIFO``), so sample ``k`` of ``n`` is at
+    ``timestamp_sample - (n - 1 - k) dt``.
+
+Source choice works as in the MAVLink readers: ``message`` (topic) and ``imu`` (multi-instance
+id); with no choice, the first in the order (instance, topic rank above) is taken and a warning
+lists the rest. A chosen source logged slower than ``min_rate_hz`` is refused: PX4's default
+logger profile records ``sensor_gyro`` and ``sensor_accel`` at about 1 Hz as single samples of a
+sensor running at hundreds of Hz, and noise terms from such a subsample are wrong (aliasing).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError, FormatError, InputError, MissingFileError
+from ..log import ImuLog, SourceInfo
+from ..quality import make_log
+
+__all__ = ["MIN_RATE_HZ", "ULOG_TOPICS", "UlogSource", "list_ulog_sources", "read_ulog"]
+
+ULOG_TOPICS = ("sensor_combined", "vehicle_imu", "sensor_gyro", "sensor_accel",
+               "sensor_gyro_fifo", "sensor_accel_fifo")
+_RANK = {t: i for i, t in enumerate(ULOG_TOPICS)}
+#: Slowest logged rate accepted [Hz]: below it, an IMU topic is a throttled subsample.
+MIN_RATE_HZ = 10.0
+_US = 1e-6
+_REL_INVALID = 2147483647  # sensor_combined.RELATIVE_TIMESTAMP_INVALID (INT32_MAX)
+_ULOG_MAGIC = b"ULog\x01\x12\x35"
+
+
+@dataclass(frozen=True)
+class UlogSource:
+    """One IMU stream in a ULog file.
+
+    Attributes
+    ----------
+    message : str
+        Topic name (``sensor_combined``, ``vehicle_imu``, ``sensor_gyro``...).
+    instance : int
+        uORB multi-instance id.
+    count : int
+        Samples (a FIFO message holds several).
+    rate_hz : float
+        Mean sample rate from the stamps [Hz].
+    device_id : int
+        PX4 device id of the sensor (0 when the topic has none).
+    """
+
+    message: str
+    instance: int
+    count: int
+    rate_hz: float
+    device_id: int = 0
+
+    def describe(self) -> str:
+        """One line, e.g. ``sensor_gyro instance 1 (6 samples, 1 Hz, device 2621450)``."""
+        dev = f", device {self.device_id}" if self.device_id else ""
+        return f"{self.message} instance {self.instance} ({self.count} samples, {self.rate_hz:.4g} Hz{dev})"
+
+
+def _open(path) -> tuple[str, object, list[str]]:
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise MissingFileError(f"{path}: no such file")
+    try:
+        with open(path, "rb") as f:
+            head = f.read(8)
+    except OSError as e:
+        raise MissingFileError(f"{path}: cannot open ({e.strerror})") from None
+    if not head.startswith(_ULOG_MAGIC):
+        raise FormatError(f"{path}: not a PX4 ULog file (no 'ULog' header; {len(head)} byte(s) at the start)")
+    try:
+        from pyulog import ULog
+    except ImportError as exc:  # pragma: no cover - pyulog is a dependency
+        raise FormatError(f"{path}: the ULog reader needs pyulog ({exc})") from None
+    chatter = io.StringIO()
+    try:
+        # pyulog prints its corruption notes; they become warnings instead of library output
+        with contextlib.redirect_stdout(chatter):
+            ulog = ULog(path, list(ULOG_TOPICS) + ["vehicle_imu_status"])
+    except Exception as e:  # pyulog raises bare struct/index/unicode errors on damaged files
+        raise FormatError(f"{path}: cannot read as a ULog file ({type(e).__name__}: {e})") from None
+    warns = []
+    if getattr(ulog, "file_corruption", False):
+        warns.append("pyulog found corrupted data in the file and skipped to the next sync; "
+                     "samples there are lost (gaps)")
+    return path, ulog, warns
+
+
+def _col(d: dict, name: str, path: str, topic: str) -> np.ndarray:
+    if name not in d:
+        raise FormatError(f"{path}: {topic} has no field {name!r}; it has {', '.join(sorted(d))}")
+    return np.asarray(d[name], dtype=np.float64)
+
+
+def _vec(d: dict, stem: str, path: str, topic: str) -> np.ndarray:
+    names = [f"{stem}[{i}]" for i in range(3)] if f"{stem}[0]" in d else list(stem.split(","))
+    return np.column_stack([_col(d, n, path, topic) for n in names])
+
+
+def _fifo(d: dict, path: str, topic: str):
+    ts = _col(d, "timestamp_sample", path, topic)
+    dt_us = _col(d, "dt", path, topic)
+    scale = _col(d, "scale", path, topic)
+    n = _col(d, "samples", path, topic).astype(np.int64)
+    width = sum(1 for k in d if k.startswith("x["))
+    if width == 0:
+        raise FormatError(f"{path}: {topic} has no x[i] sample fields")
+    if (n < 0).any() or (n > width).any():
+        raise FormatError(f"{path}: {topic} 'samples' outside 0..{width}")
+    xyz = np.stack([np.column_stack([np.asarray(d[f"{a}[{i}]"], dtype=np.float64) for i in range(width)])
+                    for a in "xyz"], axis=-1)  # (messages, width, 3)
+    k = np.arange(width)
+    valid = k[None, :] < n[:, None]
+    t = (ts[:, None] - (n[:, None] - 1 - k[None, :]) * dt_us[:, None]) * _US
+    vals = xyz * scale[:, None, None]
+    return t[valid], vals[valid], {"fifo_dt_us": float(np.median(dt_us)) if dt_us.size else 0.0,
+                                   "fifo_scale": float(np.median(scale)) if scale.size else 0.0}
+
+
+def _rate(t_s: np.ndarray) -> float:
+    return float((t_s.size - 1) / (t_s[-1] - t_s[0])) if t_s.size > 1 and t_s[-1] > t_s[0] else 0.0
+
+
+def _device(d: dict, key: str = "device_id") -> int:
+    v = d.get(key)
+    return int(v[0]) if v is not None and len(v) else 0
+
+
+def _extract(ulog, path: str, topic: str, instance: int):
+    """(t_s, gyro, accel, temp, details, warnings) of one topic instance, in SI units."""
+    data = ulog.get_dataset(topic, instance).data
+    details: dict = {"topic": topic, "instance": instance}
+    warns: list[str] = []
+    gyro = accel = temp = None
+    if topic == "sensor_combined":
+        t = _col(data, "timestamp", path, topic) * _US
+        gyro = _vec(data, "gyro_rad", path, topic)
+        accel = _vec(data, "accelerometer_m_s2", path, topic)
+        rel = _col(data, "accelerometer_timestamp_relative", path, topic)
+        ok = rel != _REL_INVALID
+        if not ok.any():
+            accel = None
+            warns.append("sensor_combined has no valid accelerometer samples (relative stamp invalid)")
+        elif not ok.all():
+            warns.append(f"{int((~ok).sum())} sensor_combined message(s) without an accelerometer "
+                         "sample dropped")
+            t, gyro, accel, rel = t[ok], gyro[ok], accel[ok], rel[ok]
+        if accel is not None:
+            details["accel_offset_us"] = {"median": float(np.median(rel)), "max_abs": float(np.abs(rel).max())}
+        if "gyro_integral_dt" in data:
+            # PX4 before v1.9 logged it as float32 seconds, later as uint32 microseconds
+            in_s = np.asarray(data["gyro_integral_dt"]).dtype.kind == "f"
+            idt = np.median(_col(data, "gyro_integral_dt", path, topic)) * (1e6 if in_s else 1.0)
+            step = np.median(np.diff(t)) / _US if t.size > 1 else 0.0
+            details["gyro_integral_dt_us"] = float(idt)
+            if idt > 0 and step > 1.5 * idt:
+                warns.append(f"sensor_combined averages the gyro over {idt:.0f} us but messages are "
+                             f"{step:.0f} us apart: the logger kept a subsample, so the white noise "
+                             "read from it is that of a short average, not of the logged rate")
+    elif topic == "vehicle_imu":
+        t = _col(data, "timestamp_sample", path, topic) * _US
+        da = _vec(data, "delta_angle", path, topic)
+        dv = _vec(data, "delta_velocity", path, topic)
+        dta = _col(data, "delta_angle_dt", path, topic) * _US
+        dtv = _col(data, "delta_velocity_dt", path, topic) * _US
+        ok = (dta > 0) & (dtv > 0)
+        if not ok.all():
+            warns.append(f"{int((~ok).sum())} vehicle_imu message(s) with a zero interval dropped")
+            t, da, dv, dta, dtv = t[ok], da[ok], dv[ok], dta[ok], dtv[ok]
+        gyro = da / dta[:, None]
+        accel = dv / dtv[:, None]
+        details.update(gyro_device_id=_device(data, "gyro_device_id"),
+                       accel_device_id=_device(data, "accel_device_id"),
+                       conversion="rate = delta / delta_dt: the mean rate over each interval")
+        if t.size > 1:
+            step = float(np.median(np.diff(t)))
+            cover = float(np.median(dta))
+            details["delta_angle_dt_s"] = cover
+            if step > 1.1 * cover:
+                warns.append(f"vehicle_imu intervals ({cover * 1e3:.3g} ms) do not tile the time "
+                             f"between messages ({step * 1e3:.3g} ms): the logger kept a subsample")
+    elif topic in ("sensor_gyro", "sensor_accel"):
+        t = _col(data, "timestamp_sample", path, topic) * _US
+        v = _vec(data, "x,y,z", path, topic)
+        gyro, accel = (v, None) if topic == "sensor_gyro" else (None, v)
+        if "temperature" in data:
+            temp = _col(data, "temperature", path, topic)
+            if not np.isfinite(temp).all() or (temp == 0).all():
+                temp = None  # PX4 writes NaN or 0 when the driver has no temperature
+        details["device_id"] = _device(data)
+    elif topic in ("sensor_gyro_fifo", "sensor_accel_fifo"):
+        t, v, extra = _fifo(data, path, topic)
+        gyro, accel = (v, None) if topic == "sensor_gyro_fifo" else (None, v)
+        details.update(extra, device_id=_device(data))
+    else:
+        raise ConfigError(f"{topic!r} is not an IMU topic inskit reads; choose from {', '.join(ULOG_TOPICS)}")
+    return t, gyro, accel, temp, details, warns
+
+
+def _sources(ulog, path: str) -> list[UlogSource]:
+    out = []
+    for d in ulog.data_list:
+        if d.name not in _RANK:
+            continue
+        key = "timestamp" if d.name == "sensor_combined" else "timestamp_sample"
+        t = np.asarray(d.data.get(key, d.data["timestamp"]), dtype=np.float64) * _US
+        count = t.size
+        if d.name.endswith("_fifo") and "samples" in d.data:
+            count = int(np.asarray(d.data["samples"], dtype=np.int64).sum())
+            rate = count / (t[-1] - t[0]) if t.size > 1 and t[-1] > t[0] else 0.0
+        else:
+            rate = _rate(t)
+        dev = _device(d.data) or _device(d.data, "gyro_device_id")
+        out.append(UlogSource(d.name, int(d.multi_id), int(count), float(rate), dev))
+    out.sort(key=lambda s: (s.instance, _RANK[s.message]))
+    return out
+
+
+def _all_topics(path: str) -> list[str]:
+    """Every logged topic name (an error path only: a second, unfiltered parse)."""
+    from pyulog import ULog
+
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            return sorted({d.name for d in ULog(path).data_list})
+    except Exception:  # the file was readable once; a failure here only shortens the message
+        return []
+
+
+def list_ulog_sources(path) -> list[UlogSource]:
+    """The IMU streams of a ULog file, in the order the default choice takes them.
+
+    Raises
+    ------
+    MissingFileError, FormatError
+    """
+    path, ulog, _ = _open(path)
+    return _sources(ulog, path)
+
+
+def _sensor_rates(ulog) -> dict:
+    """device id -> (gyro_rate_hz, accel_rate_hz) from vehicle_imu_status, when logged."""
+    rates: dict = {}
+    for d in ulog.data_list:
+        if d.name != "vehicle_imu_status":
+            continue
+        for dev_key, rate_key in (("gyro_device_id", "gyro_rate_hz"), ("accel_device_id", "accel_rate_hz")):
+            if dev_key in d.data and rate_key in d.data and len(d.data[rate_key]):
+                rates[int(d.data[dev_key][-1])] = float(np.median(d.data[rate_key]))
+    return rates
+
+
+def read_ulog(path, *, message: str | None = None, imu: int | None = None,
+              min_rate_hz: float = MIN_RATE_HZ) -> ImuLog:
+    """Read one IMU stream of a PX4 ULog file into an :class:`ImuLog` (SI units).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.ulg`` file.
+    message : str, optional
+        Topic: one of :data:`ULOG_TOPICS`. Default: the first present, in that order.
+    imu : int, optional
+        Multi-instance id (default: the lowest present).
+    min_rate_hz : float
+        Slowest sample rate accepted [Hz] (see the module notes on throttled topics).
+
+    Returns
+    -------
+    ImuLog
+        Sample-clock time base from the topic's sample stamps (module notes).
+
+    Raises
+    ------
+    MissingFileError, FormatError
+        No file; not a ULog; damaged beyond reading; no such topic or instance (the message lists
+        what the file has).
+    InputError
+        The chosen stream is logged slower than ``min_rate_hz``.
+    """
+    if message is not None and message not in _RANK:
+        raise ConfigError(f"--message {message!r} is not a ULog IMU topic; choose from {', '.join(ULOG_TOPICS)}")
+    path, ulog, warns = _open(path)
+    sources = _sources(ulog, path)
+    if not sources:
+        have = _all_topics(path) or ["no logged topics"]
+        raise FormatError(f"{path}: no IMU topic ({', '.join(ULOG_TOPICS)}); the file has: {', '.join(have)}")
+    cand = [s for s in sources if (message is None or s.message == message) and (imu is None or s.instance == imu)]
+    if not cand:
+        want = " ".join(x for x in (message or "IMU topic", f"instance {imu}" if imu is not None else "") if x)
+        raise FormatError(f"{path}: no {want}; the file has: {'; '.join(s.describe() for s in sources)}")
+    chosen = cand[0]
+    if len(cand) > 1:
+        warns.append(f"several IMU streams match ({'; '.join(s.describe() for s in cand)}); using "
+                     f"{chosen.describe()}; choose with --message/--imu")
+    if chosen.rate_hz < min_rate_hz:
+        fast = [s.describe() for s in sources if s.rate_hz >= min_rate_hz]
+        raise InputError(
+            f"{path}: {chosen.describe()} is logged at {chosen.rate_hz:.3g} Hz, too low for Allan noise "
+            f"analysis (at least {min_rate_hz:g} Hz; a throttled topic is a subsample of the sensor and "
+            "aliases its noise); " + (f"faster streams here: {'; '.join(fast)}" if fast else
+                                       "no IMU topic in this file is faster: log sensor_combined or the "
+                                       "FIFO topics at full rate (PX4 SDLOG_PROFILE)"))
+    t, gyro, accel, temp, details, more = _extract(ulog, path, chosen.message, chosen.instance)
+    warns.extend(more)
+    sensor_rate = _sensor_rates(ulog).get(details.get("device_id", 0))
+    if sensor_rate and chosen.rate_hz < sensor_rate / 1.5:
+        warns.append(f"{chosen.message} is logged at {chosen.rate_hz:.4g} Hz but the sensor runs at "
+                     f"{sensor_rate:.4g} Hz (vehicle_imu_status): a subsample, whose white noise is aliased")
+    order = np.argsort(t, kind="stable")
+    if not np.array_equal(order, np.arange(t.size)):
+        # several FIFO messages may overlap after a driver reset; the clock must not go back
+        warns.append("ULog sample stamps were out of order and were sorted")
+        t = t[order]
+        gyro = gyro[order] if gyro is not None else None
+        accel = accel[order] if accel is not None else None
+        temp = temp[order] if temp is not None else None
+    ok = np.isfinite(t)
+    for a in (gyro, accel):
+        if a is not None:
+            ok &= np.isfinite(a).all(axis=1)
+    if temp is not None:
+        ok &= np.isfinite(temp)
+    bad = int(ok.size - ok.sum())
+    if bad:
+        warns.append(f"{bad} sample(s) with non-finite values dropped")
+        t = t[ok]
+        gyro = gyro[ok] if gyro is not None else None
+        accel = accel[ok] if accel is not None else None
+        temp = temp[ok] if temp is not None else None
+    details["sources"] = [s.describe() for s in sources]
+    details["time_base"] = "PX4 boot clock, sample stamps [us]"
+    src = SourceInfo(path=path, format="ulog", sensor="unknown", details=details)
+    return make_log(gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t, sample_rate_hz=chosen.rate_hz,
+                    rate_source="timestamps", timestamp_kind="sample-clock", source=src,
+                    extra_warnings=warns, non_finite_dropped=bad)
