@@ -29,11 +29,12 @@ def _messages(store, stamps_ns, gyro, accel, frame, cov):
             linear_acceleration_covariance=np.asarray(cov[1], dtype=np.float64))
 
 
-def write_bag(path, topics, *, kind="ros1", frame="imu_link", extra_topics=(), receive_delay_ns=300_000):
+def write_bag(path, topics, *, kind="ros1", frame="imu_link", extra_topics=(), receive_delay_ns=300_000,
+              receive_ns=None):
     """topics: {name: (stamps_ns, gyro (n,3) rad/s, accel (n,3) m/s^2, (gyro_cov9, accel_cov9))}.
 
     kind: "ros1" (.bag), "sqlite3" or "mcap" (a ROS 2 folder). Bag receive stamps are the header
-    stamps plus ``receive_delay_ns``. extra_topics: names of std_msgs/String topics to add.
+    stamps plus ``receive_delay_ns`` (or ``receive_ns``, one array for every topic). extra_topics: names of std_msgs/String topics to add.
     """
     path = Path(path)
     store = get_typestore(Stores.ROS1_NOETIC if kind == "ros1" else Stores.ROS2_HUMBLE)
@@ -47,8 +48,9 @@ def write_bag(path, topics, *, kind="ros1", frame="imu_link", extra_topics=(), r
     with writer:
         for name, (stamps, gyro, accel, cov) in topics.items():
             conn = writer.add_connection(name, IMU, typestore=store)
-            for ns, msg in _messages(store, stamps, gyro, accel, frame, cov):
-                writer.write(conn, ns + receive_delay_ns, ser(msg, IMU))
+            for k, (ns, msg) in enumerate(_messages(store, stamps, gyro, accel, frame, cov)):
+                rx = int(receive_ns[k]) if receive_ns is not None else ns + receive_delay_ns
+                writer.write(conn, rx, ser(msg, IMU))
         for name in extra_topics:
             conn = writer.add_connection(name, "std_msgs/msg/String", typestore=store)
             for k in range(5):

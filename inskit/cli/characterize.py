@@ -15,7 +15,8 @@ def register(sub) -> None:
                        description="Allan deviation, noise terms (graphical IEEE 952 read-off and a "
                        "weighted fit), and the error model of every gyro and accelerometer axis.")
     c.add_argument("log", nargs="?", type=Path,
-                   help="CSV, .tlog or DataFlash .bin log (default: the bundled real MPU6050 log)")
+                   help="CSV, .tlog, DataFlash .bin, PX4 .ulg or ROS bag (.bag, .db3, .mcap, ROS 2 bag "
+                   "folder) (default: the bundled real MPU6050 log)")
     c.add_argument("-o", "--output", type=Path, help="write the report to FILE.json or FILE.yaml")
     c.add_argument("--plot", type=Path, help="write the Allan deviation plot to FILE.png|.svg|.pdf")
     c.add_argument("--paper", action="store_true",
@@ -45,7 +46,9 @@ def register(sub) -> None:
     g.add_argument("--delimiter", help="CSV delimiter (default: sniffed)")
     g.add_argument("--columns", help="column map, e.g. t_s=time,gyro_x=GyroX,accel_x=AccX")
     g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log")
-    g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log (e.g. RAW_IMU, IMU, GYR)")
+    g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log (e.g. RAW_IMU, IMU, GYR) "
+                   "or topic in a PX4 ULog (sensor_combined, vehicle_imu, sensor_gyro, sensor_gyro_fifo...)")
+    g.add_argument("--topic", help="sensor_msgs/Imu topic in a ROS bag (e.g. /imu0)")
     g.add_argument("--raw-imu-units", choices=("ardupilot", "raw"),
                    help="what a tlog's RAW_IMU holds: ArduPilot's mG and mrad/s (its default), or "
                    "sensor counts (MPU6050 +-250 deg/s, +-2 g scales)")
@@ -69,7 +72,7 @@ def _column_map(text: str | None) -> dict | None:
 def _load_options(args) -> dict:
     opts = {}
     for name in ("sample_rate_hz", "sensor", "gyro_range_dps", "accel_range_g", "gyro_unit",
-                 "accel_unit", "temp_unit", "time_unit", "timestamps", "delimiter", "imu", "message",
+                 "accel_unit", "temp_unit", "time_unit", "timestamps", "delimiter", "imu", "message", "topic",
                  "raw_imu_units"):
         v = getattr(args, name, None)
         if v is not None:

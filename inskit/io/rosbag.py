@@ -144,6 +144,38 @@ def _cov(msg) -> dict:
     return out
 
 
+# sensor_msgs/Imu ends with a fixed block of float64: orientation (4), its covariance (9),
+# angular_velocity (3), covariance (9), linear_acceleration (3), covariance (9); only the header's
+# frame_id string before it varies in length. ROS 1 starts with seq, sec, nsec (uint32); ROS 2 CDR
+# with a 4-byte encapsulation header, then sec (int32), nanosec (uint32).
+_TAIL = 37 * 8
+
+
+def _decode_fast(raws: list, ros1: bool):
+    """(stamp_ns, gyro, accel, covariance_changed) decoded at fixed offsets, or None."""
+    if not raws or min(len(r) for r in raws) < _TAIL + 12:
+        return None
+    if not ros1 and any(r[1] != 1 for r in raws[:1]):  # CDR_LE only; big endian goes the slow way
+        return None
+    tail = np.frombuffer(b"".join(r[-_TAIL:] for r in raws), dtype="<f8").reshape(len(raws), 37)
+    off = 4  # ROS 1: after seq; ROS 2: after the encapsulation header
+    head = np.frombuffer(b"".join(r[off:off + 8] for r in raws), dtype="<u4").reshape(len(raws), 2)
+    stamp = head[:, 0].astype(np.int64) * 1_000_000_000 + head[:, 1].astype(np.int64)
+    covs = tail[:, np.r_[4:13, 16:25, 28:37]]
+    changed = bool((covs != covs[0]).any())
+    return stamp, tail[:, 13:16].copy(), tail[:, 25:28].copy(), changed
+
+
+def _agrees(fast, msg) -> bool:
+    """The fixed-offset decode of the first message equals rosbags' own decoding of it."""
+    if msg is None:
+        return False
+    st = msg.header.stamp
+    w, a = msg.angular_velocity, msg.linear_acceleration
+    return (int(fast[0][0]) == int(st.sec) * 1_000_000_000 + int(st.nanosec)
+            and np.array_equal(fast[1][0], [w.x, w.y, w.z]) and np.array_equal(fast[2][0], [a.x, a.y, a.z]))
+
+
 def read_rosbag(path, *, topic: str | None = None) -> ImuLog:
     """Read one ``sensor_msgs/Imu`` topic of a ROS 1 or ROS 2 bag into an :class:`ImuLog`.
 
@@ -195,23 +227,31 @@ def read_rosbag(path, *, topic: str | None = None) -> ImuLog:
         frame = ""
         i = 0
         try:
+            raws = []
             for conn, ts, raw in bag.reader.messages(connections=conns):
                 if i >= n:
                     break
-                m = bag.reader.deserialize(raw, conn.msgtype)
-                st = m.header.stamp
-                stamp[i] = int(st.sec) * 1_000_000_000 + int(st.nanosec)
                 recv[i] = ts
-                w, a = m.angular_velocity, m.linear_acceleration
-                gyro[i] = (w.x, w.y, w.z)
-                accel[i] = (a.x, a.y, a.z)
-                if cov0 is None:
-                    cov0, frame = _cov(m), str(m.header.frame_id)
-                elif not changed and i % 97 == 0:  # a sparse check: covariances are rarely per-sample
-                    changed = _cov(m) != cov0
+                raws.append(bytes(raw))
                 i += 1
+            ros1 = p.suffix.lower() == ".bag"
+            fast = _decode_fast(raws, ros1)
+            first = bag.reader.deserialize(raws[0], conns[0].msgtype) if raws else None
+            if first is not None:
+                cov0, frame = _cov(first), str(first.header.frame_id)
+            if fast is not None and _agrees(fast, first):
+                stamp[:i], gyro[:i], accel[:i], changed = fast
+            else:  # a layout the fixed-offset decoder does not know: rosbags decodes each message
+                for k, raw in enumerate(raws):
+                    m = bag.reader.deserialize(raw, conns[0].msgtype)
+                    st = m.header.stamp
+                    stamp[k] = int(st.sec) * 1_000_000_000 + int(st.nanosec)
+                    w, a = m.angular_velocity, m.linear_acceleration
+                    gyro[k] = (w.x, w.y, w.z)
+                    accel[k] = (a.x, a.y, a.z)
+                    changed = changed or _cov(m) != cov0
         except Exception as e:
-            raise FormatError(f"{p}: damaged message {i} on {chosen.topic} ({type(e).__name__}: {e})") from None
+            raise FormatError(f"{p}: damaged message on {chosen.topic} ({type(e).__name__}: {e})") from None
     stamp, recv, gyro, accel = stamp[:i], recv[:i], gyro[:i], accel[:i]
     warns = []
     if i < n:
