@@ -13,38 +13,26 @@ from pathlib import Path
 
 from ..errors import ConfigError, FormatError, MissingFileError
 from ..log import ImuLog
+from .detect import log_kind
 
 __all__ = ["bundled_log_path", "load"]
 
-_TEXT_SUFFIXES = (".csv", ".txt", ".tsv", ".dat", ".log")
 _BUNDLED = ("data", "tomisuarez2-ImuCalibration", "static-7.5min-100hz-raw.csv")
-# DataFlash logs start with a FMT message: head bytes 0xA3 0x95, then message type 0x80 (FMT)
-_DATAFLASH_HEAD = b"\xa3\x95\x80"
-_ULOG_HEAD = b"ULog\x01\x12\x35"
+_ULOG_HEAD = b"ULog\x01\x12\x35"  # PX4 ULog file magic (ULog file format, header)
 _ROS_SUFFIXES = (".bag", ".db3", ".mcap")
 
 
-def _sniff(path: str) -> str | None:
-    try:
-        with open(path, "rb") as f:
-            head = f.read(4096)
-    except OSError as exc:
-        raise MissingFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    if head.startswith(_DATAFLASH_HEAD):
-        return "dataflash"
-    if head.startswith(_ULOG_HEAD):
+def _new_kind(p: Path) -> str | None:
+    """PX4 ULog or ROS bag by name (a ROS 2 bag folder by its metadata.yaml), ULog by magic."""
+    if p.is_dir() or p.suffix.lower() in _ROS_SUFFIXES:
+        return "rosbag"
+    if p.suffix.lower() == ".ulg":
         return "ulog"
-    if head and b"\x00" not in head:
-        try:
-            head.decode("utf-8")
-        except UnicodeDecodeError:
-            # a cut multi-byte character at the end of the head is still text
-            try:
-                head[:-3].decode("utf-8")
-            except UnicodeDecodeError:
-                return None
-        return "text"
-    return None
+    try:
+        with open(p, "rb") as f:
+            return "ulog" if f.read(len(_ULOG_HEAD)) == _ULOG_HEAD else None
+    except OSError:
+        return None  # log_kind reports an unreadable file
 
 
 def load(path, **options) -> ImuLog:
@@ -53,12 +41,13 @@ def load(path, **options) -> ImuLog:
     Parameters
     ----------
     path : str or os.PathLike
-        ``.csv`` ``.txt`` ``.tsv`` (delimited text, :func:`inskit.io.csvlog.read_csv`),
-        ``.tlog`` (MAVLink telemetry, ``inskit.io.mavlink.read_tlog``), ``.bin`` / ``.BIN``
-        (ArduPilot DataFlash, ``inskit.io.mavlink.read_dataflash``), ``.ulg`` (PX4 ULog,
+        ``.csv`` ``.txt`` ``.tsv`` ``.dat`` (delimited text, :func:`inskit.io.csv.read_csv`),
+        ``.tlog`` (MAVLink telemetry, :func:`inskit.io.mavlink.read_tlog`), ``.bin`` / ``.BIN``
+        (ArduPilot DataFlash, :func:`inskit.io.mavlink.read_dataflash`), ``.ulg`` (PX4 ULog,
         :func:`inskit.io.ulog.read_ulog`), ``.bag`` / ``.db3`` / ``.mcap`` or a ROS 2 bag folder
-        (:func:`inskit.io.rosbag.read_rosbag`). Other names are sniffed: DataFlash by its FMT
-        header, ULog by its magic, text by being UTF-8 without NUL bytes.
+        (:func:`inskit.io.rosbag.read_rosbag`). Other names (``.log`` included) are sniffed: ULog
+        by its magic, the rest by :func:`inskit.io.detect.log_kind`: DataFlash by its record
+        header, text by being UTF-8 without NUL bytes, a tlog by a MAVLink frame after its stamp.
     **options
         Passed to the reader (see each reader's parameters).
 
@@ -81,23 +70,7 @@ def load(path, **options) -> ImuLog:
     if p.is_dir() and not (p / "metadata.yaml").is_file():
         raise MissingFileError(f"{name}: is a directory, not a log file (nor a ROS 2 bag folder)")
     suffix = p.suffix.lower()
-    kind = None
-    if p.is_dir() or suffix in _ROS_SUFFIXES:
-        kind = "rosbag"
-    elif suffix == ".ulg":
-        kind = "ulog"
-    elif suffix in _TEXT_SUFFIXES:
-        kind = "text"
-    elif suffix == ".tlog":
-        kind = "tlog"
-    elif suffix == ".bin":
-        kind = "dataflash"
-    else:
-        kind = _sniff(name)
-    if kind == "text":
-        from .csvlog import read_csv
-
-        return _call(read_csv, name, "delimited text", options)
+    kind = _new_kind(p) or log_kind(name)
     if kind == "ulog":
         from .ulog import read_ulog
 
@@ -106,12 +79,15 @@ def load(path, **options) -> ImuLog:
         from .rosbag import read_rosbag
 
         return _call(read_rosbag, name, "ROS bag", options)
+    if kind == "text":
+        from .csv.reader import read_csv
+
+        return _call(read_csv, name, "delimited text", options)
     if kind in ("tlog", "dataflash"):
-        try:
-            from . import mavlink
-        except ImportError as exc:
-            raise FormatError(f"{name}: the MAVLink reader is not available ({exc})") from None
-        reader = mavlink.read_tlog if kind == "tlog" else mavlink.read_dataflash
+        if kind == "tlog":
+            from .mavlink.tlog import read_tlog as reader
+        else:
+            from .mavlink.dataflash import read_dataflash as reader
         return _call(reader, name, "MAVLink .tlog" if kind == "tlog" else "DataFlash .bin", options)
     raise FormatError(
         f"{name}: unknown log format (suffix {suffix or 'none'!r}); supported: delimited text "
