@@ -19,6 +19,8 @@ from .allan.noise import (RATE_UNITS, FitResult, NoiseTerms, SlopeRegion, find_r
 from .errors import ConfigError, InputError, TooShortError
 from .log import ImuLog, QualityReport, SourceInfo
 from .model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
+from .motion import Stationarity, detect_motion, static_part
+from .temperature import compensate, fit_temperature
 
 __all__ = ["ChannelResult", "Characterization", "characterize"]
 
@@ -80,6 +82,8 @@ class Characterization:
     inskit_version: str = __version__
     created: str = ""
     warnings: tuple[str, ...] = ()
+    stationarity: Stationarity | None = None
+    temperature: dict | None = None
 
     def channel(self, name: str) -> ChannelResult:
         """The result of one channel by name (``gyro_x`` ...)."""
@@ -101,6 +105,9 @@ def characterize(
     confidence: float = ONE_SIGMA,
     allow_saturation: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    static: str = "require",
+    allow_motion: bool = False,
+    temperature_compensation: str = "none",
 ) -> Characterization:
     """Characterize every channel of a static IMU log with Allan variance.
 
@@ -122,6 +129,15 @@ def characterize(
         clipped samples give wrong Allan values).
     progress : callable(done, total), optional
         Called as Allan taus complete (summed over sensors).
+    static : {"require", "auto", "all", "longest"}
+        A log that moves (:func:`inskit.motion.detect_motion`) is refused with ``"require"``
+        (an InputError naming the moving stretches); ``"auto"``/``"all"`` analyse every static
+        stretch as its own segment, ``"longest"`` the longest one (:func:`inskit.motion.static_part`).
+    allow_motion : bool
+        Analyse a moving log whole (the verdict is still recorded and warned about).
+    temperature_compensation : {"none", "linear", "quadratic"}
+        Remove the fitted bias(T) (:mod:`inskit.temperature`) before the Allan analysis; the
+        terms without it are kept in ``temperature["uncompensated"]``.
 
     Returns
     -------
@@ -134,6 +150,51 @@ def characterize(
             f"({', '.join(f'{k}: {v}' for k, v in sat.items())}); a saturated static log gives wrong "
             "Allan values. Re-record with a larger range, or pass --allow-saturation "
             "(allow_saturation=True) to analyse it anyway")
+    if static not in ("require", "auto", "all", "longest"):
+        raise ConfigError(f"static={static!r}: choose require, auto, all or longest")
+    if temperature_compensation not in ("none", "linear", "quadratic"):
+        raise ConfigError(f"temperature_compensation={temperature_compensation!r}: choose none, linear or quadratic")
+    pre_warnings: list[str] = []
+    try:
+        stationarity = detect_motion(log)
+    except InputError as exc:  # too short for the windows; the Allan checks below decide
+        stationarity = None
+        pre_warnings.append(f"motion test skipped: {exc}")
+    if stationarity is not None and stationarity.verdict == "moving":
+        if static != "require":
+            log, stationarity = static_part(log, stationarity, static)  # its quality warning says which
+        elif allow_motion:
+            pre_warnings.append(f"the log moves ({stationarity.describe_moving()}); analysed whole as "
+                                "asked (--allow-motion): the terms include the motion")
+        else:
+            raise InputError(
+                f"{log.source.path or 'log'}: the sensor moves in {len(stationarity.moving)} stretch(es), "
+                f"{stationarity.moving_s:.1f} s of {log.duration_s:.1f} s: {stationarity.describe_moving()}; "
+                "Allan analysis needs it at rest. Pass --static auto (static='auto') to analyse the static "
+                "stretches, or --allow-motion (allow_motion=True) to analyse the whole log anyway")
+    temp_model = fit_temperature(log)
+    temperature = None
+    raw_log = None
+    if temp_model is not None:
+        temperature = {**temp_model.to_dict(), "compensation": temperature_compensation}
+        if temp_model.warm_up is not None:
+            pre_warnings.append(temp_model.warm_up.describe())
+        if temperature_compensation != "none":
+            raw_log = log
+            log = compensate(log, temp_model, temperature_compensation)
+    elif temperature_compensation != "none":
+        raise ConfigError("temperature compensation asked but the log has no temperature channel")
+    if raw_log is not None:
+        # the same analysis without compensation, for the report's "without" terms
+        raw = characterize(raw_log, sensors=sensors, overlapping=overlapping, tau_s=tau_s, grid=grid,
+                           points_per_decade=points_per_decade, min_clusters=min_clusters,
+                           confidence=confidence, allow_saturation=True, static="require", allow_motion=True)
+        temperature["uncompensated"] = {
+            ch.name: {**{t.name: {"value": t.value, "unit": t.unit}
+                         for t in (ch.graphical.white, ch.graphical.bias_instability, ch.graphical.random_walk)},
+                      "allan": {"tau_s": [float(v) for v in ch.curve.tau_s],
+                                "adev": [float(v) for v in ch.curve.adev], "unit": ch.unit}}
+            for ch in raw.channels}
     if isinstance(sensors, str):  # sensors="gyro" meant one sensor, not the letters g, y, r, o
         sensors = (sensors,)
     bad = set(sensors) - {"gyro", "accel"}
@@ -210,5 +271,7 @@ def characterize(
             "confidence": float(confidence),
         },
         created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        warnings=tuple(warnings),
+        warnings=tuple(pre_warnings + warnings),
+        stationarity=stationarity,
+        temperature=temperature,
     )

@@ -19,5 +19,5 @@ def test_saturated_real_log_refused_unless_allowed():
     assert log.quality.saturated["gyro_x"] > 0
     with pytest.raises(InputError, match=r"full scale \(.*gyro_x: \d+"):
         characterize(log, sensors="gyro")
-    char = characterize(log, sensors="gyro", allow_saturation=True)
+    char = characterize(log, sensors="gyro", allow_saturation=True, allow_motion=True)  # it moves too (issue 9)
     assert [c.name for c in char.channels] == ["gyro_x", "gyro_y", "gyro_z"]

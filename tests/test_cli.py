@@ -172,7 +172,8 @@ def test_saturated_log_refused_then_allowed(tmp_path):
     f = tmp_path / "sat.csv"
     f.write_text(head + "\n".join(",".join(str(int(v)) for v in r) for r in counts) + "\n")
     _one_clear_line(run("characterize", f), "full scale")
-    assert run("characterize", f, "--allow-saturation", "-q").returncode == 0
+    # the pinned samples are a jump the motion test sees too (issue 9)
+    assert run("characterize", f, "--allow-saturation", "--allow-motion", "-q").returncode == 0
 
 
 def test_report_numbers_match_closed_form_on_synthetic_csv(tmp_path):

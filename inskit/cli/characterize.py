@@ -32,6 +32,12 @@ def register(sub) -> None:
     c.add_argument("--confidence", type=float, default=0.6826894921370859,
                    help="two-sided confidence level of the intervals (default 0.683, 1 sigma)")
     c.add_argument("--allow-saturation", action="store_true", help="analyse a log with saturated samples")
+    c.add_argument("--static", choices=("require", "auto", "all", "longest"), default="require",
+                   help="a log that moves: refuse it (require, default), analyse all static stretches as "
+                   "segments (auto, all) or the longest one (longest)")
+    c.add_argument("--allow-motion", action="store_true", help="analyse a moving log whole anyway")
+    c.add_argument("--temperature-compensation", choices=("none", "linear", "quadratic"), default="none",
+                   help="remove the fitted bias(temperature) before the Allan analysis")
     g = c.add_argument_group("reading options")
     g.add_argument("--sample-rate-hz", type=float, help="sample rate when the log has no time column")
     g.add_argument("--sensor", help="sensor preset for raw counts (e.g. mpu6050)")
@@ -115,6 +121,8 @@ def run(args) -> int:
             grid=args.grid, points_per_decade=args.points_per_decade,
             min_clusters=args.min_clusters, confidence=args.confidence,
             allow_saturation=args.allow_saturation, progress=update,
+            static=args.static, allow_motion=args.allow_motion,
+            temperature_compensation=args.temperature_compensation,
         )
     finally:
         close()

@@ -191,6 +191,9 @@ def characterization_to_dict(char) -> dict:
         "options": char.options,
         "warnings": list(char.warnings),
         "channels": channels,
+        # additive blocks (issue 9): the motion verdict and the bias-vs-temperature fits
+        "stationarity": char.stationarity.to_dict() if getattr(char, "stationarity", None) else None,
+        "temperature": getattr(char, "temperature", None),
     }
 
 
