@@ -33,6 +33,21 @@ def check_plot_path(path) -> Path:
     return check_output_path(path, "plot", (".png", ".svg", ".pdf"))
 
 
+def _motion_panel(ax, st) -> None:
+    """Window gyro rate above rest against time; moving stretches shaded, analysed ones marked."""
+    t = np.asarray(st.window_t_s)
+    ax.semilogy(t, np.maximum(np.asarray(st.window_rate_deg_s), 1e-4), "-", color="k", lw=0.7)
+    for s in st.moving:
+        ax.axvspan(s.t_start_s, s.t_stop_s, color="tab:red", alpha=0.25, lw=0)
+    for s in st.used:
+        ax.axvspan(s.t_start_s, s.t_stop_s, ymax=0.08, color="tab:green", alpha=0.8, lw=0)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("rate above rest\n[deg/s]", fontsize=8)
+    ax.set_title(f"motion: {len(st.moving)} moving stretch(es) shaded red; analysed: {st.selection} "
+                 "(green)", fontsize=8)
+    ax.grid(True, lw=0.3, alpha=0.6)
+
+
 def plot_characterization(char, path, *, title: str | None = None) -> Path:
     """Draw the Allan deviation of every characterized channel and save it (PNG, SVG, PDF).
 
@@ -47,7 +62,16 @@ def plot_characterization(char, path, *, title: str | None = None) -> Path:
 
     path = check_plot_path(path)
     kinds = [k for k in ("gyro", "accel") if any(c.kind == k for c in char.channels)]
-    fig, axes = plt.subplots(1, len(kinds), figsize=(6.4 * len(kinds), 5.2), squeeze=False)
+    st = getattr(char, "stationarity", None)
+    motion_panel = st is not None and st.verdict == "moving" and len(st.window_t_s) > 1
+    if motion_panel:  # issue 9: a small time-series panel marks the moving and the analysed stretches
+        fig = plt.figure(figsize=(6.4 * len(kinds), 6.6))
+        grid = fig.add_gridspec(2, len(kinds), height_ratios=(4, 1))
+        axes = np.array([[fig.add_subplot(grid[0, i]) for i in range(len(kinds))]])
+        _motion_panel(fig.add_subplot(grid[1, :]), st)
+    else:
+        fig, axes = plt.subplots(1, len(kinds), figsize=(6.4 * len(kinds), 5.2), squeeze=False)
+    uncomp = (getattr(char, "temperature", None) or {}).get("uncompensated", {})
     for ax, kind in zip(axes[0], kinds):
         scale = DEG_PER_RAD if kind == "gyro" else 1.0
         unit = "deg/s" if kind == "gyro" else "m/s$^2$"
@@ -64,6 +88,10 @@ def plot_characterization(char, path, *, title: str | None = None) -> Path:
                       label=f"{ch.name[-1]} fit")
             ax.loglog(dense, ch.model.adev(dense) * scale, ":", color=color, lw=1.2,
                       label=f"{ch.name[-1]} filter model")
+            if ch.name in uncomp:  # the curve before temperature compensation (issue 9)
+                u = uncomp[ch.name]["allan"]
+                ax.loglog(u["tau_s"], np.asarray(u["adev"]) * scale, "-", color=color, lw=0.7, alpha=0.45,
+                          label=f"{ch.name[-1]} without T compensation")
             g = ch.graphical
             if g.white.value is not None:
                 ax.loglog(dense, g.white.value / np.sqrt(dense) * scale, "--", color=color, lw=0.6,
