@@ -14,6 +14,13 @@ Sources (REFERENCE.md section 8, ArduPilot ``LogStructure.h``):
 
 Units come from FMTU/UNIT/MULT when the log has them; otherwise TimeUS/SampleUS are
 microseconds, gyro rad/s, accel m/s/s, temperature degC.
+
+Older logs (ArduPilot before about 2015: ArduCopter/APM:Rover 3.x on an APM2 or PXF) stamp IMU
+with ``TimeMS`` (uint32 milliseconds), have no instance field (a second and third IMU are the
+separate messages IMU2, IMU3) and no FMTU/UNIT/MULT. Their units follow from the field names of
+that era's ``LogStructure.h`` (``log_IMU``: ``timestamp`` in ms, ``gyro`` in rad/s, ``accel`` in
+m/s/s; e.g. ``"IMU", "Iffffff", "TimeMS,GyrX,GyrY,GyrZ,AccX,AccY,AccZ"``, later with ``ErrG,ErrA``
+and ``Temp``); the report's source details say so (``units``).
 """
 
 from __future__ import annotations
@@ -40,6 +47,19 @@ _UNIT_FACTORS = {
     "temp": {"degC": 1.0},
 }
 _DEFAULT = {"time": 1e-6, "gyro": 1.0, "accel": 1.0, "temp": 1.0}
+#: time fields in the order they are used; the factor to seconds when the log has no FMTU
+_TIME_FIELDS = {"SampleUS": 1e-6, "TimeUS": 1e-6, "TimeMS": 1e-3}
+_TEMP_FIELDS = ("T", "Temp")
+_LEGACY_UNITS = ("no FMTU/UNIT/MULT for {name}: units from the field names of ArduPilot's LogStructure.h "
+                 "(log_IMU): {tcol} [{tunit}], GyrX/Y/Z [rad/s], AccX/Y/Z [m/s/s]{temp}")
+
+
+def _time_col(base: str, cols) -> str | None:
+    """SampleUS for GYR/ACC (the sample time), else TimeUS, else the old TimeMS."""
+    for c in (("SampleUS",) if base != "IMU" else ()) + ("TimeUS", "TimeMS"):
+        if c in cols:
+            return c
+    return None
 
 
 @dataclass
@@ -148,17 +168,18 @@ def _load_pymavlink(path: str, progress=None) -> _Log:
 def _factor(log: _Log, fmt: DataflashFormat, col: str, kind: str, warns: list) -> float:
     """SI factor of a column from FMTU/UNIT/MULT, or the REFERENCE default."""
     ids = log.fmtu.get(fmt.type)
+    default = _TIME_FIELDS.get(col, _DEFAULT[kind]) if kind == "time" else _DEFAULT[kind]
     if ids is None or col not in fmt.columns:
-        return _DEFAULT[kind]
+        return default
     i = fmt.columns.index(col)
     uid = ids[0][i] if i < len(ids[0]) else None
     mid = ids[1][i] if i < len(ids[1]) else None
     label = log.units.get(uid)
     if label is None:
-        return _DEFAULT[kind]
+        return default
     if label not in _UNIT_FACTORS[kind]:
         warns.append(f"{fmt.name}.{col}: unit {label!r} not understood; assumed the ArduPilot default")
-        return _DEFAULT[kind]
+        return default
     mult = log.mults.get(mid)
     if not mult:  # '-' (0) = no multiplier
         mult = 1.0 if kind != "time" else 1e-6
@@ -173,8 +194,10 @@ class _Spec:
     rows: object  # boolean mask over the records (None = all)
 
 
-def _sources(log: _Log):
+def _sources(log: _Log, unusable: list | None = None):
+    """(ImuSource, _Spec) pairs; ``unusable`` collects why IMU-named messages were left out."""
     out = []
+    unusable = [] if unusable is None else unusable
     for name, fmt in sorted(log.formats.items()):
         m = _NAME_RE.fullmatch(name)
         if m is None:
@@ -182,12 +205,23 @@ def _sources(log: _Log):
         base, digit = m.groups()
         try:
             cols = log.columns(name)
-        except FormatError:
+        except FormatError as e:
+            unusable.append(f"{name} cannot be decoded ({e})")
             continue
-        tcol = "SampleUS" if base != "IMU" and "SampleUS" in cols else "TimeUS"
-        if tcol not in cols:
+        tcol = _time_col(base, cols)
+        have = ",".join(fmt.columns) or "none"
+        if tcol is None:
+            unusable.append(f"{name} has no time field (TimeUS, TimeMS{', SampleUS' if base != 'IMU' else ''}; "
+                            f"its fields: {have})")
             continue
-        t = cols[tcol].astype(np.float64) * 1e-6
+        want = {"IMU": ("Gyr", "Acc"), "GYR": ("Gyr",), "ACC": ("Acc",)}[base]
+        if not any(all(p + ax in cols for ax in "XYZ") for p in want):
+            unusable.append(f"{name} has no {'/'.join(p + 'X,Y,Z' for p in want)} fields (its fields: {have})")
+            continue
+        if cols[tcol].size == 0:
+            unusable.append(f"{name} has no records")
+            continue
+        t = cols[tcol].astype(np.float64) * _factor(log, fmt, tcol, "time", [])
         if "I" in cols and not digit:
             groups = [(int(i), cols["I"] == i) for i in np.unique(cols["I"])]
         else:
@@ -280,10 +314,13 @@ def read_dataflash(path, *, message=None, imu=None, fast=True, progress=None) ->
 
 def _read(path, message, imu, fast, progress):
     log = _open(path, fast, progress)
-    pairs = _sources(log)
+    unusable: list[str] = []
+    pairs = _sources(log, unusable)
     if not pairs:
+        if unusable:
+            raise FormatError(f"{path}: no usable IMU data: {'; '.join(unusable)}")
         seen = ", ".join(sorted(log.formats)[:30])
-        raise FormatError(f"{path}: no IMU messages (IMU, GYR, ACC, ISBH/ISBD); the file has: {seen}")
+        raise FormatError(f"{path}: no IMU messages (IMU, IMU2, IMU3, GYR, ACC, ISBH/ISBD); the file has: {seen}")
     message, implied = _normalize(message)
     if implied is not None:
         if imu is not None and imu != implied:
@@ -305,8 +342,14 @@ def _read(path, message, imu, fast, progress):
     fmt = log.formats[spec.name]
     cols = log.columns(spec.name)
     sel = (lambda a: a) if spec.rows is None else (lambda a: a[spec.rows])
-    tcol = "SampleUS" if spec.kind != "IMU" and "SampleUS" in cols else "TimeUS"
+    tcol = _time_col(spec.kind, cols)
     t_s = sel(cols[tcol]).astype(np.float64) * _factor(log, fmt, tcol, "time", warns)
+    details["time_field"] = tcol
+    if fmt.type not in log.fmtu:
+        tc = next((c for c in _TEMP_FIELDS if c in cols), None)
+        details["units"] = _LEGACY_UNITS.format(
+            name=spec.name, tcol=tcol, tunit="ms" if tcol == "TimeMS" else "us",
+            temp=f", {tc} [degC]" if tc and spec.kind == "IMU" else "")
     kw = {}
     for kind, prefix in (("gyro", "Gyr"), ("accel", "Acc")):
         names = [prefix + ax for ax in "XYZ"]
@@ -314,8 +357,9 @@ def _read(path, message, imu, fast, progress):
             kw[kind] = np.column_stack([sel(cols[n]) * _factor(log, fmt, n, kind, warns) for n in names])
     if not kw:
         raise FormatError(f"{path}: {spec.name} has no Gyr/Acc columns (columns: {', '.join(fmt.columns)})")
-    if spec.kind == "IMU" and "T" in cols:
-        kw["temp"] = sel(cols["T"]).astype(np.float64) * _factor(log, fmt, "T", "temp", warns)
+    tc = next((c for c in _TEMP_FIELDS if c in cols), None)
+    if spec.kind == "IMU" and tc is not None:
+        kw["temp"] = sel(cols[tc]).astype(np.float64) * _factor(log, fmt, tc, "temp", warns)
     return finish(path=path, fmt="dataflash", details=details, t_s=t_s, warnings=warns, **kw)
 
 
