@@ -24,9 +24,25 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, FormatError, MissingFileError
+from ..errors import InskitError, ConfigError, FormatError, MissingFileError
 from ..log import ImuLog, SourceInfo
 from ..quality import make_log
+
+def _named(path: str, build):
+    """Call the shared log builder, naming the file in its errors (it knows only the arrays)."""
+    try:
+        return build()
+    except InskitError as e:
+        if path in str(e):
+            raise
+        raise type(e)(f"{path}: {e}") from None
+
+
+def _brief(e: BaseException) -> str:
+    """A library's exception as one short line (some carry whole message definitions)."""
+    text = " ".join(str(e).split())
+    return f"{type(e).__name__}: {text[:160]}{'...' if len(text) > 160 else ''}"
+
 
 __all__ = ["IMU_MSGTYPE", "BagTopic", "list_bag_topics", "read_rosbag"]
 
@@ -97,7 +113,7 @@ class _Bag:
             self.reader = AnyReader([self.path], default_typestore=store)
             self.reader.open()
         except Exception as e:  # rosbags raises its own, sqlite3, struct, yaml... errors
-            raise FormatError(f"{self.path}: cannot read as a ROS bag ({type(e).__name__}: {e})") from None
+            raise FormatError(f"{self.path}: cannot read as a ROS bag ({_brief(e)})") from None
         return self
 
     def __exit__(self, *exc):
@@ -120,7 +136,7 @@ class _Bag:
                         rate = float((stamps.size - 1) / (stamps[-1] - stamps[0]))
                 out.append(BagTopic(name, str(info.msgtype), int(info.msgcount or 0), rate))
         except Exception as e:
-            raise FormatError(f"{self.path}: damaged ROS bag ({type(e).__name__}: {e})") from None
+            raise FormatError(f"{self.path}: damaged ROS bag ({_brief(e)})") from None
         return out
 
 
@@ -251,7 +267,7 @@ def read_rosbag(path, *, topic: str | None = None) -> ImuLog:
                     accel[k] = (a.x, a.y, a.z)
                     changed = changed or _cov(m) != cov0
         except Exception as e:
-            raise FormatError(f"{p}: damaged message on {chosen.topic} ({type(e).__name__}: {e})") from None
+            raise FormatError(f"{p}: damaged message on {chosen.topic} ({_brief(e)})") from None
     stamp, recv, gyro, accel = stamp[:i], recv[:i], gyro[:i], accel[:i]
     warns = []
     if i < n:
@@ -278,6 +294,7 @@ def read_rosbag(path, *, topic: str | None = None) -> ImuLog:
     }
     src = SourceInfo(path=str(p), format="rosbag1" if p.suffix.lower() == ".bag" else "rosbag2",
                      sensor="unknown", details=details)
-    return make_log(gyro_rad_s=gyro, accel_m_s2=accel, t_s=t, sample_rate_hz=chosen.rate_hz or None,
-                    rate_source="timestamps", timestamp_kind=kind, source=src, extra_warnings=warns,
-                    host_t_s=(recv - t0_ns) * _NS if kind == "sample-clock" else None)
+    host = (recv - t0_ns) * _NS if kind == "sample-clock" else None
+    return _named(str(p), lambda: make_log(
+        gyro_rad_s=gyro, accel_m_s2=accel, t_s=t, sample_rate_hz=chosen.rate_hz or None,
+        rate_source="timestamps", timestamp_kind=kind, source=src, extra_warnings=warns, host_t_s=host))

@@ -40,9 +40,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError, FormatError, InputError, MissingFileError
+from ..errors import InskitError, ConfigError, FormatError, InputError, MissingFileError
 from ..log import ImuLog, SourceInfo
 from ..quality import make_log
+
+def _named(path: str, build):
+    """Call the shared log builder, naming the file in its errors (it knows only the arrays)."""
+    try:
+        return build()
+    except InskitError as e:
+        if path in str(e):
+            raise
+        raise type(e)(f"{path}: {e}") from None
+
+
+def _brief(e: BaseException) -> str:
+    """A library's exception as one short line (some carry whole message definitions)."""
+    text = " ".join(str(e).split())
+    return f"{type(e).__name__}: {text[:160]}{'...' if len(text) > 160 else ''}"
+
 
 __all__ = ["MIN_RATE_HZ", "ULOG_TOPICS", "UlogSource", "list_ulog_sources", "read_ulog"]
 
@@ -107,7 +123,7 @@ def _open(path) -> tuple[str, object, list[str]]:
         with contextlib.redirect_stdout(chatter):
             ulog = ULog(path, list(ULOG_TOPICS) + ["vehicle_imu_status"])
     except Exception as e:  # pyulog raises bare struct/index/unicode errors on damaged files
-        raise FormatError(f"{path}: cannot read as a ULog file ({type(e).__name__}: {e})") from None
+        raise FormatError(f"{path}: cannot read as a ULog file ({_brief(e)})") from None
     warns = []
     if getattr(ulog, "file_corruption", False):
         warns.append("pyulog found corrupted data in the file and skipped to the next sync; "
@@ -360,6 +376,7 @@ def read_ulog(path, *, message: str | None = None, imu: int | None = None,
     details["sources"] = [s.describe() for s in sources]
     details["time_base"] = "PX4 boot clock, sample stamps [us]"
     src = SourceInfo(path=path, format="ulog", sensor="unknown", details=details)
-    return make_log(gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t, sample_rate_hz=chosen.rate_hz,
-                    rate_source="timestamps", timestamp_kind="sample-clock", source=src,
-                    extra_warnings=warns, non_finite_dropped=bad)
+    return _named(path, lambda: make_log(
+        gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t, sample_rate_hz=chosen.rate_hz,
+        rate_source="timestamps", timestamp_kind="sample-clock", source=src, extra_warnings=warns,
+        non_finite_dropped=bad))
