@@ -44,7 +44,8 @@ import numpy as np
 from .errors import ConfigError, InputError
 from .log import ImuLog
 
-__all__ = ["JITTER_MIN_FACTOR", "MIN_STATIC_S", "Stationarity", "Stretch", "WINDOW_S", "Z_SCORE", "detect_motion", "static_part"]
+__all__ = ["JITTER_MIN_FACTOR", "MIN_STATIC_S", "Stationarity", "Stretch", "WINDOW_S", "Z_SCORE",
+           "detect_motion", "static_part"]
 
 #: window of the tests [s]
 WINDOW_S = 1.0

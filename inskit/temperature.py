@@ -6,9 +6,9 @@ the warm-up, not the sensor (IEEE Std 952-1997 treats temperature sensitivity as
 of the model, its clause 7 and Annex C: the Allan test assumes constant conditions).
 
 Fit
-    Per channel, ``x(T) = c0 + c1 (T - T_ref)`` and ``x(T) = c0 + c1 (T - T_ref) + c2 (T - T_ref)^2`` by least squares on block
-    means (blocks of :data:`BLOCK_S`, which average the white noise away and keep the slow
-    temperature), ``T_ref`` the mean block temperature. The noise left in block means is not
+    Per channel, ``x(T) = c0 + c1 (T - T_ref)`` and ``x(T) = c0 + c1 (T - T_ref) + c2 (T - T_ref)^2``
+    by least squares on block means (blocks of :data:`BLOCK_S`, which average the white noise
+    away and keep the slow temperature), ``T_ref`` the mean block temperature. The noise left in block means is not
     white (bias instability, the slow part of the sensor's noise), so the standard errors of
     ordinary least squares are widened by the lag-1 autocorrelation ``r`` of the residuals:
     ``n_eff = n (1 - r) / (1 + r)`` (the AR(1) effective sample size; Bayley & Hammersley 1946),

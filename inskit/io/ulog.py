@@ -7,8 +7,8 @@ controller's boot clock, the sample clock here):
     ``gyro_rad[0..2]`` [rad/s], ``accelerometer_m_s2[0..2]`` [m/s^2]; ``timestamp`` is the gyro
     sample time, the accelerometer's is ``timestamp + accelerometer_timestamp_relative``
     (``INT32_MAX`` = no accelerometer sample). Each gyro value is the mean over
-    ``gyro_integral_dt`` [us; float seconds before PX4 v1.9]. The gyro stamp is the sample clock; the accelerometer's offset
-    from it is reported in ``source.details``.
+    ``gyro_integral_dt`` [us; float seconds before PX4 v1.9]. The gyro stamp is the sample
+    clock; the accelerometer's offset from it is reported in ``source.details``.
 ``vehicle_imu`` (per instance)
     ``delta_angle[0..2]`` [rad] over ``delta_angle_dt`` [us] and ``delta_velocity[0..2]`` [m/s]
     over ``delta_velocity_dt`` [us]. A delta angle over ``dt`` divided by ``dt`` is exactly the
