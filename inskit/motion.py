@@ -237,8 +237,10 @@ def detect_motion(log: ImuLog, *, window_s: float = WINDOW_S, z_score: float = Z
     acc_change = np.zeros(n_win)
     g_noise = a_noise = None
     g_ref = None
-    if log.gyro_rad_s is not None:
-        gm, gs = _stats(log.gyro_rad_s, wins)
+    _, gyro = log.present_axes("gyro")  # absent axes are NaN placeholders, left out here
+    _, accel = log.present_axes("accel")
+    if gyro is not None:
+        gm, gs = _stats(gyro, wins)
         sig = _floor(gs, w)
         quiet = ~(gs > jitter * sig).any(axis=1)
         flag |= ~quiet
@@ -252,8 +254,8 @@ def detect_motion(log: ImuLog, *, window_s: float = WINDOW_S, z_score: float = Z
         thr.update(gyro_jitter_rad_s=[float(v) for v in jitter * sig],
                    gyro_level_rad_s=[float(v) for v in z_score * spread],
                    gyro_rest_level_rad_s=[float(v) for v in g_ref])
-    if log.accel_m_s2 is not None:
-        am, as_ = _stats(log.accel_m_s2, wins)
+    if accel is not None:
+        am, as_ = _stats(accel, wins)
         sig_a = _floor(as_, w)
         flag |= (as_ > jitter * sig_a).any(axis=1)
         step = np.linalg.norm(np.diff(am, axis=0), axis=1)
@@ -277,8 +279,8 @@ def detect_motion(log: ImuLog, *, window_s: float = WINDOW_S, z_score: float = Z
             j += 1
         a, b = wins[i][0], wins[j][1]
         angle = 0.0
-        if grown[i] and log.gyro_rad_s is not None:
-            angle = float(np.linalg.norm((log.gyro_rad_s[a:b] - g_ref).sum(axis=0)) / log.sample_rate_hz)
+        if grown[i] and gyro is not None:
+            angle = float(np.linalg.norm((gyro[a:b] - g_ref).sum(axis=0)) / log.sample_rate_hz)
         s = Stretch(start=a, stop=b, t_start_s=float(log.t_s[a]),
                     t_stop_s=float(log.t_s[b - 1] + 1.0 / log.sample_rate_hz), moving=bool(grown[i]),
                     peak_rate_deg_s=float(rate_dev[i:j + 1].max() * _RAD_TO_DEG) if grown[i] else 0.0,
