@@ -40,7 +40,7 @@ __all__ = ["BLOCK_S", "MIN_SPAN_C", "TempFit", "TemperatureModel", "WarmUp", "co
 #: block length of the fit [s]
 BLOCK_S = 10.0
 #: smallest temperature span fitted [degC] (below it a slope is not estimable on MEMS sensors,
-#: whose temperature readings step by ~0.1 degC, e.g. the MPU6050's 1/340 degC LSB after filtering)
+#: whose temperature readings step by ~0.1 degC: 0.094 degC on the bundled MPU6050 logs)
 MIN_SPAN_C = 1.0
 #: warm-up: the temperature rises faster than this at the start [degC/min]
 WARMUP_RATE_C_PER_MIN = 0.2

@@ -143,3 +143,45 @@ def test_no_imu_topic_and_not_a_ulog(tmp_path):
     e.write_bytes(b"")
     with pytest.raises(FormatError, match="not a PX4 ULog file"):
         inskit.load(e)
+
+
+def test_cli_real_ulog_moves_then_static_auto(tmp_path, capsys):
+    from inskit.cli import main
+
+    assert main(["characterize", str(SAMPLE), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "the sensor moves" in err
+    rep = tmp_path / "r.json"
+    assert main(["characterize", str(SAMPLE), "-q", "--static", "auto", "-o", str(rep)]) == 0
+    import json
+
+    d = json.loads(rep.read_text())
+    assert d["source"]["format"] == "ulog" and d["stationarity"]["verdict"] == "moving"
+    assert d["stationarity"]["used"]
+
+
+def test_cli_written_vehicle_imu_white_noise_density(tmp_path):
+    """5 min of white rate noise (sigma 0.01 rad/s per sample at 100 Hz) as vehicle_imu deltas:
+    the graphical N read through the CLI is sigma / sqrt(fs) (IEEE 952 two-sided) within 10 %:
+    at tau = 1 s the overlapping estimator's edf is about 1.5 n / m = 450, a 1-sigma of ~3.3 %
+    on ADEV, so 10 % is 3 sigma."""
+    import json
+
+    from inskit.cli import main
+
+    rng = np.random.default_rng(12)
+    n, dt_us, sigma = 30_000, 10_000, 0.01
+    rate = rng.normal(0, sigma, (n, 3))
+    t_us = 1_000_000 + np.arange(1, n + 1) * dt_us
+    rows = [dict(timestamp=int(t) + 80, timestamp_sample=int(t), accel_device_id=1, gyro_device_id=2,
+                 delta_angle=(r * dt_us * 1e-6).astype(np.float32),
+                 delta_velocity=np.array([0, 0, -9.81 * dt_us * 1e-6], dtype=np.float32),
+                 delta_angle_dt=dt_us, delta_velocity_dt=dt_us) for t, r in zip(t_us, rate)]
+    p = tmp_path / "long.ulg"
+    write_ulog(p, [("vehicle_imu", 0, rows)])
+    rep = tmp_path / "r.json"
+    assert main(["characterize", str(p), "-q", "--sensors", "gyro", "-o", str(rep)]) == 0
+    d = json.loads(rep.read_text())
+    for ax in "xyz":
+        n_read = d["channels"][f"gyro_{ax}"]["graphical"]["white"]["value"]
+        assert n_read == pytest.approx(sigma / np.sqrt(100.0), rel=0.10)
