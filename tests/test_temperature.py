@@ -132,3 +132,14 @@ def test_cli_report_has_terms_with_and_without(tmp_path):
     without = d["uncompensated"]["gyro_y"]["allan"]["adev"][-1]
     with_ = json.loads(rep.read_text())["channels"]["gyro_y"]["allan"]["adev"][-1]
     assert without > 5 * with_
+
+
+def test_characterize_warns_on_warm_up(capsys):
+    """The real static log with an exponential warm-up temperature: characterize says to trim."""
+    real = inskit.load(STATIC)
+    t = np.arange(real.samples) / 100.0
+    T = 25 + 6 * (1 - np.exp(-t / 60))  # 6 degC/min at the start
+    char = characterize(_log(real.gyro_rad_s, T), sensors="gyro")
+    warm = [w for w in char.warnings if "warm-up" in w]
+    assert len(warm) == 1 and "trim the first" in warm[0]
+    assert char.temperature["warm_up"]["trim_s"] > 60

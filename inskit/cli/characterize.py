@@ -130,6 +130,19 @@ def run(args) -> int:
     out = sys.stdout
     if not args.quiet:
         out.write(format_quality(char))
+        st, temp = char.stationarity, char.temperature
+        if st is not None:  # issue 9: the motion verdict and what was analysed
+            out.write(f"stationarity: {st.verdict}"
+                      + (f", {len(st.moving)} moving stretch(es), {st.moving_s:.1f} s; analysed {st.selection}"
+                         if st.verdict == "moving" else "") + "\n")
+        if temp is not None:
+            out.write(f"temperature: span {temp['span_c']:.3g} degC, compensation {temp['compensation']}"
+                      + (f"; {temp['note']}" if temp["note"] else "") + "\n")
+            for name, f in temp["fits"].items():
+                sl, q = f["slope"], f["quadratic"]
+                out.write(f"  {name}: bias slope {sl['value']:.4g} +- {sl['std']:.2g} {sl['unit']}"
+                          + (f", quadratic {q['value']:.3g} +- {q['std']:.2g} {q['unit']}" if q["significant"] else "")
+                          + "\n")
         out.write("\n")
     # warnings go to stderr even with --quiet: they change how to read the numbers
     for w in (*(char.quality.warnings if char.quality is not None else ()), *char.warnings):
