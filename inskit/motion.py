@@ -190,9 +190,19 @@ def _windows(log: ImuLog, w: int) -> list[tuple[int, int]]:
 
 
 def _stats(x: np.ndarray, wins) -> tuple[np.ndarray, np.ndarray]:
-    mean = np.array([x[a:b].mean(axis=0) for a, b in wins])
-    std = np.array([x[a:b].std(axis=0, ddof=1) for a, b in wins])
-    return mean, std
+    """Window means and standard deviations (ddof 1), from per-window sums in one pass
+    (``np.add.reduceat`` over contiguous rows; the first sample is subtracted first so that the
+    sum of squares does not cancel)."""
+    off = x[0].copy()
+    x = x - off
+    pad = np.vstack([x, np.zeros((1, x.shape[1]))])  # reduceat needs an index for the end
+    edges = np.array([e for ab in wins for e in ab])
+    n = np.array([b - a for a, b in wins], dtype=np.float64)[:, None]
+    s1 = np.add.reduceat(pad, edges, axis=0)[::2]
+    s2 = np.add.reduceat(pad * pad, edges, axis=0)[::2]
+    mean = s1 / n
+    var = np.maximum(s2 - s1 * mean, 0.0) / (n - 1)
+    return mean + off, np.sqrt(var)
 
 
 def _floor(std: np.ndarray, w: int) -> np.ndarray:

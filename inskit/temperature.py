@@ -170,13 +170,15 @@ class TemperatureModel:
         }
 
 
-def _blocks(log: ImuLog, x: np.ndarray, b: int) -> tuple[np.ndarray, np.ndarray]:
-    means_t, means_x = [], []
-    for a, e in log.segments:
-        for s in range(a, e - b + 1, b):
-            means_t.append(log.temp_c[s:s + b].mean())
-            means_x.append(x[s:s + b].mean())
-    return np.asarray(means_t), np.asarray(means_x)
+def _block_edges(log: ImuLog, b: int) -> np.ndarray:
+    """[start, stop) pairs, flattened, of whole blocks of ``b`` samples inside each segment."""
+    starts = np.concatenate([np.arange(a, e - b + 1, b) for a, e in log.segments] or [np.zeros(0, int)])
+    return np.column_stack([starts, starts + b]).ravel().astype(np.intp)
+
+
+def _block_means(x: np.ndarray, edges: np.ndarray, b: int) -> np.ndarray:
+    # reduceat over [start, stop) pairs; the appended 0 gives the last stop an index
+    return np.add.reduceat(np.append(x, 0.0), edges)[::2] / b if edges.size else np.zeros(0)
 
 
 def _ols(A: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -200,8 +202,12 @@ def detect_warm_up(log: ImuLog) -> WarmUp | None:
     if 4 * w > log.samples:
         return None
     t, T = log.t_s, log.temp_c
-    starts = range(0, log.samples - w + 1, w)
-    rates = np.array([np.polyfit(t[s:s + w] - t[s], T[s:s + w], 1)[0] * 60.0 for s in starts])
+    starts = np.arange(0, log.samples - w + 1, w)
+    # least-squares slope per window in one pass: cov(t, T) / var(t)
+    idx = starts[:, None] + np.arange(w)[None, :]
+    tt = t[idx] - t[idx].mean(axis=1, keepdims=True)
+    TT = T[idx] - T[idx].mean(axis=1, keepdims=True)
+    rates = (tt * TT).sum(axis=1) / (tt * tt).sum(axis=1) * 60.0
     late = float(np.median(np.abs(rates[len(rates) // 2:])))
     limit = max(WARMUP_RATE_C_PER_MIN, 3.0 * late)
     if rates[0] <= limit:
@@ -229,8 +235,10 @@ def fit_temperature(log: ImuLog, *, min_span_c: float = MIN_SPAN_C) -> Temperatu
         return TemperatureModel(span, (), warm, f"temperature spans {span:.3g} degC, less than {min_span_c:g} "
                                 "degC: bias against temperature not estimated")
     fits = []
+    edges = _block_edges(log, b)
+    Tb = _block_means(log.temp_c, edges, b)
     for ch in log.channels():
-        Tb, xb = _blocks(log, ch.values, b)
+        xb = _block_means(ch.values, edges, b)
         if Tb.size < 8:
             return TemperatureModel(span, (), warm, f"{Tb.size} blocks of {BLOCK_S:g} s; at least 8 are "
                                     "needed to fit bias against temperature")
