@@ -203,6 +203,15 @@ def _rest_and_temperature(log: ImuLog, static: str, allow_motion: bool, compensa
     return compensate(log, model, compensation), log, st, block, warns
 
 
+def _uncompensated(raw: "Characterization") -> dict:
+    """The terms and Allan curves of the analysis without temperature compensation."""
+    return {ch.name: {**{t.name: {"value": t.value, "unit": t.unit}
+                         for t in (ch.graphical.white, ch.graphical.bias_instability, ch.graphical.random_walk)},
+                      "allan": {"tau_s": [float(v) for v in ch.curve.tau_s],
+                                "adev": [float(v) for v in ch.curve.adev], "unit": ch.unit}}
+            for ch in raw.channels}
+
+
 def characterize_channel(curve: AllanCurve, name: str, kind: str,
                          statistics: Optional[ChannelStats] = None) -> ChannelResult:
     """Regions, graphical read-off, fit, error model, its check and the advice of one channel.
@@ -296,17 +305,11 @@ def characterize(
     _refuse_saturation(log, allow_saturation)
     log, raw_log, stationarity, temperature, pre_warnings = _rest_and_temperature(
         log, static, allow_motion, temperature_compensation)
-    if raw_log is not None:
-        # the same analysis without compensation, for the report's "without" terms and curves
-        raw = characterize(raw_log, sensors=sensors, overlapping=overlapping, tau_s=tau_s, grid=grid,
-                           points_per_decade=points_per_decade, min_clusters=min_clusters,
-                           confidence=confidence, allow_saturation=True, allow_motion=True)
-        temperature["uncompensated"] = {
-            ch.name: {**{t.name: {"value": t.value, "unit": t.unit}
-                         for t in (ch.graphical.white, ch.graphical.bias_instability, ch.graphical.random_walk)},
-                      "allan": {"tau_s": [float(v) for v in ch.curve.tau_s],
-                                "adev": [float(v) for v in ch.curve.adev], "unit": ch.unit}}
-            for ch in raw.channels}
+    if raw_log is not None:  # the same analysis without compensation: the "without" terms and curves
+        temperature["uncompensated"] = _uncompensated(characterize(
+            raw_log, sensors=sensors, overlapping=overlapping, tau_s=tau_s, grid=grid,
+            points_per_decade=points_per_decade, min_clusters=min_clusters, confidence=confidence,
+            allow_saturation=True, allow_motion=True))
     blocks = _sensor_blocks(log, sensors)
     block_progress, next_block = _summed_progress(progress, len(blocks))
     results: list[ChannelResult] = []
