@@ -345,7 +345,9 @@ def static_part(log: ImuLog, st: Stationarity, mode: str = "auto",
         keep = [max(keep, key=lambda s: s.stop - s.start)]
         what = f"the longest static stretch, {keep[0].t_start_s:.1f}-{keep[0].t_stop_s:.1f} s"
     else:
-        what = (f"all {len(keep)} static stretch(es) of {min_static_s:g} s or more, "
+        what = (f"the only static stretch of {min_static_s:g} s or more, {keep[0].t_start_s:.1f}-"
+                f"{keep[0].t_stop_s:.1f} s" if len(keep) == 1 else
+                f"all {len(keep)} static stretches of {min_static_s:g} s or more, "
                 f"{sum(s.duration_s for s in keep):.1f} s in total, as separate segments")
     idx = np.concatenate([np.arange(s.start, s.stop) for s in keep])
     segs, base = [], 0

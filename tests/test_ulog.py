@@ -185,3 +185,29 @@ def test_cli_written_vehicle_imu_white_noise_density(tmp_path):
     for ax in "xyz":
         n_read = d["channels"][f"gyro_{ax}"]["graphical"]["white"]["value"]
         assert n_read == pytest.approx(sigma / np.sqrt(100.0), rel=0.10)
+
+
+def test_sensor_combined_written_accel_offsets_and_invalid_rows(tmp_path):
+    """The current layout (gyro_integral_dt uint32 us); rows whose accelerometer stamp is
+    INT32_MAX (no sample) are dropped and counted; the accelerometer offset is reported."""
+    n = 1000
+    rng = np.random.default_rng(3)
+    g = rng.normal(0, 0.01, (n, 3)).astype(np.float32)
+    a = rng.normal([0, 0, -9.8], 0.05, (n, 3)).astype(np.float32)
+    rel = np.full(n, -120)
+    rel[[10, 500]] = 2147483647
+    rows = [dict(timestamp=3_000_000 + k * 4000, gyro_rad=g[k], gyro_integral_dt=4000,
+                 accelerometer_timestamp_relative=int(rel[k]), accelerometer_m_s2=a[k],
+                 accelerometer_integral_dt=4000) for k in range(n)]
+    p = tmp_path / "sc.ulg"
+    write_ulog(p, [("sensor_combined", 0, rows)])
+    log = read_ulog(p)
+    keep = np.ones(n, bool)
+    keep[[10, 500]] = False
+    np.testing.assert_array_equal(log.gyro_rad_s, g[keep].astype(np.float64))
+    np.testing.assert_array_equal(log.accel_m_s2, a[keep].astype(np.float64))
+    assert any("2 sensor_combined message(s) without an accelerometer" in w for w in log.quality.warnings)
+    assert log.source.details["accel_offset_us"] == {"median": -120.0, "max_abs": 120.0}
+    assert log.source.details["gyro_integral_dt_us"] == 4000.0
+    # two messages dropped: two one-sample gaps in the sample clock
+    assert [gp.missing_samples for gp in log.quality.gaps] == [1, 1]
