@@ -78,8 +78,11 @@ def test_monte_carlo_agrees_with_analytic(kw):
     for term, sig in mc.contributions_rad.items():
         zt = (sig / an.contributions_rad[term] - 1.0) / mc.sigma_rel_uncertainty
         assert np.abs(zt).max() < Z, term
-    # percentiles of |error| of a Gaussian: the median is 0.6745 sigma (to MC precision, wider)
-    assert np.abs(mc.percentiles_rad[50.0] / an.sigma_rad / 0.67449 - 1).max() < 0.15
+    # the median of |error| of a Gaussian is 0.67449 sigma; a sample median of R values has the
+    # relative std sqrt(p(1-p)) / (sqrt(R) f(m) m) with f(m) = 2 phi(0.67449) the density of |X|
+    m = 0.67449
+    rel = 0.5 / (math.sqrt(400) * 2 * math.exp(-m * m / 2) / math.sqrt(2 * math.pi) * m)
+    assert np.abs(mc.percentiles_rad[50.0] / an.sigma_rad / m - 1).max() < Z * rel
 
 
 def test_monte_carlo_each_term_alone_matches_closed_form():
@@ -123,3 +126,17 @@ def test_memory_refused_before_starting_and_bad_sizes():
         plan_monte_carlo(0.0, 100.0, 10)
     with pytest.raises(ConfigError):
         plan_monte_carlo(10.0, 100.0, 0)
+
+
+def test_log_rates_trajectory_truth_is_the_clean_integration():
+    from inskit.sim.trajectory import LogRates
+
+    fs = 50.0
+    t = np.arange(int(20 * fs)) / fs
+    rates = np.stack([0.3 * np.sin(0.7 * t), 0.2 * np.cos(0.4 * t), 0.1 + 0.05 * t / 20], axis=1)
+    traj = LogRates(rate_rad_s=rates, sample_rate_hz=fs, source="synthetic")
+    mc = monte_carlo_drift([MODEL] * 3, fs, duration_s=20.0, runs=300, seed=6, times=10, trajectory=traj)
+    an = analytic_drift([MODEL] * 3, mc.time_s)  # isotropic model: rotation invariant (see above)
+    assert np.abs(_z(mc, an)).max() < Z
+    with pytest.raises(InputError):
+        monte_carlo_drift([MODEL] * 3, fs, duration_s=30.0, runs=10, seed=6, trajectory=traj)

@@ -91,15 +91,13 @@ def run_mpu6050(args) -> int:
         if not args.emulate:
             raise ConfigError("--model draws emulated samples: it needs --emulate")
         if args.duration_s is None:
-            raise ConfigError("the emulator runs on a virtual clock as fast as the CPU allows: "
-                              "give a duration (--duration-s, duration_s=)")
+            raise ConfigError("--emulate runs on a virtual clock as fast as the CPU allows: give --duration-s")
         from ..io.mpu6050.emulator import EmulatedMpu6050
         from ..model.imu import load_model
         from ..sim.emulation import mpu6050_source
 
-        # the emulated chip drawing from the report's model is handed to the recorder as its bus
-        bus = EmulatedMpu6050(seed=0, source=mpu6050_source(load_model(args.model), seed=0))
-        emulate = False
+        # the emulated chip with the report's model as its sample source (a known truth)
+        bus, emulate = EmulatedMpu6050(seed=0, source=mpu6050_source(load_model(args.model), seed=0)), False
     try:
         summary = record_mpu6050(
             bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
