@@ -87,7 +87,7 @@ def _px4_rows(text):
     return rows
 
 
-@pytest.mark.parametrize("dt", [None, 0.004])
+@pytest.mark.parametrize("dt", [None, 0.02])
 def test_px4_params(dt):
     r = export(_imu(), "px4", ExportOptions(autopilot_dt_s=dt))
     rows = _px4_rows(r.text)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import importlib
 
 from ..errors import ConfigError
-from ._common import ExportOptions, ExportResult
 
 __all__ = ["FORMATS", "ExportOptions", "ExportResult", "export"]
 
@@ -30,10 +29,34 @@ FORMATS = {
 }
 
 
-def export(imu, fmt: str, opts: ExportOptions | None = None) -> ExportResult:
+def __getattr__(name: str):
+    # ExportOptions and ExportResult load on first use, so that `inskit --help` (which lists the
+    # formats) does not pay for numpy/scipy
+    if name in ("ExportOptions", "ExportResult"):
+        from . import _common
+
+        return getattr(_common, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def export(imu, fmt: str, opts=None):
     """Write ``imu`` in format ``fmt`` (one of :data:`FORMATS`) with ``opts``."""
     if fmt not in FORMATS:
         raise ConfigError(f"unknown format {fmt!r}; choose from {', '.join(FORMATS)}")
+    from ._common import ExportOptions
+
+    opts = opts or ExportOptions()
+    _check_steps(imu, fmt, opts)
     mod, fn = FORMATS[fmt]
     func = getattr(importlib.import_module(f"{__name__}.{mod}"), fn)
-    return func(imu, opts or ExportOptions())
+    return func(imu, opts)
+
+
+def _check_steps(imu, fmt: str, opts) -> None:
+    """A prediction step shorter than the IMU period cannot be (dt <= 0 is refused by ExportOptions)."""
+    period = 1.0 / imu.sample_rate_hz
+    if fmt in ("px4", "ardupilot") and opts.autopilot_dt_s is not None and opts.autopilot_dt_s < period * (1 - 1e-9):
+        raise ConfigError(f"autopilot_dt_s = {opts.autopilot_dt_s:g} s is shorter than the IMU period {period:g} s")
+    if fmt == "filterpy" and opts.dt_s < period * (1 - 1e-9):
+        raise ConfigError(f"dt_s = {opts.dt_s:g} s is shorter than the IMU period {period:g} s "
+                          f"({imu.sample_rate_hz:g} Hz)")

@@ -10,7 +10,6 @@ options of ``inskit export-ekf-config`` with underscores (``format``, ``dt_s``, 
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 
 from ..docfile import check_output_path, read_document, write_text
@@ -64,17 +63,6 @@ def merge_options(file_options: dict | None, cli_options: dict) -> tuple[str, Ex
     return fmt, ExportOptions(**merged)
 
 
-def _check_steps(imu, fmt: str, opts: ExportOptions) -> None:
-    period = 1.0 / imu.sample_rate_hz
-    if fmt in ("px4", "ardupilot") and opts.autopilot_dt_s is not None and opts.autopilot_dt_s < period * (1 - 1e-9):
-        raise ConfigError(f"autopilot_dt_s = {opts.autopilot_dt_s:g} s is shorter than the IMU period {period:g} s")
-    if fmt == "filterpy" and opts.dt_s < period * (1 - 1e-9):
-        raise ConfigError(f"dt_s = {opts.dt_s:g} s is shorter than the IMU period {period:g} s "
-                          f"({imu.sample_rate_hz:g} Hz)")
-    if not math.isfinite(opts.dt_s):
-        raise ConfigError("dt_s must be finite")
-
-
 def export_report(report, fmt: str, opts: ExportOptions, output=None) -> tuple[ExportResult, Path | None]:
     """Read a characterization report, export it as ``fmt``, write it to ``output`` if given.
 
@@ -98,7 +86,6 @@ def export_report(report, fmt: str, opts: ExportOptions, output=None) -> tuple[E
         raise ConfigError(f"unknown format {fmt!r}; choose from {', '.join(FORMATS)}")
     out = None if output is None else check_output_path(output, f"{fmt} output", OUTPUT_SUFFIXES[fmt])
     imu = report if isinstance(report, ImuErrorModel) else load_model(report)
-    _check_steps(imu, fmt, opts)
     result = export(imu, fmt, opts)
     if out is None:
         return result, None
