@@ -24,28 +24,28 @@ import pytest
 from pymavlink import mavutil
 
 from inskit.errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileError
-from inskit.io.mavlink_live import _TlogWriter, record_mavlink
+from inskit.io.mavlink.live import _TlogWriter, record_mavlink
 
 HERE = Path(__file__).resolve().parent
 SENDER = HERE / "mav_sender.py"
 IMU_TYPES = {"HIGHRES_IMU", "SCALED_IMU", "RAW_IMU", "SCALED_IMU2", "SCALED_IMU3"}
 
 WRAPPER = r"""
-import dataclasses, json, signal, sys
+import json, signal, sys
 def _term(*_):
     raise KeyboardInterrupt
 signal.signal(signal.SIGTERM, _term)
 from inskit.errors import InskitError
-from inskit.io.mavlink_live import record_mavlink
+from inskit.io.mavlink.live import record_mavlink
 kw = json.loads(sys.argv[1])
-def progress(stats):
-    print(json.dumps(stats), file=sys.stderr, flush=True)
+def progress(event):
+    print(json.dumps(dict(event.detail)), file=sys.stderr, flush=True)
 try:
     s = record_mavlink(progress=progress, **kw)
 except InskitError as exc:
     print(json.dumps({"error": type(exc).__name__, "message": str(exc)}))
     sys.exit(2)
-print(json.dumps(dataclasses.asdict(s)))
+print(json.dumps(s.to_dict()))
 """
 
 
@@ -475,7 +475,7 @@ def _heartbeat():
 
 
 def _recorder(tmp_path, rate_hz=100.0):
-    from inskit.io.mavlink_live import _Recorder
+    from inskit.io.mavlink.live import _Recorder
 
     rec = _Recorder(_FakeConn(), _TlogWriter(str(tmp_path / "f.tlog")), rate_hz)
     (hb,) = _frames(_heartbeat(), sysid=7, compid=3)

@@ -18,8 +18,8 @@ from scipy import stats
 
 from inskit.errors import ConfigError, DeviceError
 from inskit.io.mpu6050 import Mpu6050
-from inskit.io.mpu6050_emulator import EmulatedMpu6050, EmulatorViolation, NoiseSpec, VirtualClock
-from inskit.io.mpu6050_record import RecordingError, record_mpu6050
+from inskit.io.mpu6050.emulator import EmulatedMpu6050, EmulatorViolation, NoiseSpec, VirtualClock
+from inskit.io.mpu6050.recorder import RecordingError, record_mpu6050
 
 # ---- datasheet facts (REFERENCE.md section 7) -------------------------------------------------
 PWR_MGMT_1, WHO_AM_I, SMPLRT_DIV, CONFIG = 0x6B, 0x75, 0x19, 0x1A
@@ -385,8 +385,9 @@ def test_interrupt_closes_the_file_with_everything(tmp_path):
     emu = EmulatedMpu6050(clock=clock, source=index_source)
     path = tmp_path / "rec.csv"
 
-    def progress(stats):
-        assert stats["total_samples"] is None
+    def progress(event):
+        stats = event.detail
+        assert event.total is None
         assert stats["elapsed_s"] == stats["samples"] / 50.0  # no gaps here
         if stats["samples"] >= 1234:
             raise KeyboardInterrupt
@@ -420,8 +421,8 @@ def test_recording_file_never_lags_more_than_one_second(tmp_path):
     path = tmp_path / "rec.csv"
     seen = []  # (clock time, rows handed to the writer)
 
-    def progress(stats):
-        rows = stats["samples"]
+    def progress(event):
+        rows = event.detail["samples"]
         now = clock.monotonic()
         seen.append((now, rows))
         with open(path, "rb") as f:
@@ -566,8 +567,8 @@ def test_emulator_bus_rules():
 
 
 def test_recording_reads_back_through_the_csv_reader_with_its_gap(tmp_path):
-    # integration: the canonical-CSV reader (inskit.io.csvlog) sees the recorder's gap from t_s
-    csvlog = pytest.importorskip("inskit.io.csvlog")
+    # integration: the canonical-CSV reader (inskit.io.csv.reader) sees the recorder's gap from t_s
+    csvlog = pytest.importorskip("inskit.io.csv.reader")
     clock = VirtualClock(stalls=[(20.0, 3.0)])
     path = tmp_path / "rec.csv"
     s = record_mpu6050(EmulatedMpu6050(clock=clock, seed=1), path, duration_s=60.0, clock=clock)

@@ -25,7 +25,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar, nnls
 from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), light to import
 
-from ..allan.noise import AVAR_BASIS, BI_FACTOR, RATE_UNITS, TERM_UNITS
+from ..allan.terms import AVAR_BASIS, BI_FACTOR, RATE_UNITS, TERM_UNITS
 from ..errors import ConfigError, InputError
 from .discrete import error_model_matrices, van_loan
 

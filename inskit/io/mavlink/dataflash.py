@@ -1,6 +1,6 @@
 """IMU streams of an ArduPilot DataFlash log: discovery, unit handling, conversion to SI.
 
-Decoding is either the vectorized :mod:`inskit.io.dataflash_fast` or pymavlink's ``DFReader``;
+Decoding is either the vectorized :mod:`inskit.io.mavlink.dataflash_fast` or pymavlink's ``DFReader``;
 both give the same column arrays (bitwise), and everything here works on those columns.
 
 Sources (REFERENCE.md section 8, ArduPilot ``LogStructure.h``):
@@ -10,7 +10,9 @@ Sources (REFERENCE.md section 8, ArduPilot ``LogStructure.h``):
   with ``SampleUS``.
 * ``ISBH`` + ``ISBD``: the batch sampler. Each ISBH (``N``, ``type`` 0 accel / 1 gyro,
   ``instance``, ``mul``, ``smp_cnt``, ``SampleUS``, ``smp_rate``) is followed by ISBD records with
-  the same ``N`` and ``seqno`` 0.., 32 int16 samples per axis each; value = raw / mul.
+  the same ``N`` and ``seqno`` 0.., 32 int16 samples per axis each; value = raw / mul. Records
+  are paired by position (an ISBD belongs to the ISBH before it), since ``N`` is a uint16 that
+  wraps and may repeat (:func:`pair_batches`).
 
 Units come from FMTU/UNIT/MULT when the log has them; otherwise TimeUS/SampleUS are
 microseconds, gyro rad/s, accel m/s/s, temperature degC.
@@ -19,20 +21,23 @@ microseconds, gyro rad/s, accel m/s/s, temperature degC.
 from __future__ import annotations
 
 import mmap
-import re
+import os
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import FormatError, InskitError
-from ..units import RAD_PER_DEG
+from ..._frozen import ValueEquality
+from ...errors import FormatError, InskitError
+from ...log import ImuLog
+from ...progress import report
+from ...units import RAD_PER_DEG
 from .dataflash_fast import DataflashFormat, decode_records, scan_dataflash
+from .messages import DATAFLASH_NAME_RE as _NAME_RE
+from .messages import DATAFLASH_RANK as _RANK
+from .sources import ImuSource, check_path, finish, mean_rate, select
 
-__all__ = ["dataflash_imu", "dataflash_sources"]
-
-_RANK = {"IMU": 0, "GYR": 1, "ACC": 2, "ISB_GYR": 3, "ISB_ACC": 4}
-_NAME_RE = re.compile(r"(IMU|GYR|ACC)(\d?)")
+__all__ = ["dataflash_sources", "read_dataflash"]
 _UNIT_FACTORS = {
     "time": {"s": 1.0},
     "gyro": {"rad/s": 1.0, "deg/s": RAD_PER_DEG},
@@ -40,6 +45,10 @@ _UNIT_FACTORS = {
     "temp": {"degC": 1.0},
 }
 _DEFAULT = {"time": 1e-6, "gyro": 1.0, "accel": 1.0, "temp": 1.0}
+
+
+#: key of the record offsets [bytes from the start of the file] in a decoded column table
+OFFSET = "_offset"
 
 
 @dataclass
@@ -70,12 +79,13 @@ def _load_fast(path: str, progress=None) -> _Log:
         except ValueError:  # empty file
             buf = b""
     idx = scan_dataflash(buf)
-    if progress is not None:
-        progress(100)
+    report(progress, len(buf), len(buf), "B", f"reading {os.path.basename(path)}")
     formats = {f.name: f for t, f in idx.formats.items() if t in idx.offsets}
 
     def dec(fmt: DataflashFormat) -> dict:
-        return decode_records(buf, idx.offsets[fmt.type], fmt)
+        out = decode_records(buf, idx.offsets[fmt.type], fmt)
+        out[OFFSET] = np.asarray(idx.offsets[fmt.type], dtype=np.int64)
+        return out
 
     return _Log(path, formats, idx.fmtu, idx.units, idx.mults, idx.skipped_runs,
                 idx.skipped_bytes, idx.truncated, dec)
@@ -84,8 +94,14 @@ def _load_fast(path: str, progress=None) -> _Log:
 def _load_pymavlink(path: str, progress=None) -> _Log:
     from pymavlink import DFReader
 
+    size = os.path.getsize(path)
+    stage = f"reading {os.path.basename(path)}"
+
+    def percent(pct: int) -> None:  # DFReader reports whole percents of the file indexed
+        report(progress, size * pct / 100, size, "B", stage)
+
     try:
-        r = DFReader.DFReader_binary(path, progress_callback=progress)
+        r = DFReader.DFReader_binary(path, progress_callback=None if progress is None else percent)
     except Exception as e:  # pymavlink raises bare exceptions on damaged FMT records
         raise FormatError(f"{path}: pymavlink cannot read this DataFlash log ({e}); try fast=True") from None
     formats = {}
@@ -103,13 +119,14 @@ def _load_pymavlink(path: str, progress=None) -> _Log:
 
     def _dec(fmt: DataflashFormat) -> dict:
         r.rewind()
-        rows = []
+        rows, starts = [], []
         while True:
             m = r.recv_match(type=fmt.name)
             if m is None:
                 break
             rows.append([getattr(m, c) for c in fmt.columns])
-        out = {}
+            starts.append(r.offset - fmt.length)  # DFReader leaves offset at the record's end
+        out = {OFFSET: np.array(starts, dtype=np.int64)}
         for i, c in enumerate(fmt.columns):
             col = [row[i] for row in rows]
             if fmt.format[i] == "a":
@@ -165,8 +182,8 @@ def _factor(log: _Log, fmt: DataflashFormat, col: str, kind: str, warns: list) -
     return _UNIT_FACTORS[kind][label] * mult
 
 
-@dataclass(frozen=True)
-class _Spec:
+@dataclass(frozen=True, eq=False)
+class _Spec(ValueEquality):
     name: str  # DataFlash message name (or ISBH for the batch sampler)
     kind: str  # IMU, GYR, ACC, ISB_GYR, ISB_ACC
     instance: int
@@ -174,8 +191,6 @@ class _Spec:
 
 
 def _sources(log: _Log):
-    from .mavlink import ImuSource, _mean_rate
-
     out = []
     for name, fmt in sorted(log.formats.items()):
         m = _NAME_RE.fullmatch(name)
@@ -196,7 +211,7 @@ def _sources(log: _Log):
             groups = [(int(digit) - 1 if digit else 0, None)]
         for inst, mask in groups:
             tt = t if mask is None else t[mask]
-            out.append((ImuSource(base, inst, 0, 0, int(tt.size), _mean_rate(tt)),
+            out.append((ImuSource(base, inst, 0, 0, int(tt.size), mean_rate(tt)),
                         _Spec(name, base, inst, mask)))
     if "ISBH" in log.formats and "ISBD" in log.formats:
         try:
@@ -232,8 +247,10 @@ def _damage_is_format_error(path: str):
         raise FormatError(f"{path}: damaged DataFlash log ({type(e).__name__}: {e})") from None
 
 
-def dataflash_sources(path: str, fast: bool = True):
-    """ImuSource list of a DataFlash log (system and component are 0)."""
+def dataflash_sources(path, fast: bool = True) -> list[ImuSource]:
+    """The IMU streams of a DataFlash log (system and component 0), in the order a default
+    choice uses."""
+    path = check_path(path)
     with _damage_is_format_error(path):
         return [s for s, _ in _sources(_open(path, fast, None))]
 
@@ -250,13 +267,35 @@ def _normalize(message):
     return msg, None
 
 
-def dataflash_imu(path, *, message, imu, fast, progress, select, finish):
-    """Read the chosen DataFlash IMU stream into an ImuLog (see ``read_dataflash``)."""
+def read_dataflash(path, *, message=None, imu=None, fast=True, progress=None) -> ImuLog:
+    """Read one IMU stream from an ArduPilot DataFlash log (.bin).
+
+    Parameters
+    ----------
+    path : str or path-like
+    message : str, optional
+        ``IMU`` (also the old names ``IMU2``, ``IMU3``), ``GYR`` / ``ACC`` (high-rate raw samples
+        with SampleUS stamps; gyro-only / accel-only logs), ``ISB_GYR`` / ``ISB_ACC`` (ISBH/ISBD
+        batch sampler).
+    imu : int, optional
+        Instance (0 = first IMU).
+    fast : bool
+        Use the vectorized reader (:mod:`inskit.io.mavlink.dataflash_fast`, values identical to
+        pymavlink); ``False`` decodes through pymavlink's DFReader.
+    progress : callable(Progress), optional
+        Called with an :class:`inskit.progress.Progress` of the bytes read (unit ``"B"``).
+
+    Returns
+    -------
+    ImuLog
+        Gyro [rad/s] and/or accel [m/s^2], temperature [deg C] (IMU), sample-clock ``t_s`` [s].
+    """
+    path = check_path(path)
     with _damage_is_format_error(path):
-        return _dataflash_imu(path, message, imu, fast, progress, select, finish)
+        return _read(path, message, imu, fast, progress)
 
 
-def _dataflash_imu(path, message, imu, fast, progress, select, finish):
+def _read(path, message, imu, fast, progress):
     log = _open(path, fast, progress)
     pairs = _sources(log)
     if not pairs:
@@ -279,7 +318,7 @@ def _dataflash_imu(path, message, imu, fast, progress, select, finish):
                "instance": spec.instance, "decoder": "inskit-fast" if fast else "pymavlink",
                "skipped_bytes": log.skipped_bytes}
     if batch:
-        return _batch(log, spec, path, details, warns, finish)
+        return _batch(log, spec, path, details, warns)
     fmt = log.formats[spec.name]
     cols = log.columns(spec.name)
     sel = (lambda a: a) if spec.rows is None else (lambda a: a[spec.rows])
@@ -297,22 +336,58 @@ def _dataflash_imu(path, message, imu, fast, progress, select, finish):
     return finish(path=path, fmt="dataflash", details=details, t_s=t_s, warnings=warns, **kw)
 
 
-def _batch(log, spec, path, details, warns, finish):
+def pair_batches(h_offset: np.ndarray, h_n: np.ndarray, d_offset: np.ndarray,
+                 d_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The ISBD records of each ISBH header, by file position.
+
+    The batch sampler writes one ISBH and then that batch's ISBD records, so an ISBD belongs to
+    the last ISBH before it in the file; matching on ``N`` alone is wrong because ``N`` is a
+    uint16 that wraps after 65,536 batches and can repeat. An ISBD whose ``N`` differs from that
+    header's (or that comes before any header) belongs to no batch.
+
+    Parameters
+    ----------
+    h_offset, h_n : ndarray, shape (H,)
+        File offsets [bytes] and ``N`` of the ISBH records, in file order.
+    d_offset, d_n : ndarray, shape (D,)
+        The same for the ISBD records.
+
+    Returns
+    -------
+    order : ndarray of int
+        ISBD record indices grouped by header (in file order within a header).
+    starts : ndarray of int, shape (H + 1,)
+        Header ``k`` owns ``order[starts[k]:starts[k + 1]]``.
+
+    Linear in H + D after the search of each ISBD's header (``searchsorted`` on sorted offsets).
+    """
+    owner = np.searchsorted(np.asarray(h_offset), np.asarray(d_offset), side="right") - 1
+    ok = owner >= 0
+    ok[ok] = np.asarray(h_n)[owner[ok]] == np.asarray(d_n)[ok]
+    kept = np.flatnonzero(ok)  # file order, so owners are non-decreasing: groups are runs
+    counts = np.bincount(owner[kept], minlength=len(h_offset))
+    starts = np.concatenate(([0], np.cumsum(counts)))
+    return kept, starts
+
+
+def _batch(log, spec, path, details, warns):
     h = log.columns("ISBH")
     d = log.columns("ISBD")
+    order, starts = pair_batches(h[OFFSET], h["N"], d[OFFSET], d["N"])
     t_parts, v_parts = [], []
     incomplete = 0
     rate = None
     for k in np.flatnonzero(spec.rows):
-        n_id, cnt = h["N"][k], int(h["smp_cnt"][k])
+        cnt = int(h["smp_cnt"][k])
         mul, r = float(h["mul"][k]), float(h["smp_rate"][k])
-        blk = np.flatnonzero(d["N"] == n_id)
+        blk = order[starts[k]:starts[k + 1]]
         blk = blk[np.argsort(d["seqno"][blk], kind="stable")]
-        if (mul <= 0 or r <= 0 or cnt <= 0 or blk.size * 32 < cnt
-                or not np.array_equal(d["seqno"][blk][: (cnt + 31) // 32], np.arange((cnt + 31) // 32))):
+        need = (cnt + 31) // 32  # 32 samples per ISBD
+        if (mul <= 0 or r <= 0 or cnt <= 0 or blk.size < need
+                or not np.array_equal(d["seqno"][blk][:need], np.arange(need))):
             incomplete += 1
             continue
-        blk = blk[: (cnt + 31) // 32]
+        blk = blk[:need]
         xyz = np.stack([d[a][blk].reshape(-1)[:cnt] for a in ("x", "y", "z")], axis=1)
         v_parts.append(xyz.astype(np.float64) / mul)
         t_parts.append(float(h["SampleUS"][k]) * 1e-6 + np.arange(cnt) / r)
