@@ -22,7 +22,7 @@ from datetime import datetime, timezone
 
 import numpy as np
 
-from ..allan.noise import TERM_UNITS
+from ..allan.terms import TERM_UNITS
 from .. import __version__
 from ..errors import ConfigError, InputError
 from ..units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
