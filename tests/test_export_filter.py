@@ -6,7 +6,8 @@ S_k and white, so NIS_k = y_k^T S_k^-1 y_k ~ chi2(m) with m = 3, and the sum ove
 chi2(3K) (Bar-Shalom, Li & Kirubarajan 2001, sec. 5.4.2). We accept the mean NIS inside the
 two-sided 99 % interval [chi2_{0.005}(3K), chi2_{0.995}(3K)] / K: 448 updates (7.5 min at 1 Hz)
 give [2.710, 3.306]. The same filter with Q ten times too small must fall outside it (it does,
-above: the predicted tilt is trusted too much between gravity references).
+above: the predicted tilt is trusted too much between gravity references), and with Q ten times
+too large below it.
 """
 
 from __future__ import annotations
@@ -140,3 +141,6 @@ def test_attitude_filter_nis_on_a_real_static_log(static_log_and_model, bias_mod
     assert run.rate_bias_rad_s[0] == pytest.approx(np.mean(log.gyro_rad_s[:, 0]), abs=2e-3)
     small_q = run_attitude_filter(cfg, log.gyro_rad_s, log.accel_m_s2, log.sample_rate_hz, q_scale=0.1)
     assert float(np.mean(small_q.nis)) > hi
+    if bias_model == "auto":  # and ten times too large fails on the other side
+        big_q = run_attitude_filter(cfg, log.gyro_rad_s, log.accel_m_s2, log.sample_rate_hz, q_scale=10.0)
+        assert float(np.mean(big_q.nis)) < lo

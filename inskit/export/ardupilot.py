@@ -39,6 +39,7 @@ def ardupilot_step_s(ekf: str, loop_rate_hz: float) -> float:
 
 
 def export_ardupilot(imu, opts: ExportOptions) -> ExportResult:
+    """Mission Planner / MAVProxy .param text: EK3_ (or EK2_) per-step stds at the EKF's own step."""
     if opts.autopilot_dt_s is None:
         dt = ardupilot_step_s(opts.ekf, opts.loop_rate_hz)
         words = (f"ArduPilot {opts.ekf.upper()} default: EKF_TARGET_DT {TARGET_DT_S[opts.ekf]:g} s rounded to whole "

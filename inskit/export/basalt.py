@@ -19,6 +19,7 @@ __all__ = ["export_basalt"]
 
 
 def export_basalt(imu, opts: ExportOptions) -> ExportResult:
+    """Basalt calib.json IMU block (per-axis continuous stds) with its provenance beside it."""
     head = header_lines(imu, opts, "Basalt calib.json IMU block")
     warns: list[str] = []
     block = {"imu_update_rate": float(imu.sample_rate_hz)}

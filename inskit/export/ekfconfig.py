@@ -96,6 +96,19 @@ def _bias_block(name: str, unit: str, gms, k):
 def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
     """The ``inskit.ekf_config/1`` document for ``imu`` (an :class:`inskit.model.imu.ImuErrorModel`).
 
+    Parameters
+    ----------
+    imu : ImuErrorModel
+        Needs all three gyro and accelerometer channels (the gravity reference uses the latter).
+    opts : ExportOptions, optional
+        ``dt_s`` [s], ``layout``, ``bias_model``, ``tau_range_s``, ``inflate``, ``vibration_factor``,
+        ``measurement_rate_hz`` [Hz], ``p0_source`` are used.
+
+    Returns
+    -------
+    dict
+        JSON/YAML-ready (module docstring; docs/exporters.md).
+
     Raises
     ------
     ConfigError

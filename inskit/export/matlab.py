@@ -33,6 +33,7 @@ def _vec(vals) -> str:
 
 
 def export_matlab(imu, opts: ExportOptions) -> ExportResult:
+    """MATLAB script building gyroparams/accelparams (NoiseType ``opts.matlab_noise_type``) and an imuSensor."""
     f = float(imu.sample_rate_hz)
     double = opts.matlab_noise_type == "double-sided"
     cn, ck = (math.sqrt(2.0), 1.0 / math.sqrt(2.0)) if double else (1.0, 1.0)

@@ -31,6 +31,7 @@ PX4_PARAMS = {
 
 
 def export_px4(imu, opts: ExportOptions) -> ExportResult:
+    """QGroundControl .params text: EKF2 per-step stds at ``opts.autopilot_dt_s`` (default 0.01 s)."""
     dt = opts.autopilot_dt_s or PX4_PREDICT_DEFAULT_S
     us = dt * 1e6
     if abs(us - round(us)) > 1e-6:

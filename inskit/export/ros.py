@@ -15,6 +15,7 @@ __all__ = ["export_ros"]
 
 
 def export_ros(imu, opts: ExportOptions) -> ExportResult:
+    """ROS sensor_msgs/Imu covariance diagonals (N^2 f per axis) as YAML."""
     f = float(imu.sample_rate_hz)
     head = header_lines(imu, opts, "ROS sensor_msgs/Imu covariances")
     head.append(f"diagonal = N^2 f per axis, f = {f:g} Hz (the rate the messages are published at)")

@@ -23,6 +23,7 @@ __all__ = ["export_vins"]
 
 
 def export_vins(imu, opts: ExportOptions) -> ExportResult:
+    """VINS acc_n, gyr_n, acc_w, gyr_w in the convention ``opts.vins_convention``."""
     dens, notes, warns, axis_words = kalibr_values(imu, opts)
     f = float(imu.sample_rate_hz)
     if opts.vins_convention == "discrete":
