@@ -227,3 +227,12 @@ def test_every_format_runs_and_missing_channels_are_input_errors():
         export(_imu(), "rtklib", ExportOptions())
     with pytest.raises(ConfigError, match="inflate"):
         ExportOptions(inflate=0.0)
+
+
+def test_turn_on_bias_from_the_preset_is_reported_out_of_range():
+    # MPU6050 preset: ZRO tolerance +-20 deg/s, zero-g +-50/50/80 mg (PS-MPU-6000A-00 rev 3.4)
+    r = export(_imu(), "px4", ExportOptions(p0_source="preset"))
+    rows = _px4_rows(r.text)
+    assert rows["EKF2_GBIAS_INIT"][0] == pytest.approx(math.radians(20.0), rel=1e-12)
+    assert rows["EKF2_ABIAS_INIT"][0] == pytest.approx(0.080 * 9.80665, rel=1e-12)
+    assert any("EKF2_GBIAS_INIT" in w and "above the maximum" in w for w in r.warnings)

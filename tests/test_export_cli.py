@@ -112,3 +112,11 @@ def test_run_configuration_with_unknown_key(capsys, report, tmp_path):
     cfg.write_text("schema: inskit.export_run/1\nformat: px4\ndt: 0.01\n")
     code, _, err = _run(capsys, report, "--config", cfg)
     assert code == 2 and "unknown key 'dt'" in err
+
+
+def test_bad_option_values_in_a_run_configuration(capsys, report, tmp_path):
+    cfg = tmp_path / "bad.yaml"
+    for line, needle in (("tau_range_s: abc", "tau_range_s"), ("layout: car", "layout"), ("inflate: -1", "inflate")):
+        cfg.write_text(f"schema: inskit.export_run/1\nformat: filterpy\n{line}\n")
+        code, _, err = _run(capsys, report, "--config", cfg)
+        assert code == 2 and needle in err and len(err.strip().splitlines()) == 1

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
-from ..errors import ConfigError
 from ._common import EXIT_OK
 
 _CHOICES = {"layout": ("attitude", "ins"), "bias_model": ("auto", "gm", "random-walk", "gm+rw", "bank"),
@@ -17,7 +17,7 @@ def _tau_range(text: str):
     try:
         lo, hi = (float(v) for v in text.split(","))
     except ValueError:
-        raise ConfigError(f"--tau-range-s expects two numbers 'MIN,MAX' [s], got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expects two numbers MIN,MAX [s], got {text!r}") from None
     return lo, hi
 
 

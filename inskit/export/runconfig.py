@@ -53,7 +53,12 @@ def merge_options(file_options: dict | None, cli_options: dict) -> tuple[str, Ex
     if fmt not in FORMATS:
         raise ConfigError(f"unknown format {fmt!r}; choose from {', '.join(FORMATS)}")
     if merged.get("tau_range_s") is not None:
-        merged["tau_range_s"] = tuple(float(v) for v in merged["tau_range_s"])
+        try:
+            lo, hi = (float(v) for v in merged["tau_range_s"])
+        except (TypeError, ValueError):
+            raise ConfigError(f"option tau_range_s must be two numbers [min, max] in s, got "
+                              f"{merged['tau_range_s']!r}") from None
+        merged["tau_range_s"] = (lo, hi)
     for key in ("dt_s", "inflate", "loop_rate_hz", "vibration_factor", "autopilot_dt_s", "measurement_rate_hz"):
         if merged.get(key) is not None:
             try:
