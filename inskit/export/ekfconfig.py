@@ -39,7 +39,7 @@ from .. import __version__
 from ..errors import ConfigError, InputError
 from ..model.discrete import van_loan
 from ..model.reduce import reduce_bias
-from ..units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
+from ..units import STANDARD_GRAVITY_M_S2
 from ._common import AXES, ExportOptions, turn_on_std
 
 __all__ = ["EKF_SCHEMA", "build_ekf_config", "config_matrices"]
