@@ -144,3 +144,25 @@ def test_attitude_filter_nis_on_a_real_static_log(static_log_and_model, bias_mod
     if bias_model == "auto":  # and ten times too large fails on the other side
         big_q = run_attitude_filter(cfg, log.gyro_rad_s, log.accel_m_s2, log.sample_rate_hz, q_scale=10.0)
         assert float(np.mean(big_q.nis)) < lo
+
+
+def test_bias_filter_nis_on_the_same_log(static_log_and_model):
+    """The linear bias model measured by the gyro averaged over each 0.5-s step (R = N^2/dt, the
+    white noise's average): consistent on the real log (898 updates, 99 % bounds [2.794, 3.215]);
+    with R doubled it is not (the white density is what the innovations are made of here, so this
+    checks R's formula, not Q, which the attitude test does)."""
+    log, model = static_log_and_model
+    cfg = build_ekf_config(model, ExportOptions(dt_s=0.5))
+    z = log.gyro_rad_s[: len(log.gyro_rad_s) // 50 * 50].reshape(-1, 50, 3).mean(axis=1)
+    for r_scale, inside in ((1.0, True), (2.0, False)):
+        kf, _ = build_bias_filter(cfg)
+        kf.R = kf.R * r_scale
+        nis = []
+        for zk in z:
+            kf.predict()
+            kf.update(zk.reshape(3, 1))
+            y = np.asarray(kf.y).reshape(3, 1)
+            nis.append((y.T @ np.linalg.solve(kf.S, y)).item())
+        lo, hi = _bounds(len(nis))
+        assert (lo < float(np.mean(nis)) < hi) == inside, (r_scale, np.mean(nis), lo, hi)
+    np.testing.assert_allclose(kf.H @ kf.x[:, 0], log.gyro_rad_s.mean(axis=0), atol=5e-4)
