@@ -23,8 +23,10 @@ from .allan.terms import RATE_UNITS, FitResult, NoiseTerms, SlopeRegion
 from .errors import ConfigError, InputError, TooShortError
 from .log import ImuLog, QualityReport, SourceInfo
 from .model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
+from .motion import Stationarity, detect_motion, static_part
 from .progress import Progress, ProgressCallback, report
 from .statistics import ChannelStats, channel_statistics
+from .temperature import compensate, fit_temperature
 
 __all__ = ["ChannelResult", "Characterization", "characterize", "characterize_channel"]
 
@@ -95,6 +97,8 @@ class Characterization(ValueEquality):
     inskit_version: str = __version__
     created: str = ""
     warnings: tuple[str, ...] = ()
+    stationarity: Stationarity | None = None
+    temperature: Mapping | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "options", freeze_mapping(self.options))
@@ -160,6 +164,54 @@ def _few_clusters_warning(curves: AllanCurve, min_clusters: int) -> Optional[str
             "points with care or record longer")
 
 
+def _rest_and_temperature(log: ImuLog, static: str, allow_motion: bool, compensation: str):
+    """Issue 9's checks before the analysis: motion (refuse, or keep the static part) and
+    temperature (fit, warm-up, compensation). Returns (log to analyse, the log before
+    compensation or None, stationarity, temperature block, warnings)."""
+    if static not in ("require", "auto", "all", "longest"):
+        raise ConfigError(f"static={static!r}: choose require, auto, all or longest")
+    if compensation not in ("none", "linear", "quadratic"):
+        raise ConfigError(f"temperature_compensation={compensation!r}: choose none, linear or quadratic")
+    warns: list[str] = []
+    try:
+        st = detect_motion(log)
+    except InputError as exc:  # too short for the windows; the Allan checks decide later
+        st = None
+        warns.append(f"motion test skipped: {exc}")
+    if st is not None and st.verdict == "moving":
+        if static != "require":
+            log, st = static_part(log, st, static)  # its quality warning says what was kept
+        elif allow_motion:
+            warns.append(f"the log moves ({st.describe_moving()}); analysed whole as asked "
+                         "(--allow-motion): the terms include the motion")
+        else:
+            raise InputError(
+                f"{log.source.path or 'log'}: the sensor moves in {len(st.moving)} stretch(es), "
+                f"{st.moving_s:.1f} s of {log.duration_s:.1f} s: {st.describe_moving()}; Allan analysis "
+                "needs it at rest. Pass --static auto (static='auto') to analyse the static stretches, "
+                "or --allow-motion (allow_motion=True) to analyse the whole log anyway")
+    model = fit_temperature(log)
+    if model is None:
+        if compensation != "none":
+            raise ConfigError("temperature compensation asked but the log has no temperature channel")
+        return log, None, st, None, warns
+    block = {**model.to_dict(), "compensation": compensation}
+    if model.warm_up is not None:
+        warns.append(model.warm_up.describe())
+    if compensation == "none":
+        return log, None, st, block, warns
+    return compensate(log, model, compensation), log, st, block, warns
+
+
+def _uncompensated(raw: "Characterization") -> dict:
+    """The terms and Allan curves of the analysis without temperature compensation."""
+    return {ch.name: {**{t.name: {"value": t.value, "unit": t.unit}
+                         for t in (ch.graphical.white, ch.graphical.bias_instability, ch.graphical.random_walk)},
+                      "allan": {"tau_s": [float(v) for v in ch.curve.tau_s],
+                                "adev": [float(v) for v in ch.curve.adev], "unit": ch.unit}}
+            for ch in raw.channels}
+
+
 def characterize_channel(curve: AllanCurve, name: str, kind: str,
                          statistics: Optional[ChannelStats] = None) -> ChannelResult:
     """Regions, graphical read-off, fit, error model, its check and the advice of one channel.
@@ -211,6 +263,9 @@ def characterize(
     confidence: float = ONE_SIGMA,
     allow_saturation: bool = False,
     progress: Optional[ProgressCallback] = None,
+    static: str = "require",
+    allow_motion: bool = False,
+    temperature_compensation: str = "none",
 ) -> Characterization:
     """Characterize every channel of a static IMU log with Allan variance.
 
@@ -233,12 +288,28 @@ def characterize(
     progress : ProgressCallback, optional
         Called with one :class:`inskit.progress.Progress` (unit ``"tau"``) as Allan taus
         complete, summed over the sensors (``total`` = taus x sensors).
+    static : {"require", "auto", "all", "longest"}
+        A log that moves (:func:`inskit.motion.detect_motion`) is refused with ``"require"``
+        (an InputError naming the moving stretches); ``"auto"``/``"all"`` analyse every static
+        stretch as its own segment, ``"longest"`` the longest one (:func:`inskit.motion.static_part`).
+    allow_motion : bool
+        Analyse a moving log whole (the verdict is still recorded and warned about).
+    temperature_compensation : {"none", "linear", "quadratic"}
+        Remove the fitted bias(T) (:mod:`inskit.temperature`) before the Allan analysis; the
+        terms and curves without it are kept in ``temperature["uncompensated"]``.
 
     Returns
     -------
     Characterization
     """
     _refuse_saturation(log, allow_saturation)
+    log, raw_log, stationarity, temperature, pre_warnings = _rest_and_temperature(
+        log, static, allow_motion, temperature_compensation)
+    if raw_log is not None:  # the same analysis without compensation: the "without" terms and curves
+        temperature["uncompensated"] = _uncompensated(characterize(
+            raw_log, sensors=sensors, overlapping=overlapping, tau_s=tau_s, grid=grid,
+            points_per_decade=points_per_decade, min_clusters=min_clusters, confidence=confidence,
+            allow_saturation=True, allow_motion=True))
     blocks = _sensor_blocks(log, sensors)
     block_progress, next_block = _summed_progress(progress, len(blocks))
     results: list[ChannelResult] = []
@@ -273,5 +344,7 @@ def characterize(
             "confidence": float(confidence),
         },
         created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        warnings=tuple(warnings),
+        warnings=tuple(pre_warnings + warnings),
+        stationarity=stationarity,
+        temperature=temperature,
     )

@@ -47,13 +47,26 @@ def characterization_figure(char, *, title: str | None = None):
     from matplotlib.lines import Line2D
 
     kinds = [k for k in ("gyro", "accel") if any(c.kind == k for c in char.channels)]
-    fig = Figure(figsize=(6.4 * len(kinds), 5.2))
-    axes = fig.subplots(1, len(kinds), squeeze=False)
+    st = getattr(char, "stationarity", None)
+    if st is not None and st.verdict == "moving" and len(st.window_t_s) > 1:
+        # issue 9: a small time-series panel marks the moving and the analysed stretches
+        fig = Figure(figsize=(6.4 * len(kinds), 6.6))
+        grid = fig.add_gridspec(2, len(kinds), height_ratios=(4, 1))
+        axes = np.array([[fig.add_subplot(grid[0, i]) for i in range(len(kinds))]])
+        _motion_panel(fig.add_subplot(grid[1, :]), st)
+    else:
+        fig = Figure(figsize=(6.4 * len(kinds), 5.2))
+        axes = fig.subplots(1, len(kinds), squeeze=False)
+    uncomp = (getattr(char, "temperature", None) or {}).get("uncompensated", {})
     for ax, kind in zip(axes[0], kinds):
         scale = DEG_PER_RAD if kind == "gyro" else 1.0
         unit = "deg/s" if kind == "gyro" else "m/s$^2$"
         for ch in (c for c in char.channels if c.kind == kind):
             _draw_channel(ax, ch, scale)
+            if ch.name in uncomp:  # issue 9: the curve before temperature compensation
+                u = uncomp[ch.name]["allan"]
+                ax.loglog(u["tau_s"], np.asarray(u["adev"]) * scale, "-", color=_COLORS[ch.name[-1]],
+                          lw=0.7, alpha=0.45, label=f"{ch.name[-1]} without T compensation")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.grid(True, which="both", lw=0.3, alpha=0.6)
@@ -98,6 +111,21 @@ def _draw_channel(ax, ch, scale: float) -> None:
                 "v", mfc="none", mec=color, ms=9, gid=f"{axis}:B")
     if g.random_walk.value is not None:
         ax.plot([3.0], [g.random_walk.value * scale], "^", mfc="none", mec=color, ms=9, gid=f"{axis}:K")
+
+
+def _motion_panel(ax, st) -> None:
+    """Window gyro rate above rest against time; moving stretches shaded, analysed ones marked."""
+    t = np.asarray(st.window_t_s)
+    ax.semilogy(t, np.maximum(np.asarray(st.window_rate_deg_s), 1e-4), "-", color="k", lw=0.7)
+    for s in st.moving:
+        ax.axvspan(s.t_start_s, s.t_stop_s, color="tab:red", alpha=0.25, lw=0)
+    for s in st.used:
+        ax.axvspan(s.t_start_s, s.t_stop_s, ymax=0.08, color="tab:green", alpha=0.8, lw=0)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("rate above rest\n[deg/s]", fontsize=8)
+    ax.set_title(f"motion: {len(st.moving)} moving stretch(es) shaded red; analysed: {st.selection} "
+                 "(green)", fontsize=8)
+    ax.grid(True, lw=0.3, alpha=0.6)
 
 
 def plot_characterization(char, path, *, title: str | None = None) -> Path:
