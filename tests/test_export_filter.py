@@ -6,7 +6,8 @@ S_k and white, so NIS_k = y_k^T S_k^-1 y_k ~ chi2(m) with m = 3, and the sum ove
 chi2(3K) (Bar-Shalom, Li & Kirubarajan 2001, sec. 5.4.2). We accept the mean NIS inside the
 two-sided 99 % interval [chi2_{0.005}(3K), chi2_{0.995}(3K)] / K: 448 updates (7.5 min at 1 Hz)
 give [2.710, 3.306]. The same filter with Q ten times too small must fall outside it (it does,
-above: the predicted tilt is trusted too much between gravity references).
+above: the predicted tilt is trusted too much between gravity references), and with Q ten times
+too large below it.
 """
 
 from __future__ import annotations
@@ -140,3 +141,28 @@ def test_attitude_filter_nis_on_a_real_static_log(static_log_and_model, bias_mod
     assert run.rate_bias_rad_s[0] == pytest.approx(np.mean(log.gyro_rad_s[:, 0]), abs=2e-3)
     small_q = run_attitude_filter(cfg, log.gyro_rad_s, log.accel_m_s2, log.sample_rate_hz, q_scale=0.1)
     assert float(np.mean(small_q.nis)) > hi
+    if bias_model == "auto":  # and ten times too large fails on the other side
+        big_q = run_attitude_filter(cfg, log.gyro_rad_s, log.accel_m_s2, log.sample_rate_hz, q_scale=10.0)
+        assert float(np.mean(big_q.nis)) < lo
+
+
+def test_bias_filter_nis_on_the_same_log(static_log_and_model):
+    """The linear bias model measured by the gyro averaged over each 0.5-s step (R = N^2/dt, the
+    white noise's average): consistent on the real log (898 updates, 99 % bounds [2.794, 3.215]);
+    with R doubled it is not (the white density is what the innovations are made of here, so this
+    checks R's formula, not Q, which the attitude test does)."""
+    log, model = static_log_and_model
+    cfg = build_ekf_config(model, ExportOptions(dt_s=0.5))
+    z = log.gyro_rad_s[: len(log.gyro_rad_s) // 50 * 50].reshape(-1, 50, 3).mean(axis=1)
+    for r_scale, inside in ((1.0, True), (2.0, False)):
+        kf, _ = build_bias_filter(cfg)
+        kf.R = kf.R * r_scale
+        nis = []
+        for zk in z:
+            kf.predict()
+            kf.update(zk.reshape(3, 1))
+            y = np.asarray(kf.y).reshape(3, 1)
+            nis.append((y.T @ np.linalg.solve(kf.S, y)).item())
+        lo, hi = _bounds(len(nis))
+        assert (lo < float(np.mean(nis)) < hi) == inside, (r_scale, np.mean(nis), lo, hi)
+    np.testing.assert_allclose(kf.H @ kf.x[:, 0], log.gyro_rad_s.mean(axis=0), atol=5e-4)

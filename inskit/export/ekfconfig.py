@@ -39,7 +39,7 @@ from .. import __version__
 from ..errors import ConfigError, InputError
 from ..model.discrete import van_loan
 from ..model.reduce import reduce_bias
-from ..units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
+from ..units import STANDARD_GRAVITY_M_S2
 from ._common import AXES, ExportOptions, turn_on_std
 
 __all__ = ["EKF_SCHEMA", "build_ekf_config", "config_matrices"]
@@ -95,6 +95,19 @@ def _bias_block(name: str, unit: str, gms, k):
 
 def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
     """The ``inskit.ekf_config/1`` document for ``imu`` (an :class:`inskit.model.imu.ImuErrorModel`).
+
+    Parameters
+    ----------
+    imu : ImuErrorModel
+        Needs all three gyro and accelerometer channels (the gravity reference uses the latter).
+    opts : ExportOptions, optional
+        ``dt_s`` [s], ``layout``, ``bias_model``, ``tau_range_s``, ``inflate``, ``vibration_factor``,
+        ``measurement_rate_hz`` [Hz], ``p0_source`` are used.
+
+    Returns
+    -------
+    dict
+        JSON/YAML-ready (module docstring; docs/exporters.md).
 
     Raises
     ------
