@@ -99,7 +99,7 @@ def test_real_log_with_its_ekf_config(tmp_path, capsys):
 
     log = Path(__file__).resolve().parent / "data" / "tomisuarez2-ImuCalibration" / "static-7.5min-100hz-raw.csv"
     assert main(["characterize", str(log), "-q", "-o", str(tmp_path / "r.json")]) == 0
-    assert main(["export-ekf-config", str(tmp_path / "r.json"), "--format", "filterpy", "--dt-s", "0.04",
+    assert main(["export-ekf-config", str(tmp_path / "r.json"), "--format", "filterpy", "--dt-s", "0.1",
                  "-o", str(tmp_path / "ekf.json")]) == 0
     capsys.readouterr()
     rc = main(["validate", str(log), "--model", str(tmp_path / "r.json"), "--calibration-s", "10",
