@@ -75,10 +75,16 @@ def characterization_figure(char, *, title: str | None = None):
         ax.set_title(f"{'gyroscope' if kind == 'gyro' else 'accelerometer'}"
                      f" ({int(round(100 * char.channels[0].curve.confidence))} % intervals)")
         handles, labels = ax.get_legend_handles_labels()
-        handles += [Line2D([], [], marker="s", ls="", mfc="none", mec="k"),
-                    Line2D([], [], marker="v", ls="", mfc="none", mec="k"),
-                    Line2D([], [], marker="^", ls="", mfc="none", mec="k")]
-        labels += ["N read at tau = 1 s", "minimum (B x 0.664)", "K read at tau = 3 s"]
+        # a key only for what this panel draws: a K entry on a curve with no K read-off misleads
+        drawn = {ln.get_gid().split(":", 1)[1] for ln in ax.get_lines() if ln.get_gid()}
+        keys = (("N-line", dict(ls="--", lw=0.6, color="0.4"), "-1/2 line through N"),
+                ("N", dict(marker="s", ls="", mfc="none", mec="k"), "N read at tau = 1 s"),
+                ("B", dict(marker="v", ls="", mfc="none", mec="k"), "minimum (B x 0.664)"),
+                ("K", dict(marker="^", ls="", mfc="none", mec="k"), "K read at tau = 3 s"))
+        for key, style, text in keys:
+            if key in drawn:
+                handles.append(Line2D([], [], **style))
+                labels.append(text)
         ax.legend(handles, labels, fontsize=7, ncol=2, loc="best")
     src = char.source.path or "in-memory log"
     fig.suptitle(title or f"Allan deviation: {Path(src).name} ({char.duration_s / 60:.1f} min at "
