@@ -8,25 +8,42 @@ import inskit
 
 
 @pytest.fixture(scope="module")
-def bundled_gyro_char():
+def bundled_char():
     from inskit.io import bundled_log_path
 
-    return inskit.characterize(inskit.load(bundled_log_path()), sensors="gyro")
+    return inskit.characterize(inskit.load(bundled_log_path()))
 
 
-def test_plot_legend_keys_only_what_the_panel_draws(bundled_gyro_char):
+def test_plot_legend_keys_only_what_the_panel_draws(bundled_char):
     """The bundled log has no K read-off on any gyro axis and a B minimum on y only: the legend
     must not key a K marker that is nowhere on the panel, and the dashed -1/2 line through N,
     which is drawn, must be keyed."""
     from inskit.report.plot import characterization_figure
 
-    char = bundled_gyro_char
-    (ax,) = characterization_figure(char).get_axes()
+    char = bundled_char
+    ax = characterization_figure(char).get_axes()[0]  # the gyroscope panel
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    has = {k: any(getattr(c.graphical, f).value is not None for c in char.channels)
+    gyros = [c for c in char.channels if c.kind == "gyro"]
+    has = {k: any(getattr(c.graphical, f).value is not None for c in gyros)
            for k, f in (("N", "white"), ("B", "bias_instability"), ("K", "random_walk"))}
     assert has == {"N": True, "B": True, "K": False}  # what the bundled log shows (its report)
     assert ("K read at tau = 3 s" in labels) is has["K"]
     assert ("minimum (B x 0.664)" in labels) is has["B"]
     assert "N read at tau = 1 s" in labels
     assert "-1/2 line through N" in labels
+
+
+def test_ekf_config_bias_warning_gives_the_unit_and_the_choice_asked(bundled_char):
+    """gyro_x of the bundled log has no bias term: the filterpy config's warning states the K_max
+    bound it used. That number needs its unit, and with the default --bias-model auto the words
+    must not claim the user asked for 'random-walk'."""
+    from inskit.export.ekfconfig import build_ekf_config
+    from inskit.model.imu import ImuErrorModel
+
+    cfg = build_ekf_config(ImuErrorModel.from_characterization(bundled_char))
+    (warn,) = [w for w in cfg["warnings"] if w.startswith("gyro_x:")]
+    assert "K_max" in warn
+    assert "rad/s^2/sqrt(Hz) at tau_max" in warn
+    assert "(asked: auto)" in warn
+    accel = [w for w in cfg["warnings"] if w.startswith("accel_") and "K_max" in w]
+    assert all("m/s^3/sqrt(Hz) at tau_max" in w for w in accel)

@@ -36,6 +36,7 @@ from datetime import datetime, timezone
 import numpy as np
 
 from .. import __version__
+from ..allan.terms import TERM_UNITS
 from ..errors import ConfigError, InputError
 from ..model.discrete import van_loan
 from ..model.reduce import reduce_bias
@@ -50,6 +51,7 @@ EKF_SCHEMA = "inskit.ekf_config/1"
 def _bias_terms(model, choice: str, opts: ExportOptions, name: str = ""):
     """(GM list [(sigma, T)], K, words, reduction dict or None, warning or None) of one channel."""
     gms, k = model.gauss_markov, float(model.random_walk_si_per_s_per_sqrt_hz)
+    asked = choice
     if choice == "auto":
         # a bias with no process noise would let P collapse; without a resolved term the random
         # walk takes the largest K the curve allows (below)
@@ -57,8 +59,8 @@ def _bias_terms(model, choice: str, opts: ExportOptions, name: str = ""):
     if not gms and k == 0.0:
         kb = float(model.adev(model.tau_max_s)) * math.sqrt(3.0 / model.tau_max_s)
         warn = (f"{name or model.kind}: no bias term in the recording; the bias is a random walk with the upper "
-                f"bound K_max = ADEV(tau_max) sqrt(3/tau_max) = {kb:.3g} at tau_max = {model.tau_max_s:.3g} s "
-                f"(asked: {choice})")
+                f"bound K_max = ADEV(tau_max) sqrt(3/tau_max) = {kb:.3g} {TERM_UNITS[model.kind]['random_walk']} "
+                f"at tau_max = {model.tau_max_s:.3g} s (asked: {asked})")
         return [], kb, warn, None, warn
     red, rep = reduce_bias(model, choice, opts.tau_range_s)
     return ([(g.sigma_si, g.correlation_time_s) for g in red.gauss_markov],
