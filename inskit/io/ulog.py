@@ -376,7 +376,9 @@ def read_ulog(path, *, message: str | None = None, imu: int | None = None,
     details["sources"] = [s.describe() for s in sources]
     details["time_base"] = "PX4 boot clock, sample stamps [us]"
     src = SourceInfo(path=path, format="ulog", sensor="unknown", details=details)
+    # no nominal rate: chosen.rate_hz is count / span of these same stamps (lowered by any gap), so
+    # a cross-check against it would only repeat the gaps as a false rate mismatch
     return _named(path, lambda: make_log(
-        gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t, sample_rate_hz=chosen.rate_hz,
+        gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t, sample_rate_hz=None,
         rate_source="timestamps", timestamp_kind="sample-clock", source=src, extra_warnings=warns,
         non_finite_dropped=bad))
