@@ -65,3 +65,24 @@ def test_ulog_with_a_gap_has_no_rate_mismatch_against_its_own_stamps():
     dt_s = np.diff(t_s)
     (gap,) = log.quality.gaps
     assert gap.missing_samples == round(dt_s[0] / np.median(dt_s)) - 1  # 161.3 ms / 4.888 ms - 1
+
+
+def test_terms_table_model_line_names_the_quantization_the_model_holds():
+    """The rotation log's static stretches give gyro_y a graphical Q, which the filter model
+    takes: the table's model line must show it, since the model/measured ratio printed under it
+    (and the plot's filter-model curve) include the Q term sqrt(3) Q / tau (IEEE 952 Annex C)."""
+    from inskit.report.tables import format_terms_table
+
+    log = inskit.load("tests/data/tomisuarez2-ImuCalibration/rotation-90deg-about-x-100hz-raw.csv")
+    char = inskit.characterize(log, sensors="gyro", static="auto")
+    (gy,) = [c for c in char.channels if c.name == "gyro_y"]
+    q = gy.model.quantization_si_s
+    assert q > 0 and q == gy.graphical.quantization.value
+    block = format_terms_table(char).split("gyro_y")[1].split("gyro_z")[0]
+    (model_line,) = [ln for ln in block.splitlines() if ln.lstrip().startswith("model")]
+    assert f"; Q {q:.3g} rad" in model_line
+    # a model without Q says nothing of it
+    (gx,) = [c for c in char.channels if c.name == "gyro_x"]
+    assert gx.model.quantization_si_s == 0
+    gx_block = format_terms_table(char).split("gyro_x")[1].split("gyro_y")[0]
+    assert "; Q " not in gx_block

@@ -44,7 +44,10 @@ def format_terms_table(char) -> str:
         gm = ", ".join(f"sigma {g.sigma_si:.3g} {m.rate_unit} tau_c {g.correlation_time_s:.3g} s"
                        for g in m.gauss_markov) or "none"
         lines.append(f"  model     white {m.white_si_per_sqrt_hz:.3g} {TERM_UNITS[m.kind]['white']}; GM {gm}; "
-                     f"RW {m.random_walk_si_per_s_per_sqrt_hz:.3g} {TERM_UNITS[m.kind]['random_walk']}")
+                     f"RW {m.random_walk_si_per_s_per_sqrt_hz:.3g} {TERM_UNITS[m.kind]['random_walk']}"
+                     # Q is in the model's ADEV (and its check) whenever it is there: say so
+                     + (f"; Q {m.quantization_si_s:.3g} {TERM_UNITS[m.kind]['quantization']}"
+                        if m.quantization_si_s > 0 else ""))
         if math.isfinite(chk.tau_at_worst_s):
             lines.append(f"            worst model/measured ratio {chk.worst_ratio:.3g} at tau "
                          f"{chk.tau_at_worst_s:.3g} s; inside the intervals at "
