@@ -79,13 +79,17 @@ def read_document(path, what: str, schema: str) -> dict:
         raise FormatError(f"{what} {path}: not valid JSON/YAML ({first})") from None
     except OSError as exc:
         raise MissingFileError(f"{what} {path}: cannot read it ({exc.strerror or exc})") from None
-    found = data.get("schema") if isinstance(data, dict) else None
+    if not isinstance(data, dict):  # a CSV log or an empty file read as YAML: no schema to name
+        kind = {"str": "plain text", "list": "a list", "NoneType": "empty"}.get(
+            type(data).__name__, f"a {type(data).__name__}")
+        raise FormatError(f"{what} {path}: not an inskit document (its content is {kind}, not a "
+                          f"mapping); expected schema {schema!r}")
+    found = data.get("schema")
     if found != schema:
         name = schema.split("/")[0]
         if isinstance(found, str) and found.split("/")[0] == name:
             raise FormatError(f"{what} {path}: schema {found!r} is a version this inskit does not read "
                               f"(it reads {schema!r}); upgrade inskit or rewrite the file")
-        shown = found if found is not None else (type(data).__name__ if not isinstance(data, dict)
-                                                 else "none")
+        shown = found if found is not None else "none"
         raise FormatError(f"{what} {path}: schema {shown!r}, expected {schema!r}")
     return data
