@@ -46,6 +46,22 @@ def register(sub) -> None:
     i.set_defaults(func=run_mpu6050)
 
 
+def _check_out_suffix(out: Path, kind: str, name: str) -> None:
+    """Refuse an ``--out`` name that inskit would later open with another reader: the suffix
+    picks the reader first (:func:`inskit.io.detect.log_kind`), so a tlog saved as ``.csv`` (or a
+    CSV as ``.tlog``) would be unreadable after hours of recording. Other names are sniffed."""
+    from ..io.detect import TEXT_SUFFIXES
+
+    suffix = out.suffix.lower()
+    read_as = "text" if suffix in TEXT_SUFFIXES else {".tlog": "tlog", ".bin": "dataflash"}.get(suffix)
+    if read_as not in (None, kind):
+        raise ConfigError(f"--out {out}: inskit reads a {suffix!r} file as {read_as}, but this "
+                          f"recording is a {name}; name it {out.with_suffix(_SUFFIX[kind]).name}")
+
+
+_SUFFIX = {"tlog": ".tlog", "text": ".csv"}
+
+
 def _sigterm_as_interrupt() -> None:
     """SIGTERM ends a recording the way Ctrl-C does: the recorder closes its file and returns."""
 
@@ -58,6 +74,7 @@ def _sigterm_as_interrupt() -> None:
 def run_mavlink(args) -> int:
     from ..io.mavlink.live import record_mavlink
 
+    _check_out_suffix(args.out, "tlog", "MAVLink tlog")
     _sigterm_as_interrupt()
 
     progress, done = status_line(args, lambda ev: f"{ev.detail.get('frames', 0)} frames, "
@@ -81,6 +98,7 @@ def run_mavlink(args) -> int:
 def run_mpu6050(args) -> int:
     from ..io.mpu6050.recorder import record_mpu6050
 
+    _check_out_suffix(args.out, "text", "CSV")
     _sigterm_as_interrupt()
 
     progress, done = status_line(args, lambda ev: f"{ev.detail.get('samples', 0)} samples, "
