@@ -20,6 +20,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+from .._interrupt import StopRequest
 from ..errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileError
 from .tlog_fast import RADIO_SOURCE as _RADIO_SOURCE  # SiK radio frames: own sequence
 
@@ -344,6 +345,14 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
     ConfigError
         A rate, duration or timeout that is not a positive number, or a bad connection string.
     """
+    # SIGINT/SIGTERM only set a flag while recording: the frame in hand is written and counted
+    with StopRequest() as stop:
+        return _record(stop, connect, out_path, baud, duration_s, imu_rate_hz,
+                       heartbeat_timeout_s, progress)
+
+
+def _record(stop: StopRequest, connect, out_path, baud, duration_s, imu_rate_hz,
+            heartbeat_timeout_s, progress) -> RecordSummary:
     for name, value in (("imu_rate_hz", imu_rate_hz), ("heartbeat_timeout_s", heartbeat_timeout_s),
                         ("duration_s", 1.0 if duration_s is None else duration_s)):
         if isinstance(value, bool) or not (isinstance(value, (int, float))
@@ -370,6 +379,8 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
         t_flush = t_progress = t_gcs_hb = t_open - 10.0
         last_frames = last_imu = 0
         while True:
+            if stop.requested:
+                raise KeyboardInterrupt
             now = time.monotonic()
             if now - t_gcs_hb >= _GCS_HEARTBEAT_PERIOD_S:
                 # Some autopilots (PX4) only stream to a link that shows a GCS heartbeat.
@@ -402,6 +413,10 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
             try:
                 msg = conn.recv_msg()
             except _LinkClosed:
+                if rec.target is None:  # nothing to record: a failed connection, as on UDP
+                    no_heartbeat = True
+                    raise DeviceError(f"MAVLink connection {connect} closed by the other side "
+                                      "before any vehicle heartbeat; nothing recorded") from None
                 _log.warning("MAVLink connection %s closed by the other side; stopping", connect)
                 break
             except OSError as exc:  # serial unplugged, socket reset
@@ -425,6 +440,7 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
                     os.remove(out)  # do not leave an empty log behind a failed connection
         finally:
             conn.close()
+    interrupted = interrupted or stop.requested
     if rec is None or writer is None:  # interrupted before the file existed
         return RecordSummary(out_path=out, frames=0, interrupted=interrupted,
                              stream_request="no answer: interrupted before any request")

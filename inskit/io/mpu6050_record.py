@@ -8,8 +8,10 @@ Sample times come from the chip's sample clock: sample ``i`` of the stream is at
 Ending a recording:
 
 * ``duration_s`` reached: exactly ``round(duration_s * rate)`` sample slots (samples + gaps).
-* Ctrl-C (KeyboardInterrupt; the CLI turns SIGTERM into one): the file is closed with every
-  sample read so far and the summary says ``interrupted=True``.
+* SIGINT (Ctrl-C) or SIGTERM: while recording in the main thread, the recorder's own handlers
+  only set a flag (a signal never interrupts a write); the batch in hand is written, the file is
+  closed with every sample read so far and the summary says ``interrupted=True``. A
+  KeyboardInterrupt raised by the ``progress`` callback ends it the same way.
 * A persistent bus error (DeviceError after the retries): the file is closed with every sample
   read so far and :class:`RecordingError` (a DeviceError) is raised; its ``summary`` attribute
   holds the :class:`RecordSummary` (with ``error`` set). Raising, rather than returning, makes the
@@ -27,6 +29,7 @@ from typing import Callable
 
 import numpy as np
 
+from .._interrupt import StopRequest
 from ..errors import ConfigError, DeviceError
 from .csvwriter import CANONICAL_COLUMNS, CanonicalCsvWriter
 from .mpu6050 import FIFO_SIZE_BYTES, SAMPLE_BYTES, Mpu6050
@@ -217,10 +220,14 @@ def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSumm
     interrupted = False
     error: DeviceError | None = None
 
-    with CanonicalCsvWriter(out_path, CANONICAL_COLUMNS, clock=clock.monotonic) as writer:
+    # SIGINT/SIGTERM only set stop.signum: the batch in hand is written, then the file closed
+    with StopRequest() as stop, CanonicalCsvWriter(out_path, CANONICAL_COLUMNS,
+                                                   clock=clock.monotonic) as writer:
         next_poll_s = clock.monotonic()
         try:
             while target is None or slot < target:
+                if stop.requested:
+                    raise KeyboardInterrupt
                 # fixed schedule, but after a stall skip the missed polls instead of bursting
                 next_poll_s = max(next_poll_s + poll_s, clock.monotonic())
                 clock.sleep(next_poll_s - clock.monotonic())
@@ -264,6 +271,7 @@ def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSumm
         except DeviceError as exc:
             error = exc
         rows = writer.rows
+    interrupted = interrupted or stop.requested
 
     rate_samples += seg_samples
     rate_span_s += seg_last_s - seg_start_s
