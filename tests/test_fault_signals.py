@@ -18,6 +18,9 @@ import numpy as np
 import pytest
 
 from inskit.cli import record as cli_record
+from inskit.io.csv import writer as csv_writer
+from inskit.io.mavlink import live
+from inskit.io.mpu6050 import EmulatedMpu6050, VirtualClock, record_mpu6050
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -68,26 +71,13 @@ class SignalAt:
         sys.settrace(None)
 
 
-def _mpu_modules():
-    from inskit.io import mpu6050 as pkg
-
-    emulator = sys.modules.get("inskit.io.mpu6050.emulator") or __import__(
-        "inskit.io.mpu6050_emulator", fromlist=["x"])
-    return pkg, emulator
-
-
 def _record_mpu(tmp_path, k):
-    from inskit.io.csvwriter import CanonicalCsvWriter  # noqa: F401 (path only)
-
-    pkg, emulator = _mpu_modules()
-    writer_file = sys.modules[pkg.record_mpu6050.__module__].CanonicalCsvWriter
-    writer_file = sys.modules[writer_file.__module__].__file__
-    clock = emulator.VirtualClock()
-    emu = emulator.EmulatedMpu6050(clock=clock, seed=1)
+    clock = VirtualClock()
+    emu = EmulatedMpu6050(clock=clock, seed=1)
     path = tmp_path / f"rec{k}.csv"
-    with cli_signal_handling(), SignalAt([writer_file], k, WRITE_PATH) as tracer:
+    with cli_signal_handling(), SignalAt([csv_writer.__file__], k, WRITE_PATH) as tracer:
         try:
-            s = pkg.record_mpu6050(emu, path, sample_rate_hz=RATE_HZ, duration_s=DURATION_S, clock=clock)
+            s = record_mpu6050(emu, path, sample_rate_hz=RATE_HZ, duration_s=DURATION_S, clock=clock)
         except KeyboardInterrupt:
             s = None
     return s, path, tracer.count
@@ -116,18 +106,12 @@ def test_mpu6050_sigterm_at_every_line_of_the_csv_write_path(tmp_path):
 
 
 # ---------------------------------------------------------------------------- MAVLink
-def _live_module():
-    return sys.modules.get("inskit.io.mavlink.live") or __import__(
-        "inskit.io.mavlink_live", fromlist=["x"])
-
-
 class FakeLink:
     """A vehicle that sends one heartbeat then ``n`` RAW_IMU frames, then closes the link."""
 
-    def __init__(self, live, n=40, heartbeat=True):
+    def __init__(self, n=40, heartbeat=True):
         from pymavlink.dialects.v20 import ardupilotmega as mav2
 
-        self.live = live
         enc = mav2.MAVLink(None, srcSystem=1, srcComponent=1)
         frames = []
         if heartbeat:
@@ -145,7 +129,7 @@ class FakeLink:
 
     def recv_msg(self):
         if not self.msgs:
-            raise self.live._LinkClosed
+            raise live._LinkClosed
         return self.msgs.pop(0)
 
     def probably_vehicle_heartbeat(self, msg):
@@ -174,8 +158,7 @@ def _tlog_frames(path):
 
 
 def _record_mav(tmp_path, monkeypatch, k):
-    live = _live_module()
-    link = FakeLink(live)
+    link = FakeLink()
     monkeypatch.setattr(live, "_open", lambda connect, baud: link)
     path = tmp_path / f"rec{k}.tlog"
     with cli_signal_handling(), SignalAt([live.__file__], k) as tracer:
