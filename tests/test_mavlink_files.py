@@ -290,11 +290,14 @@ def test_fast_tlog_path_identical_to_pymavlink(tmp_path):
             assert (x is None and y is None) or x.tobytes() == y.tobytes(), (message, name)
         assert f.quality.packet_loss == p.quality.packet_loss
         assert f.source.details["packet_loss_all_sources"] == p.source.details["packet_loss_all_sources"]
-    # a damaged file is left to pymavlink's parser
+    # a damaged file goes to the resynchronising scanner (issue 10), which keeps at least every
+    # frame pymavlink's own resynchronising parser keeps (tests/test_fault_tlog.py: all intact)
     bad = bytearray(a)
     bad[len(bad) // 2] ^= 0x55
     d = read_tlog(_write(tmp_path, "d.tlog", bytes(bad)))
-    assert d.source.details["decoder"] == "pymavlink"
+    assert d.source.details["decoder"] == "inskit-resync"
+    p = read_tlog(tmp_path / "d.tlog", fast=False)
+    assert set(p.t_s.tolist()) <= set(d.t_s.tolist())
 
 
 def test_crc_x25_matches_pymavlink():

@@ -41,7 +41,8 @@ from ...units import (CDEGC_TO_DEGC, MG_TO_M_S2, MPU6050_ACCEL_LSB_PER_G, MPU605
 from .messages import (MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_INVALID, RADIO_SOURCE, SCALED_INSTANCE,
                        TLOG_IMU_MESSAGES, TLOG_RANK)
 from .sources import ImuSource, check_path, finish, mean_rate, select
-from .tlog_fast import read_clean_tlog
+from .tlog_fast import read_clean_tlog, tlog_contents
+from .tlog_resync import scan_tlog_resync
 
 __all__ = ["read_tlog", "tlog_sources"]
 
@@ -70,6 +71,8 @@ class _TlogScan:
     counts: Counter     # message type -> count
     stopped: str = ""   # why parsing stopped early, if it did
     fast: bool = False  # read by the vectorized path
+    damage: str = ""    # what resynchronisation skipped and lost, if anything
+    resync: bool = False  # read by the resynchronising scanner (tlog_resync)
 
 
 def _open_tlog(path):
@@ -147,10 +150,12 @@ def _scan_tlog(path: str, progress=None) -> _TlogScan:
 
 
 def _scan_tlog_fast(path: str, progress=None) -> _TlogScan | None:
-    """The vectorized path for clean logs; None when the file needs pymavlink's resync."""
-    res = read_clean_tlog(path)
+    """The vectorized path: clean logs in one pass; damaged, padded or big ones through the
+    windowed resynchronising scanner (:mod:`.tlog_resync`); None for an empty file."""
+    size = os.path.getsize(path)
+    res = read_clean_tlog(path) if 0 < size <= _CLEAN_PASS_MAX_BYTES else None
     if res is None:
-        return None
+        return _scan_tlog_resync(path, size, progress) if size else None
     rows, autopilot, loss, counts, truncated = res
     if progress is not None:
         progress(100)
@@ -158,6 +163,30 @@ def _scan_tlog_fast(path: str, progress=None) -> _TlogScan | None:
                      counts=Counter(counts), fast=True,
                      stopped="the last frame is cut off by the end of the file (truncated log)"
                      if truncated else "")
+
+
+#: the one-pass clean reader holds a few bytes of index per file byte: above this size the
+#: windowed scanner (bounded memory) reads the file instead
+_CLEAN_PASS_MAX_BYTES = 64 << 20
+
+
+def _scan_tlog_resync(path: str, size: int, progress=None) -> _TlogScan:
+    import mmap
+
+    from pymavlink.dialects.v20 import ardupilotmega as mav2
+
+    def on_bytes(event):  # the readers' callback takes a percentage
+        progress(int(100 * event.done / max(event.total, 1)))
+
+    with open(path, "rb") as f:
+        buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+    arr, damage, truncated = scan_tlog_resync(buf, mav2, progress=None if progress is None
+                                              else on_bytes)
+    rows, autopilot, loss, counts = tlog_contents(arr, mav2)
+    stopped = "the last frame is cut off by the end of the file (truncated log)" if truncated else ""
+    return _TlogScan(rows=rows, autopilot=autopilot, loss=Counter(loss), bad_data=damage.ranges,
+                     counts=Counter(counts), fast=True, stopped=stopped,
+                     damage=damage.describe(path), resync=True)
 
 
 def _scan(path: str, fast: bool, progress=None) -> _TlogScan:
@@ -237,7 +266,7 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     details = {"message": src.message, "instance": src.instance, "system": src.system,
                "component": src.component, "bad_frames": scan.bad_data,
                "packet_loss_all_sources": int(sum(scan.loss.values())),
-               "decoder": "inskit-fast" if scan.fast else "pymavlink"}
+               "decoder": "inskit-resync" if scan.resync else "inskit-fast" if scan.fast else "pymavlink"}
     gyro_fs = accel_fs = None
     t_s = _time_s(src.message, t_raw)
     if src.message == "HIGHRES_IMU":
@@ -270,7 +299,9 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     else:
         g_si, a_si = gyro * MRAD_TO_RAD, acc * MG_TO_M_S2
         temp = _temp_c_or_none(temp_raw, warns)
-    if scan.bad_data:
+    if scan.damage:
+        warns.append(scan.damage)
+    elif scan.bad_data:
         warns.append(f"{scan.bad_data} corrupted MAVLink frame(s) skipped (bad CRC or framing)")
     if scan.stopped:
         warns.append(scan.stopped)
