@@ -95,20 +95,67 @@ def select(path: str, sources: list[ImuSource], rank: dict, message, imu, system
     return chosen, warns
 
 
+#: a stamp this many median steps away from where its two neighbours put it is damaged
+SPIKE_STEPS = 50.0
+
+
+def stamp_spikes(t_s: np.ndarray) -> np.ndarray:
+    """Mask of single records whose stamp is implausible against their neighbours.
+
+    Record ``i`` is a spike when its two neighbours agree with each other (they advance by at
+    most 4 median steps) but ``t[i]`` lies more than :data:`SPIKE_STEPS` median steps outside
+    the interval they span: one damaged stamp (a flipped bit), not a clock that runs backwards
+    or a real gap (the neighbours of a gap disagree). The first and last records are judged by
+    the two records next to them. Non-finite stamps are not spikes (dropped elsewhere).
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    n = t.size
+    out = np.zeros(n, dtype=bool)
+    if n < 5:
+        return out
+    with np.errstate(invalid="ignore"):
+        d = np.diff(t)
+        pos = d[np.isfinite(d) & (d > 0)]
+        if pos.size == 0:
+            return out
+        step = float(np.median(pos))
+        tol = SPIKE_STEPS * step
+        lo, hi = t[:-2], t[2:]
+        agree = (hi >= lo) & (hi - lo <= 4 * step)
+        mid = t[1:-1]
+        out[1:-1] = agree & ((mid < lo - tol) | (mid > hi + tol))
+        # ends: the next two (previous two) records agree and the end stamp is far from them
+        if 0 <= t[2] - t[1] <= 4 * step and not (t[1] - tol - 4 * step <= t[0] <= t[1] + tol):
+            out[0] = True
+        if 0 <= t[-2] - t[-3] <= 4 * step and not (t[-2] - tol <= t[-1] <= t[-2] + tol + 4 * step):
+            out[-1] = True
+    return out
+
+
 def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_rate_hz=None,
            rate_source="timestamps", host_t_s=None, packet_loss=None, warnings=(),
            gyro_fs=None, accel_fs=None) -> ImuLog:
-    """Drop non-finite rows (corruption), then hand the arrays to quality.make_log."""
+    """Drop non-finite rows and records with an implausible stamp (corruption), then hand the
+    arrays to quality.make_log."""
     warnings = list(warnings)
     cols = [a for a in (gyro, accel) if a is not None]
     ok = np.isfinite(t_s)
+    spikes = stamp_spikes(np.where(ok, t_s, np.nan))
+    if spikes.any():
+        first = int(np.flatnonzero(spikes)[0])
+        warnings.append(f"{path}: {int(spikes.sum())} record(s) with a time stamp implausible "
+                        f"against its neighbours dropped as damaged, first at record index "
+                        f"{first} ({t_s[first]:.9g} s)")
+        ok &= ~spikes
     for a in cols:
         ok &= np.all(np.isfinite(a), axis=1)
     if temp is not None:
         ok &= np.isfinite(temp)
     bad = int(ok.size - np.count_nonzero(ok))
+    n_spikes = int(spikes.sum())
+    if bad - n_spikes:
+        warnings.append(f"{bad - n_spikes} message(s) with non-finite values dropped (corrupted?)")
     if bad:
-        warnings.append(f"{bad} message(s) with non-finite values dropped (corrupted?)")
         t_s = t_s[ok]
         gyro = gyro[ok] if gyro is not None else None
         accel = accel[ok] if accel is not None else None
@@ -119,4 +166,5 @@ def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_
                     sample_rate_hz=sample_rate_hz, rate_source=rate_source,
                     timestamp_kind="sample-clock", source=src, gyro_full_scale_rad_s=gyro_fs,
                     accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
-                    extra_warnings=warnings, non_finite_dropped=bad, host_t_s=host_t_s)
+                    extra_warnings=warnings, non_finite_dropped=bad - n_spikes,
+                    host_t_s=host_t_s)
