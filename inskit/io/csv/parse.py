@@ -85,7 +85,7 @@ def _plan_columns(names: list[str], columns, gyro_unit, accel_unit, time_unit, t
                   raw_default: bool, where: str) -> _Plan:
     plan = _Plan()
     low = [n.lower() for n in names]
-    tscale = _TIME_SCALE[time_unit]
+    tscale = _TIME_SCALE[time_unit or "s"]
 
     def find(spec, role):
         if isinstance(spec, int) and not isinstance(spec, bool):
@@ -127,16 +127,19 @@ def _plan_columns(names: list[str], columns, gyro_unit, accel_unit, time_unit, t
         m = _CANON.match(n)
         if m:
             if m["t"] and plan.time is None:
+                if time_unit is not None and time_unit != m["tu"]:  # refused like the others
+                    raise ConfigError(f"{where}: column {names[idx]!r} says {m['tu']} but "
+                                      f"time_unit={time_unit!r}")
                 plan.time = (idx, _TIME_SCALE[m["tu"]])
             elif m["g"]:
                 u = _GYRO_UNITS[m["gu"]]
                 if gyro_unit is not None and gyro_unit != u:
-                    raise ConfigError(f"column {names[idx]!r} says {u} but gyro_unit={gyro_unit!r}")
+                    raise ConfigError(f"{where}: column {names[idx]!r} says {u} but gyro_unit={gyro_unit!r}")
                 plan.gyro[m["ga"]] = (idx, u)
             elif m["a"]:
                 u = _ACCEL_UNITS[m["au"]]
                 if accel_unit is not None and accel_unit != u:
-                    raise ConfigError(f"column {names[idx]!r} says {u} but accel_unit={accel_unit!r}")
+                    raise ConfigError(f"{where}: column {names[idx]!r} says {u} but accel_unit={accel_unit!r}")
                 plan.accel[m["aa"]] = (idx, u)
             elif m["tc"]:
                 plan.temp = (idx, m["tcu"])

@@ -38,6 +38,7 @@ from ...log import AXES, ImuLog, SourceInfo
 from ...progress import ProgressCallback, report
 from ...quality import make_log
 from ...units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
+from .. import plausible as _plausible
 from .. import presets as _presets
 from .parse import (
     _ACCEL_UNITS,
@@ -98,7 +99,7 @@ def read_csv(
     gyro_unit: str | None = None,
     accel_unit: str | None = None,
     temp_unit: str | None = None,
-    time_unit: str = "s",
+    time_unit: str | None = None,
     delimiter: str | None = None,
     sensor: str | None = None,
     sample_rate_hz: float | None = None,
@@ -122,8 +123,9 @@ def read_csv(
         Unit of accelerometer columns whose name does not say it.
     temp_unit : {"C", "lsb"}, optional
         Unit of a mapped temperature column (default deg C).
-    time_unit : {"s", "ms", "us", "ns"}
-        Unit of a mapped or unit-less time column.
+    time_unit : {"s", "ms", "us", "ns"}, optional
+        Unit of a mapped or unit-less time column (default s); a column whose name gives
+        another unit (``t_s``, ``t_ms``) is refused with a ConfigError.
     delimiter : str, optional
         Field separator; sniffed (``,`` ``;`` tab ``|`` whitespace) when None.
     sensor : str, optional
@@ -161,7 +163,7 @@ def read_csv(
     """
     if timestamps not in _TS_KINDS:
         raise ConfigError(f"timestamps must be one of {_TS_KINDS}, got {timestamps!r}")
-    if not isinstance(time_unit, str) or time_unit not in _TIME_SCALE:
+    if time_unit is not None and (not isinstance(time_unit, str) or time_unit not in _TIME_SCALE):
         raise ConfigError(f"time_unit must be one of {sorted(_TIME_SCALE)}, got {time_unit!r}")
     gyro_unit = _unit(_GYRO_UNITS, gyro_unit, "gyro_unit")
     accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
@@ -186,6 +188,8 @@ def read_csv(
     sensor_name, gyro, accel, temp, gyro_fs, accel_fs = _scaled(
         data, plan, sensor, gyro_range_dps, accel_range_g, warns, details)
     t, kind, rate, rate_source = _time(data, plan, head.meta, sample_rate_hz, timestamps, where, warns)
+    _check_plausible(t, rate, rate_source, gyro, accel, plan, head.names, line_no, where,
+                     time_unit is not None, sensor_name)
     fmt = "tomisuarez2-raw-csv" if raw_layout else "csv"
     source = SourceInfo(path=where, format=fmt, sensor=sensor_name or "unknown", details=details)
 
@@ -259,6 +263,22 @@ def _numbers(text: str, head: _Head, where: str) -> tuple[np.ndarray, np.ndarray
     if data.shape[0] == 0:
         raise FormatError(f"{where}: header but no data rows")
     return data, line_no
+
+
+def _check_plausible(t, rate, rate_source, gyro, accel, plan, names, line_no, where: str,
+                     unit_told: bool, sensor) -> None:
+    """Rates, stamp resolution and values an IMU can produce (:mod:`inskit.io.plausible`)."""
+    _plausible.check_nominal_rate(rate, where, "Fs" if rate_source == "header" else
+                                  "sample_rate_hz", sensor)
+
+    def line(i: int) -> str:
+        return f"line {int(line_no[min(i, line_no.size - 1)])}"
+
+    _plausible.check_values(gyro, _plausible.GYRO_LIMIT_RAD_S, "gyro", where, line)
+    _plausible.check_values(accel, _plausible.ACCEL_LIMIT_M_S2, "accel", where, line)
+    if t is not None:
+        _plausible.check_stamps(t, where, unit_told=unit_told, column=names[plan.time[0]],
+                                sensor=sensor)
 
 
 def _drop_zero_tail(data, line_no, used, stamped: bool, warns: list, details: dict):
@@ -397,8 +417,15 @@ def _guess_kind(t: np.ndarray) -> str:
     dt = np.diff(t)
     if dt.size == 0 or not np.all(np.isfinite(dt)):
         return "host-arrival"
+    if (dt < 0).any():
+        return "host-arrival"
+    # a repeated stamp in an otherwise perfect clock is the sample clock's to judge (exact
+    # repeats dropped, a repeat with other values refused), not a reason to call it host arrival
+    dt = dt[dt != 0]
+    if dt.size == 0:
+        return "host-arrival"
     med = float(np.median(dt))
-    if not med > 0 or (dt <= 0).any():
+    if not med > 0:
         return "host-arrival"
     k = np.rint(dt / med)
     if (k >= 1).all() and np.all(np.abs(dt - k * med) <= 1e-3 * med):

@@ -1,0 +1,141 @@
+"""What can be an IMU recording: rates, stamp resolution and values a sensor can produce.
+
+A file that passes the format checks can still be wrong in a way no later stage can see: stamps
+in milliseconds under a ``t_s`` header (a 200 Hz log read as 0.2 Hz for 33 hours), stamps printed
+with too few digits to tell samples apart, one value of 1e308. These checks run once per reader,
+before the time base is decided, and refuse with one line that says what to pass instead.
+
+Bounds (generous on purpose: they catch wrong units, not unusual sensors):
+
+* output rate: MEMS IMUs run from about 1 Hz to 32 kHz (ICM-42688 ODR table; MPU6050 register
+  map RM-MPU-6000A 4.2: 8 kHz / 256 = 31.25 Hz down to 1 kHz / 256 = 3.9 Hz); :data:`RATE_HZ`
+  is [0.5 Hz, 100 kHz] with no sensor named, the preset's own range with one.
+* values: no MEMS gyro reads beyond +-4000 deg/s (70 rad/s) and no accelerometer, shock
+  sensors included, beyond +-60,000 g; :data:`GYRO_LIMIT_RAD_S` and :data:`ACCEL_LIMIT_M_S2` sit
+  far above both (a wrong unit of a real sensor still passes, 1e308 does not).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ConfigError, InputError, TimestampError
+
+__all__ = ["ACCEL_LIMIT_M_S2", "GYRO_LIMIT_RAD_S", "RATE_HZ", "check_nominal_rate",
+           "check_stamps", "check_values"]
+
+#: plausible output rate of an IMU with no sensor named [Hz]
+RATE_HZ = (0.5, 100_000.0)
+#: per-preset output rate range [Hz] (datasheet sample-rate divider range)
+PRESET_RATE_HZ = {"mpu6050": (1000.0 / 256.0, 8000.0)}
+#: |gyro| above this is no sensor's reading [rad/s] (about 5.7e6 deg/s)
+GYRO_LIMIT_RAD_S = 1.0e5
+#: |accel| above this is no sensor's reading [m/s^2] (about 1e5 g)
+ACCEL_LIMIT_M_S2 = 1.0e6
+
+_UNITS = (("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9))
+
+
+def _rate_range(sensor: str | None) -> tuple[float, float]:
+    return PRESET_RATE_HZ.get((sensor or "").lower(), RATE_HZ)
+
+
+def check_nominal_rate(rate_hz, where: str, what: str = "sample_rate_hz",
+                       sensor: str | None = None) -> float | None:
+    """A given rate [Hz] (an option or a file's ``Fs`` line) is a finite plausible number."""
+    if rate_hz is None:
+        return None
+    try:
+        rate = float(rate_hz)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{where}: {what} must be a number of Hz, got {rate_hz!r}") from None
+    lo, hi = _rate_range(sensor)
+    if not (math.isfinite(rate) and lo <= rate <= hi):
+        raise ConfigError(f"{where}: {what} = {rate_hz!r} Hz cannot be an IMU's output rate "
+                          f"(valid {lo:g} to {hi:g} Hz{' for ' + sensor if sensor else ''})")
+    return rate
+
+
+def check_stamps(t_s: np.ndarray, where: str, *, unit_told: bool, column: str,
+                 sensor: str | None = None) -> None:
+    """Refuse stamps whose rate cannot be an IMU's (a wrong unit) or whose resolution is
+    coarser than the sample period (too few digits printed).
+
+    Parameters
+    ----------
+    t_s : array
+        The stamps converted to seconds with the unit the column claims.
+    unit_told : bool
+        The user stated the unit (``time_unit=``): the rate check is then theirs to make.
+    column : str
+        The time column's name, for the message.
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    t = t[np.isfinite(t)]
+    if t.size < 3:
+        return
+    d = np.diff(t)
+    pos = d[d > 0]
+    if pos.size == 0:
+        return  # the time-base policy says what is wrong with stamps that never advance
+    span = float(t.max() - t.min())
+    period = span / (t.size - 1)  # by count: right whatever the stamps' resolution
+    if not period > 0:
+        return
+    rate = 1.0 / period
+    lo, hi = _rate_range(sensor)
+    if not unit_told and not lo <= rate <= hi:
+        fits = [u for u, f in _UNITS if lo <= rate / (f / _scale_of(column)) <= hi]
+        if not fits:
+            hint = "check the time column"
+        elif _names_unit(column):  # a unit in the name wins over an option: rename it
+            hint = f"if the column holds {fits[0]}, name it t_{fits[0]}"
+        else:
+            hint = (f"if the column holds {fits[0]}, say time_unit={fits[0]!r} (--time-unit "
+                    f"{fits[0]}) or name it t_{fits[0]}")
+        raise TimestampError(
+            f"{where}: the stamps of column {column!r} give {rate:.4g} Hz over {span:.4g} s, "
+            f"which cannot be an IMU (valid {lo:g} to {hi:g} Hz): a wrong time unit? {hint}; "
+            "if they really are in the unit the header says, give time_unit (--time-unit)")
+    quantum = float(np.min(pos))
+    if np.count_nonzero(d == 0) and quantum > 1.5 * period:
+        raise TimestampError(
+            f"{where}: the stamps of column {column!r} advance in steps of {quantum:.6g} s, "
+            f"coarser than the sample period {period:.6g} s ({rate:.4g} Hz): they were written "
+            "with too few digits to place each sample; write more digits, or ignore them "
+            "(timestamps='ignore', --timestamps ignore) and give the rate")
+
+
+def _names_unit(column: str) -> bool:
+    return any(column.lower().endswith("_" + u) for u, _ in _UNITS)
+
+
+def _scale_of(column: str) -> float:
+    """The factor to seconds that the column's name claims (1 when it names no unit)."""
+    low = column.lower()
+    for u, f in _UNITS:
+        if low.endswith("_" + u):
+            return f
+    return 1.0
+
+
+def check_values(values: np.ndarray | None, limit: float, kind: str, where: str,
+                 label=None) -> None:
+    """Refuse a finite value beyond any sensor's range, naming the first sample (and line)."""
+    if values is None:
+        return
+    with np.errstate(invalid="ignore"):
+        bad = np.abs(values) > limit
+    if bad.any():
+        rows = np.flatnonzero(bad.any(axis=1) if bad.ndim == 2 else bad)
+        r = int(rows[0])
+        v = values[r][bad[r]][0] if bad.ndim == 2 else values[r]
+        at = label(r) if label is not None else f"sample index {r}"
+        unit = "rad/s" if kind == "gyro" else "m/s^2"
+        err = InputError(f"{where}: {at}: {kind} value {v:.6g} {unit} is beyond any sensor's "
+                         f"range (|value| <= {limit:g} {unit}); {rows.size} such row(s): a "
+                         "damaged row or a wrong unit")
+        err.sample_index = r
+        raise err
