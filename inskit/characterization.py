@@ -7,6 +7,7 @@ dataclass, so a user can run the same pipeline from Python and stop at any stage
 from __future__ import annotations
 
 import datetime as _dt
+import os
 from dataclasses import dataclass, field
 from typing import Mapping, Optional, Sequence
 
@@ -117,10 +118,26 @@ def _refuse_saturation(log: ImuLog, allow_saturation: bool) -> None:
             "(allow_saturation=True) to analyse it anyway")
 
 
+def _as_log(log) -> ImuLog:
+    """The public boundary: an ImuLog, or a path that :func:`inskit.load` reads with defaults."""
+    if isinstance(log, ImuLog):
+        return log
+    if isinstance(log, (str, os.PathLike)):
+        from .io import load  # a path is a loaded log's shorthand (io sits below this module)
+
+        return load(log)
+    raise InputError(f"characterize needs an ImuLog (from inskit.load(path)) or a log file's "
+                     f"path, got {type(log).__name__}")
+
+
 def _sensor_blocks(log: ImuLog, sensors) -> list[tuple[str, np.ndarray, list[str]]]:
     """(kind, the present axes' columns, their axis letters) of each asked sensor."""
     if isinstance(sensors, str):  # sensors="gyro" meant one sensor, not the letters g, y, r, o
         sensors = (sensors,)
+    if not isinstance(sensors, (tuple, list, set, frozenset)) or not all(
+            isinstance(k, str) for k in sensors):
+        raise ConfigError(f"sensors must be 'gyro', 'accel' or a sequence of them such as "
+                          f"('gyro', 'accel'), got {sensors!r}")
     bad = set(sensors) - {"gyro", "accel"}
     if bad:
         raise ConfigError(f"unknown sensor(s) {sorted(bad)}; choose from gyro, accel")
@@ -216,8 +233,9 @@ def characterize(
 
     Parameters
     ----------
-    log : ImuLog
-        A static recording (SI units).
+    log : ImuLog or str or os.PathLike
+        A static recording (SI units), or the path of one (read with :func:`inskit.load` and its
+        default options).
     sensors : {"gyro", "accel"} or sequence of them
         Which sensors to analyse (those present in the log).
     overlapping : bool
@@ -238,6 +256,7 @@ def characterize(
     -------
     Characterization
     """
+    log = _as_log(log)
     _refuse_saturation(log, allow_saturation)
     blocks = _sensor_blocks(log, sensors)
     block_progress, next_block = _summed_progress(progress, len(blocks))

@@ -141,6 +141,17 @@ class Channel(ValueEquality):
     values: np.ndarray
 
 
+def _float_array(value, name: str) -> np.ndarray:
+    """``value`` as a float64 array, or an InputError naming the parameter and what to pass."""
+    if isinstance(value, (str, bytes)):
+        raise InputError(f"{name} must be an array of numbers, got the string {value!r}")
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be an array of numbers (a numpy array or a rectangular "
+                         f"list), got {type(value).__name__}") from None
+
+
 @dataclass(frozen=True, eq=False)
 class ImuLog(ValueEquality):
     """A recording of IMU samples on a uniform sample clock, in SI units.
@@ -184,6 +195,15 @@ class ImuLog(ValueEquality):
     host_t_s: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        # the public boundary: lists become float arrays, a wrong kind is named with its value
+        for name in ("t_s", "gyro_rad_s", "accel_m_s2", "temp_c", "host_t_s"):
+            a = getattr(self, name)
+            if a is not None and not (isinstance(a, np.ndarray) and a.dtype == np.float64):
+                object.__setattr__(self, name, _float_array(a, f"ImuLog.{name}"))
+        rate = self.sample_rate_hz
+        if isinstance(rate, (bool, np.bool_)) or not isinstance(rate, (int, float, np.number)):
+            raise InputError(f"ImuLog.sample_rate_hz must be a number of Hz such as 100.0, "
+                             f"got {rate!r}")
         n = int(np.shape(self.t_s)[0]) if np.ndim(self.t_s) == 1 else -1
         if n < 0:
             raise InputError("ImuLog.t_s must be a 1-D array")

@@ -204,11 +204,13 @@ class _Progress:
 
 def _check_confidence(confidence) -> float:
     try:
-        conf_ok = 0.0 < float(confidence) < 1.0
+        # above 1 - 1e-9 the chi-squared tail (1 - c)/2 loses its digits and the bound is inf
+        conf_ok = 0.0 < float(confidence) <= 0.999999999 and not isinstance(confidence, bool)
     except (TypeError, ValueError):
         conf_ok = False
     if not conf_ok:
-        raise ConfigError(f"confidence must be a number between 0 and 1, got {confidence!r}")
+        raise ConfigError(f"confidence must be a number above 0 and at most 0.999999999, "
+                          f"got {confidence!r}")
     return float(confidence)
 
 

@@ -14,6 +14,10 @@ from ..errors import ConfigError, TooShortError
 __all__ = ["check_grid_options", "choose_m", "tau_grid"]
 
 
+#: a denser log grid has more points than distinct cluster sizes well before this
+MAX_POINTS_PER_DECADE = 1000
+
+
 def check_grid_options(sample_rate_hz, grid, points_per_decade, min_clusters) -> float:
     try:
         fs = float(sample_rate_hz)
@@ -24,12 +28,13 @@ def check_grid_options(sample_rate_hz, grid, points_per_decade, min_clusters) ->
     if grid not in ("log", "octave", "all"):
         raise ConfigError(f"grid must be 'log', 'octave' or 'all', got {grid!r}")
     try:
-        ppd_ok = bool(np.isfinite(float(points_per_decade)) and float(points_per_decade) > 0)
+        ppd_ok = bool(0 < float(points_per_decade) <= MAX_POINTS_PER_DECADE)
         mc_ok = int(min_clusters) == min_clusters and int(min_clusters) >= 2
     except (TypeError, ValueError):
         ppd_ok = mc_ok = False
     if not ppd_ok:
-        raise ConfigError(f"points_per_decade must be a positive number, got {points_per_decade!r}")
+        raise ConfigError(f"points_per_decade must be a number above 0 and at most "
+                          f"{MAX_POINTS_PER_DECADE}, got {points_per_decade!r}")
     if not mc_ok:
         raise ConfigError(f"min_clusters must be an integer >= 2, got {min_clusters!r}")
     return fs
@@ -110,7 +115,13 @@ def choose_m(tau_s, lengths, fs, grid, ppd, min_clusters) -> np.ndarray:
                 f"{min_clusters} clusters at tau = {1.0 / fs:g} s; at least {int(min_clusters)} "
                 "samples are needed")
         return _m_grid(m_max, grid, ppd)
-    tau = np.atleast_1d(np.asarray(tau_s, dtype=np.float64))
+    if isinstance(tau_s, (str, bytes)):
+        raise ConfigError(f"tau_s must be a sequence of averaging times [s] such as [0.1, 1.0], "
+                          f"not a string; got {tau_s!r}")
+    try:
+        tau = np.atleast_1d(np.asarray(tau_s, dtype=np.float64))
+    except (TypeError, ValueError):  # ragged lists, non-numbers
+        raise ConfigError(f"tau_s must be a flat sequence of numbers [s], got {tau_s!r}") from None
     if tau.ndim != 1 or tau.size == 0 or not np.all(np.isfinite(tau)):
         raise ConfigError(f"tau_s must be a non-empty 1-D array of finite times, got {tau_s!r}")
     m = np.rint(tau * fs).astype(np.int64)  # the estimators need whole clusters of samples

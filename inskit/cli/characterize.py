@@ -25,15 +25,17 @@ def register(sub) -> None:
     c.add_argument("--non-overlapping", action="store_true",
                    help="use the paper's non-overlapping estimator (its eq. 6) instead of the overlapping one")
     c.add_argument("--grid", choices=("log", "octave", "all"), default="log", help="tau grid (default log)")
-    c.add_argument("--points-per-decade", type=int, default=10)
+    c.add_argument("--points-per-decade", type=int, default=10,
+                   help="log-grid density, 1 to 1000 (default 10)")
     c.add_argument("--min-clusters", type=int, default=9,
-                   help="largest tau keeps at least this many clusters (paper eq. 8: 9)")
-    c.add_argument("--tau-s", type=positive_floats, help="comma-separated averaging times [s] instead of a grid")
+                   help="largest tau keeps at least this many clusters, an integer >= 2 (paper eq. 8: 9)")
+    c.add_argument("--tau-s", type=positive_floats, help="comma-separated averaging times [s] instead of a grid (each at least one sample period)")
     c.add_argument("--confidence", type=float, default=ONE_SIGMA,
-                   help="two-sided confidence level of the intervals (default 0.683, 1 sigma)")
+                   help="two-sided confidence level of the intervals, above 0 and at most 0.999999999 "
+                   "(default 0.683, 1 sigma)")
     c.add_argument("--allow-saturation", action="store_true", help="analyse a log with saturated samples")
     g = c.add_argument_group("reading options")
-    g.add_argument("--sample-rate-hz", type=float, help="sample rate when the log has no time column")
+    g.add_argument("--sample-rate-hz", type=float, help="sample rate when the log has no time column, 0.5 to 100000 Hz (a sensor preset's own range with --sensor)")
     g.add_argument("--sensor", help="sensor preset for raw counts (e.g. mpu6050)")
     g.add_argument("--gyro-range-dps", type=int, help="gyro full scale of raw counts (250/500/1000/2000)")
     g.add_argument("--accel-range-g", type=int, help="accel full scale of raw counts (2/4/8/16)")
@@ -45,7 +47,7 @@ def register(sub) -> None:
                    help="what a CSV's time column is (default: detected; 'ignore' uses --sample-rate-hz)")
     g.add_argument("--delimiter", help="CSV delimiter (default: sniffed)")
     g.add_argument("--columns", help="column map, e.g. t_s=time,gyro_x=GyroX,accel_x=AccX")
-    g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log")
+    g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log (0, 1, 2...)")
     g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log (e.g. RAW_IMU, IMU, GYR)")
     g.add_argument("--raw-imu-units", choices=("ardupilot", "raw"),
                    help="what a tlog's RAW_IMU holds: ArduPilot's mG and mrad/s (its default), or "

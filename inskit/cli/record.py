@@ -18,10 +18,12 @@ def register(sub) -> None:
                         "tlog incrementally; Ctrl-C or SIGTERM closes it with everything received.")
     m.add_argument("--connect", required=True,
                    help="udpin:0.0.0.0:14550, udpout:HOST:PORT, tcp:HOST:PORT, or a serial device")
-    m.add_argument("--baud", type=int, default=57600, help="serial baud rate (default 57600)")
-    m.add_argument("--duration-s", type=float, help="stop after this many seconds (default: until Ctrl-C)")
-    m.add_argument("--imu-rate-hz", type=float, default=200.0, help="IMU message rate to ask for")
-    m.add_argument("--heartbeat-timeout-s", type=float, default=10.0)
+    m.add_argument("--baud", type=int, default=57600, help="serial baud rate, a positive integer (default 57600)")
+    m.add_argument("--duration-s", type=float,
+                   help="stop after this many seconds, a positive number (default: until Ctrl-C)")
+    m.add_argument("--imu-rate-hz", type=float, default=200.0, help="IMU message rate to ask for, a positive number of Hz (default 200)")
+    m.add_argument("--heartbeat-timeout-s", type=float, default=10.0,
+                   help="wait this long for the vehicle, a positive number of seconds (default 10)")
     m.add_argument("--out", required=True, type=Path, help="output FILE.tlog")
     m.add_argument("-q", "--quiet", action="store_true")
     m.set_defaults(func=run_mavlink)
@@ -29,12 +31,14 @@ def register(sub) -> None:
                         description="Configure the chip, read it through its FIFO, and write the "
                         "canonical CSV incrementally (a kill loses at most the last second).")
     i.add_argument("--bus", default="1", help="I2C bus number N (/dev/i2c-N) or device path (default 1)")
-    i.add_argument("--address", type=int_auto, default=0x68, help="I2C address (default 0x68)")
-    i.add_argument("--sample-rate-hz", type=float, default=50.0)
+    i.add_argument("--address", type=int_auto, default=0x68, help="7-bit I2C address, 0x03 to 0x77 (default 0x68)")
+    i.add_argument("--sample-rate-hz", type=float, default=50.0,
+                   help="a rate the chip makes exactly: 1 kHz / n (8 kHz / n with --dlpf-hz 256), n = 1..256 (default 50)")
     i.add_argument("--gyro-range-dps", type=int, default=250, choices=(250, 500, 1000, 2000))
     i.add_argument("--accel-range-g", type=int, default=2, choices=(2, 4, 8, 16))
     i.add_argument("--dlpf-hz", type=int, default=42, help="gyro digital low-pass bandwidth in Hz: 256 (DLPF off, 8 kHz), 188, 98, 42, 20, 10, 5 (default 42)")
-    i.add_argument("--duration-s", type=float, help="stop after this many seconds (default: until Ctrl-C)")
+    i.add_argument("--duration-s", type=float,
+                   help="stop after this many seconds, a positive number (default: until Ctrl-C)")
     i.add_argument("--out", required=True, type=Path, help="output FILE.csv")
     i.add_argument("--emulate", action="store_true",
                    help="record from the built-in emulated MPU6050 on a virtual clock (a dry run; needs --duration-s)")

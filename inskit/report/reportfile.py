@@ -12,7 +12,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..characterization import Characterization
 from ..docfile import check_output_path, dumps, read_document, write_text
+from ..errors import InputError
 from ..units import QUOTED_UNITS, STANDARD_GRAVITY_M_S2
 
 # a key that ends in one of these names its number's unit (tau_s, sample_rate_hz, temp_span_c ...)
@@ -211,6 +213,9 @@ def write_report(char, path) -> Path:
     OutputError
         The directory is missing or the file cannot be written (permission, full disk).
     """
+    if not isinstance(char, Characterization):
+        raise InputError(f"write_report needs the Characterization that inskit.characterize "
+                         f"returns, got {type(char).__name__}")
     path = check_report_path(path)
     return write_text(dumps(characterization_to_dict(char), path.suffix), path, "report")
 

@@ -35,7 +35,7 @@ from ...units import RAD_PER_DEG
 from .dataflash_fast import DataflashFormat, decode_records, scan_dataflash
 from .messages import DATAFLASH_NAME_RE as _NAME_RE
 from .messages import DATAFLASH_RANK as _RANK
-from .sources import ImuSource, check_path, finish, mean_rate, select
+from .sources import ImuSource, check_path, check_progress, finish, mean_rate, select
 
 __all__ = ["dataflash_sources", "read_dataflash"]
 _UNIT_FACTORS = {
@@ -241,8 +241,12 @@ def _damage_is_format_error(path: str):
     """A damaged FMT can give a message odd columns or sizes: a FormatError, not a traceback."""
     try:
         yield
-    except InskitError:
-        raise
+    except InskitError as e:
+        if path in str(e):
+            raise
+        named = type(e)(f"{path}: {e}")  # every error line names the file
+        named.sample_index = getattr(e, "sample_index", None)
+        raise named from None
     except (KeyError, IndexError, ValueError, TypeError, OverflowError) as e:
         raise FormatError(f"{path}: damaged DataFlash log ({type(e).__name__}: {e})") from None
 
@@ -291,6 +295,7 @@ def read_dataflash(path, *, message=None, imu=None, fast=True, progress=None) ->
         Gyro [rad/s] and/or accel [m/s^2], temperature [deg C] (IMU), sample-clock ``t_s`` [s].
     """
     path = check_path(path)
+    check_progress(progress)  # a bad argument is not a damaged log
     with _damage_is_format_error(path):
         return _read(path, message, imu, fast, progress)
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import FormatError, MissingFileError
+from ...errors import ConfigError, FormatError, MissingFileError
 from ...log import ImuLog, SourceInfo
 from ...quality import make_log
 from .messages import TLOG_IMU_MESSAGES
@@ -69,9 +69,39 @@ def mean_rate(t_s: np.ndarray) -> float:
     return float((t_s.size - 1) / (t_s[-1] - t_s[0]))
 
 
+def _as_id(value, name: str) -> int | None:
+    """An instance/system/component id as an int ("1" and 1 mean the same instance)."""
+    if value is None:
+        return None
+    if isinstance(value, str) and value.strip().isdigit():
+        return int(value)
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ConfigError(f"{name} must be an integer such as 0 or 1, got {value!r}")
+    return int(value)
+
+
+def _as_name(message) -> str | None:
+    if message is None:
+        return None
+    if not isinstance(message, str):
+        raise ConfigError(f"message must be a message name such as 'RAW_IMU' or 'IMU', "
+                          f"got {message!r}")
+    return message.strip().upper()
+
+
+def check_progress(progress) -> None:
+    """A progress argument is None or callable: a ConfigError that blames the argument."""
+    if progress is not None and not callable(progress):
+        raise ConfigError(f"progress must be None or a callable taking one "
+                          f"inskit.progress.Progress, got {progress!r}")
+
+
 def select(path: str, sources: list[ImuSource], rank: dict, message, imu, system=None,
            component=None) -> tuple[ImuSource, list[str]]:
     """Choose one source; FormatError listing what is there when the choice is absent."""
+    message = _as_name(message)
+    imu, system, component = (_as_id(imu, "imu"), _as_id(system, "system"),
+                               _as_id(component, "component"))
     have = "; ".join(s.describe() for s in sources)
     if not sources:
         raise FormatError(f"{path}: no IMU messages in the file")

@@ -41,7 +41,7 @@ from ...units import (CDEGC_TO_DEGC, MG_TO_M_S2, MPU6050_ACCEL_LSB_PER_G, MPU605
 # shared with the vectorized reader, which must classify frames exactly as this one does
 from .messages import (MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_INVALID, RADIO_SOURCE, SCALED_INSTANCE,
                        TLOG_IMU_MESSAGES, TLOG_RANK)
-from .sources import ImuSource, check_path, finish, mean_rate, select
+from .sources import ImuSource, check_path, check_progress, finish, mean_rate, select
 from .tlog_fast import read_clean_tlog, tlog_contents
 from .tlog_resync import scan_tlog_resync
 
@@ -254,8 +254,9 @@ def read_tlog(path, *, message=None, imu=None, system=None, component=None, raw_
     there), ConfigError (RAW_IMU from a non-ArduPilot autopilot without ``raw_imu_units``).
     """
     path = check_path(path)
-    if message is not None:
-        message = str(message).upper()
+    check_progress(progress)
+    if message is not None and isinstance(message, str):
+        message = message.upper()
     scan = _scan(path, fast, progress)
     sources = _tlog_sources(scan)
     if not sources:
