@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import inspect
 import os
+import stat
 from importlib import resources
 from pathlib import Path
 
-from ..errors import ConfigError, FormatError, MissingFileError
+from ..errors import ConfigError, FormatError, InskitError, MissingFileError
 from ..log import ImuLog
 from .detect import log_kind
 
@@ -48,10 +49,16 @@ def load(path, **options) -> ImuLog:
     """
     name = os.fspath(path)
     p = Path(name)
-    if not p.exists():
-        raise MissingFileError(f"{name}: no such file")
-    if p.is_dir():
+    try:
+        mode = os.stat(name).st_mode
+    except FileNotFoundError:
+        raise MissingFileError(f"{name}: no such file") from None
+    except OSError as exc:  # a directory the user cannot enter, a broken mount
+        raise MissingFileError(f"{name}: cannot be read ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(mode):
         raise MissingFileError(f"{name}: is a directory, not a log file")
+    if not stat.S_ISREG(mode):  # a pipe, <(process substitution), a character device
+        return _load_stream(name, options)
     suffix = p.suffix.lower()
     kind = log_kind(name)
     if kind == "text":
@@ -68,6 +75,31 @@ def load(path, **options) -> ImuLog:
         f"{name}: unknown log format (suffix {suffix or 'none'!r}); supported: delimited text "
         "(.csv, .txt, .tsv), MAVLink telemetry (.tlog), ArduPilot DataFlash (.bin)"
     )
+
+
+def _load_stream(name: str, options: dict) -> ImuLog:
+    """Read a pipe once into a temporary file, then load that: sniffing a pipe would consume
+    the bytes the reader needs. Messages and ``source.path`` name the pipe, not the copy."""
+    import dataclasses
+    import shutil
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="inskit-") as tmp:
+        copy = os.path.join(tmp, os.path.basename(name) or "stdin")
+        try:
+            with open(name, "rb") as src, open(copy, "wb") as dst:
+                shutil.copyfileobj(src, dst, 1 << 20)
+        except OSError as exc:
+            raise MissingFileError(f"{name}: cannot be read ({exc.strerror or exc})") from None
+        if os.path.getsize(copy) == 0:
+            raise FormatError(f"{name}: empty input (a pipe that gave no bytes)")
+        try:
+            log = load(copy, **options)
+        except InskitError as exc:
+            err = type(exc)(str(exc).replace(copy, name))
+            err.sample_index = getattr(exc, "sample_index", None)
+            raise err from None
+    return dataclasses.replace(log, source=dataclasses.replace(log.source, path=name))
 
 
 def _call(reader, name: str, what: str, options: dict) -> ImuLog:

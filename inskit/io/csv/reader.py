@@ -61,26 +61,55 @@ _TEMP_UNITS = {"c": "c", "degc": "c", "deg_c": "c", "lsb": "lsb"}
 _TS_KINDS = (None, "host-arrival", "sample-clock", "ignore")
 
 
-def _read_text(path) -> tuple[str, str, int]:
+#: bytes read (and checked for binary content) per step; progress is reported per step
+_READ_STEP = 8 << 20
+
+
+def _read_text(path, progress: ProgressCallback | None = None) -> tuple[str, str, int]:
     name = os.fspath(path)
+    stage = f"reading {os.path.basename(name)}"
     try:
-        raw = Path(name).read_bytes()
+        with open(name, "rb") as f:
+            size = os.fstat(f.fileno()).st_size
+            raw = bytearray(size)
+            view = memoryview(raw)
+            done = 0
+            report(progress, 0, size, "B", stage)
+            while done < size:  # in steps: progress from the first byte, binary refused early
+                n = f.readinto(view[done:min(done + _READ_STEP, size)])
+                if not n:
+                    break
+                nul = raw.find(b"\x00", done, done + n)
+                if nul >= 0:
+                    line = raw.count(b"\n", 0, nul) + 1
+                    raise FormatError(f"{name}: line {line}: binary data (a NUL byte at byte "
+                                      f"{nul}), not a delimited text log")
+                done += n
+                report(progress, done, size, "B", stage)
+            del view
+            if done < size:
+                del raw[done:]
+            rest = f.read()  # a file that grew, or one whose size the system does not know
+            if rest:
+                if b"\x00" in rest:
+                    raise FormatError(f"{name}: binary data, not a delimited text log")
+                raw += rest
     except FileNotFoundError:
         raise MissingFileError(f"{name}: no such file") from None
     except IsADirectoryError:
         raise MissingFileError(f"{name}: is a directory, not a log file") from None
     except OSError as exc:
         raise MissingFileError(f"{name}: cannot be read ({exc.strerror or exc})") from None
-    if b"\x00" in raw[:4096]:
-        raise FormatError(f"{name}: binary data, not a delimited text log")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         line = raw.count(b"\n", 0, exc.start) + 1
         raise FormatError(f"{name}: line {line}: not UTF-8 text (byte {exc.start})") from None
+    size = len(raw)
+    del raw  # the text alone from here: peak memory about twice the file, only while decoding
     if "\r" in text:
         text = text.replace("\r\n", "\n").replace("\r", "\n")
-    return text, name, len(raw)
+    return text, name, size
 
 
 def _unit(table: dict, value, what: str):
@@ -168,8 +197,7 @@ def read_csv(
     gyro_unit = _unit(_GYRO_UNITS, gyro_unit, "gyro_unit")
     accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
     temp_unit = _unit(_TEMP_UNITS, temp_unit, "temp_unit")
-    text, where, size = _read_text(path)
-    report(progress, size, size, "B", f"reading {os.path.basename(where)}")
+    text, where, size = _read_text(path, progress)
     head = _head(text, where, delimiter)
     raw_layout = bool("fs" in {k.lower() for k in head.meta}
                       and {"ax", "gx"} & {n.lower() for n in head.names})
@@ -247,6 +275,9 @@ def _head(text: str, where: str, delimiter) -> _Head:
 def _numbers(text: str, head: _Head, where: str) -> tuple[np.ndarray, np.ndarray]:
     """The data block as an (n, columns) float array and the file line of each row."""
     d = head.delimiter
+    chunked = _parse_in_chunks(text, head, d)
+    if chunked is not None:
+        return chunked, np.arange(chunked.shape[0], dtype=np.int64) + head.row + 2
     block = text[head.ends[head.row]:].rstrip()
     if head.trailing:
         block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
@@ -279,6 +310,36 @@ def _check_plausible(t, rate, rate_source, gyro, accel, plan, names, line_no, wh
     if t is not None:
         _plausible.check_stamps(t, where, unit_told=unit_told, column=names[plan.time[0]],
                                 sensor=sensor)
+
+
+#: characters of the data block parsed per step by :func:`_parse_in_chunks`
+_PARSE_STEP = 4 << 20
+
+
+def _parse_in_chunks(text: str, head: _Head, d) -> np.ndarray | None:
+    """The common case (no quotes, decimal commas or trailing delimiters) parsed step by step
+    into one preallocated array: memory is the text plus the values, not five copies of the
+    text. None when any step looks off; the caller then takes the general path."""
+    start = head.ends[head.row]
+    end = len(text.rstrip())
+    if head.trailing or start >= end or text.find('"', start) >= 0:
+        return None
+    if d == ";" and text.find(",", start) >= 0:
+        return None  # perhaps decimal commas: the general path decides
+    ncols = len(head.names)
+    nrows = text.count("\n", start, end) + 1
+    out = np.empty((nrows, ncols))
+    row, pos = 0, start
+    while pos < end:
+        stop = text.find("\n", min(pos + _PARSE_STEP, end), end)
+        stop = end if stop < 0 else stop
+        part = _parse_fast(text[pos:stop], ncols, d)
+        if part is None or row + part.shape[0] > nrows:
+            return None
+        out[row:row + part.shape[0]] = part
+        row += part.shape[0]
+        pos = stop + 1
+    return out if row == nrows else None
 
 
 def _drop_zero_tail(data, line_no, used, stamped: bool, warns: list, details: dict):
