@@ -228,6 +228,10 @@ def _parse_fast(block: str, ncols: int, d):
                              count=nlines)
         if (counts != ncols).any():
             return None
+    if d is not None and len(d) == 1:
+        flat = _parse_arrow(raw, ncols, d)
+        if flat is not None and flat.shape[0] == nlines:
+            return flat
     work = raw.replace(d.encode(), b" ") if d is not None else raw
     with _warnings.catch_warnings():
         _warnings.simplefilter("error")
@@ -238,6 +242,34 @@ def _parse_fast(block: str, ncols: int, d):
     if flat.size != nlines * ncols:
         return None
     return flat.reshape(nlines, ncols)
+
+
+def _parse_arrow(raw: bytes, ncols: int, d: str) -> np.ndarray | None:
+    """The same block through pyarrow's CSV parser when it is installed (optional: about twice
+    numpy's speed, multi-threaded); None without pyarrow or when it refuses anything, and numpy
+    then parses. Both round every decimal string to the nearest double (pyarrow's fast_float,
+    numpy's strtod), so the values are the same bit for bit; the layout was checked before."""
+    try:
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+    except ImportError:
+        return None
+    names = [f"c{i}" for i in range(ncols)]
+    try:
+        table = pacsv.read_csv(
+            pa.py_buffer(raw),
+            read_options=pacsv.ReadOptions(column_names=names),
+            parse_options=pacsv.ParseOptions(delimiter=d, quote_char=False),
+            convert_options=pacsv.ConvertOptions(column_types={n: pa.float64() for n in names},
+                                                 strings_can_be_null=False, null_values=[]))
+    except (pa.ArrowException, ValueError, TypeError):
+        return None
+    if table.num_columns != ncols or any(c.null_count for c in table.columns):
+        return None
+    out = np.empty((table.num_rows, ncols))
+    for i, col in enumerate(table.columns):
+        out[:, i] = col.to_numpy()
+    return out
 
 
 def _parse_slow(lines: list[str], first_line: int, ncols: int, d, where: str):

@@ -65,7 +65,14 @@ _TS_KINDS = (None, "host-arrival", "sample-clock", "ignore")
 _READ_STEP = 8 << 20
 
 
-def _read_text(path, progress: ProgressCallback | None = None) -> tuple[str, str, int]:
+#: characters decoded as the head (preamble and header) when the data stays bytes
+_HEAD_CHARS = 1 << 20
+
+
+def _read_text(path, progress: ProgressCallback | None = None):
+    """(text, name, size, raw): ``raw`` is the file's bytes when it is plain ASCII, and then
+    ``text`` holds only its first ``_HEAD_CHARS`` or so (whole lines); else ``raw`` is None and
+    ``text`` is the whole decoded file."""
     name = os.fspath(path)
     stage = f"reading {os.path.basename(name)}"
     try:
@@ -100,6 +107,11 @@ def _read_text(path, progress: ProgressCallback | None = None) -> tuple[str, str
         raise MissingFileError(f"{name}: is a directory, not a log file") from None
     except OSError as exc:
         raise MissingFileError(f"{name}: cannot be read ({exc.strerror or exc})") from None
+    if raw.isascii() and raw.find(b"\r") < 0:
+        # the common case: keep the bytes, decode only the head; the data block is parsed from
+        # the bytes step by step (:func:`_parse_in_chunks`), so the file is in memory once
+        cut = raw.find(b"\n", _HEAD_CHARS)
+        return raw[:len(raw) if cut < 0 else cut + 1].decode("ascii"), name, len(raw), raw
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -109,7 +121,7 @@ def _read_text(path, progress: ProgressCallback | None = None) -> tuple[str, str
     del raw  # the text alone from here: peak memory about twice the file, only while decoding
     if "\r" in text:
         text = text.replace("\r\n", "\n").replace("\r", "\n")
-    return text, name, size
+    return text, name, size, None
 
 
 def _unit(table: dict, value, what: str):
@@ -197,13 +209,14 @@ def read_csv(
     gyro_unit = _unit(_GYRO_UNITS, gyro_unit, "gyro_unit")
     accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
     temp_unit = _unit(_TEMP_UNITS, temp_unit, "temp_unit")
-    text, where, size = _read_text(path, progress)
+    text, where, size, raw = _read_text(path, progress)
     head = _head(text, where, delimiter)
     raw_layout = bool("fs" in {k.lower() for k in head.meta}
                       and {"ax", "gx"} & {n.lower() for n in head.names})
     plan = _plan_columns(head.names, columns, gyro_unit, accel_unit, time_unit, temp_unit,
                          raw_layout, where)
-    data, line_no = _numbers(text, head, where)
+    data, line_no = _numbers(text, head, where, raw)
+    del raw
     warns: list[str] = []
     details: dict = {"columns": head.names, "delimiter": head.delimiter if head.delimiter is not None
                      else "whitespace"}
@@ -272,12 +285,14 @@ def _head(text: str, where: str, delimiter) -> _Head:
     return _Head(lines, ends, hdr, meta, d, names, trailing)
 
 
-def _numbers(text: str, head: _Head, where: str) -> tuple[np.ndarray, np.ndarray]:
+def _numbers(text: str, head: _Head, where: str, raw=None) -> tuple[np.ndarray, np.ndarray]:
     """The data block as an (n, columns) float array and the file line of each row."""
     d = head.delimiter
-    chunked = _parse_in_chunks(text, head, d)
+    chunked = _parse_in_chunks(text if raw is None else raw, head, d)
     if chunked is not None:
         return chunked, np.arange(chunked.shape[0], dtype=np.int64) + head.row + 2
+    if raw is not None:
+        text = raw.decode("ascii")  # the general path needs the whole text
     block = text[head.ends[head.row]:].rstrip()
     if head.trailing:
         block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
@@ -316,24 +331,34 @@ def _check_plausible(t, rate, rate_source, gyro, accel, plan, names, line_no, wh
 _PARSE_STEP = 4 << 20
 
 
-def _parse_in_chunks(text: str, head: _Head, d) -> np.ndarray | None:
+def _parse_in_chunks(src, head: _Head, d) -> np.ndarray | None:
     """The common case (no quotes, decimal commas or trailing delimiters) parsed step by step
-    into one preallocated array: memory is the text plus the values, not five copies of the
-    text. None when any step looks off; the caller then takes the general path."""
+    into one preallocated array: memory is the file plus the values, not five copies of the
+    text. ``src`` is the text or, for an ASCII file, its bytes (offsets agree). None when any
+    step looks off; the caller then takes the general path."""
+    as_bytes = not isinstance(src, str)
+
+    def lit(c: str):
+        return c.encode("ascii") if as_bytes else c
+
     start = head.ends[head.row]
-    end = len(text.rstrip())
-    if head.trailing or start >= end or text.find('"', start) >= 0:
+    end = len(src)
+    blank = lit(" \t\n\f\v")
+    while end > start and src[end - 1:end] in blank:  # rstrip without copying the block
+        end -= 1
+    if head.trailing or start >= end or src.find(lit('"'), start) >= 0:
         return None
-    if d == ";" and text.find(",", start) >= 0:
+    if d == ";" and src.find(lit(","), start) >= 0:
         return None  # perhaps decimal commas: the general path decides
     ncols = len(head.names)
-    nrows = text.count("\n", start, end) + 1
+    nrows = src.count(lit("\n"), start, end) + 1
     out = np.empty((nrows, ncols))
     row, pos = 0, start
     while pos < end:
-        stop = text.find("\n", min(pos + _PARSE_STEP, end), end)
+        stop = src.find(lit("\n"), min(pos + _PARSE_STEP, end), end)
         stop = end if stop < 0 else stop
-        part = _parse_fast(text[pos:stop], ncols, d)
+        piece = src[pos:stop]
+        part = _parse_fast(piece.decode("ascii") if as_bytes else piece, ncols, d)
         if part is None or row + part.shape[0] > nrows:
             return None
         out[row:row + part.shape[0]] = part
