@@ -92,3 +92,20 @@ def test_tlog_one_flipped_time_usec_bit_drops_that_record_only(tmp_path):
     assert log.samples == 399
     text = " ".join(log.quality.warnings)
     assert "1 record(s)" in text and "implausible" in text, text
+
+
+def test_dataflash_one_absurd_float_drops_that_record_only(tmp_path):
+    data, truth, _ = mavgen.make_dataflash(n=600, instances=(0,), noise_msgs=False)
+    g = np.array(truth[0].gyro, dtype=np.float32)
+    packed = struct.pack("<f", float(g[250, 1]))
+    assert data.count(packed) == 1
+    at = data.index(packed)
+    b = bytearray(data)
+    b[at + 3] ^= 0x70  # exponent bits: about 1e34 rad/s
+    path = tmp_path / "one-bad-float.bin"
+    path.write_bytes(bytes(b))
+    log = read_dataflash(path)
+    assert log.samples == 599
+    np.testing.assert_array_equal(log.gyro_rad_s, np.delete(g.astype(np.float64), 250, axis=0))
+    text = " ".join(log.quality.warnings)
+    assert "beyond any sensor's range" in text and str(path) in text, text

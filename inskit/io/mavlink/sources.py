@@ -11,6 +11,7 @@ import numpy as np
 from ...errors import ConfigError, FormatError, MissingFileError
 from ...log import ImuLog, SourceInfo
 from ...quality import make_log
+from ..plausible import ACCEL_LIMIT_M_S2, GYRO_LIMIT_RAD_S
 from .messages import TLOG_IMU_MESSAGES
 
 __all__ = ["ImuSource", "check_path", "finish", "mean_rate", "select"]
@@ -181,10 +182,22 @@ def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_
         ok &= np.all(np.isfinite(a), axis=1)
     if temp is not None:
         ok &= np.isfinite(temp)
-    bad = int(ok.size - np.count_nonzero(ok))
     n_spikes = int(spikes.sum())
-    if bad - n_spikes:
-        warnings.append(f"{bad - n_spikes} message(s) with non-finite values dropped (corrupted?)")
+    n_nonfinite = int(ok.size - np.count_nonzero(ok)) - n_spikes
+    if n_nonfinite:
+        warnings.append(f"{n_nonfinite} message(s) with non-finite values dropped (corrupted?)")
+    absurd = np.zeros(ok.size, dtype=bool)
+    with np.errstate(invalid="ignore"):  # NaN rows are already out
+        for a, limit in ((gyro, GYRO_LIMIT_RAD_S), (accel, ACCEL_LIMIT_M_S2)):
+            if a is not None:
+                absurd |= np.any(np.abs(a) > limit, axis=1)
+    absurd &= ok
+    if absurd.any():  # no CRC on a DataFlash float: a flipped exponent bit gives 1e38
+        warnings.append(f"{path}: {int(absurd.sum())} message(s) with values beyond any "
+                        f"sensor's range dropped as damaged, first at record index "
+                        f"{int(np.flatnonzero(absurd)[0])}")
+        ok &= ~absurd
+    bad = int(ok.size - np.count_nonzero(ok))
     if bad:
         t_s = t_s[ok]
         gyro = gyro[ok] if gyro is not None else None
@@ -196,5 +209,5 @@ def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_
                     sample_rate_hz=sample_rate_hz, rate_source=rate_source,
                     timestamp_kind="sample-clock", source=src, gyro_full_scale_rad_s=gyro_fs,
                     accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
-                    extra_warnings=warnings, non_finite_dropped=bad - n_spikes,
+                    extra_warnings=warnings, non_finite_dropped=n_nonfinite,
                     host_t_s=host_t_s)
