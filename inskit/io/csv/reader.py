@@ -78,10 +78,10 @@ def _read_text(path, progress: ProgressCallback | None = None):
     try:
         with open(name, "rb") as f:
             size = os.fstat(f.fileno()).st_size
+            report(progress, 0, size, "B", stage)  # before the buffer is even allocated
             raw = bytearray(size)
             view = memoryview(raw)
             done = 0
-            report(progress, 0, size, "B", stage)
             while done < size:  # in steps: progress from the first byte, binary refused early
                 n = f.readinto(view[done:min(done + _READ_STEP, size)])
                 if not n:
