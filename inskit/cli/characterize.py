@@ -16,7 +16,8 @@ def register(sub) -> None:
                        description="Allan deviation, noise terms (graphical IEEE 952 read-off and a "
                        "weighted fit), and the error model of every gyro and accelerometer axis.")
     c.add_argument("log", nargs="?", type=Path,
-                   help="CSV, .tlog or DataFlash .bin log (default: the bundled real MPU6050 log)")
+                   help="CSV, .tlog, DataFlash .bin, PX4 .ulg or ROS bag (.bag, .db3, .mcap, ROS 2 bag "
+                   "folder) (default: the bundled real MPU6050 log)")
     c.add_argument("-o", "--output", type=Path, help="write the report to FILE.json or FILE.yaml")
     c.add_argument("--plot", type=Path, help="write the Allan deviation plot to FILE.png|.svg|.pdf")
     c.add_argument("--paper", action="store_true",
@@ -34,6 +35,12 @@ def register(sub) -> None:
                    help="two-sided confidence level of the intervals, above 0 and at most 0.999999999 "
                    "(default 0.683, 1 sigma)")
     c.add_argument("--allow-saturation", action="store_true", help="analyse a log with saturated samples")
+    c.add_argument("--static", choices=("require", "auto", "all", "longest"), default="require",
+                   help="a log that moves: refuse it (require, default), analyse all static stretches as "
+                   "segments (auto, all) or the longest one (longest)")
+    c.add_argument("--allow-motion", action="store_true", help="analyse a moving log whole anyway")
+    c.add_argument("--temperature-compensation", choices=("none", "linear", "quadratic"), default="none",
+                   help="remove the fitted bias(temperature) before the Allan analysis")
     g = c.add_argument_group("reading options")
     g.add_argument("--sample-rate-hz", type=float, help="sample rate when the log has no time column, 0.5 to 100000 Hz (a sensor preset's own range with --sensor)")
     g.add_argument("--sensor", help="sensor preset for raw counts (e.g. mpu6050)")
@@ -48,7 +55,9 @@ def register(sub) -> None:
     g.add_argument("--delimiter", help="CSV delimiter (default: sniffed)")
     g.add_argument("--columns", help="column map, e.g. t_s=time,gyro_x=GyroX,accel_x=AccX")
     g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log (0, 1, 2...)")
-    g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log (e.g. RAW_IMU, IMU, GYR)")
+    g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log (e.g. RAW_IMU, IMU, GYR) "
+                   "or topic in a PX4 ULog (sensor_combined, vehicle_imu, sensor_gyro, sensor_gyro_fifo...)")
+    g.add_argument("--topic", help="sensor_msgs/Imu topic in a ROS bag (e.g. /imu0)")
     g.add_argument("--raw-imu-units", choices=("ardupilot", "raw"),
                    help="what a tlog's RAW_IMU holds: ArduPilot's mG and mrad/s (its default), or "
                    "sensor counts (MPU6050 +-250 deg/s, +-2 g scales)")
@@ -72,7 +81,7 @@ def _column_map(text: str | None) -> dict | None:
 def _load_options(args) -> dict:
     opts = {}
     for name in ("sample_rate_hz", "sensor", "gyro_range_dps", "accel_range_g", "gyro_unit",
-                 "accel_unit", "temp_unit", "time_unit", "timestamps", "delimiter", "imu", "message",
+                 "accel_unit", "temp_unit", "time_unit", "timestamps", "delimiter", "imu", "message", "topic",
                  "raw_imu_units"):
         v = getattr(args, name, None)
         if v is not None:
@@ -115,6 +124,8 @@ def run(args) -> int:
             grid=args.grid, points_per_decade=args.points_per_decade,
             min_clusters=args.min_clusters, confidence=args.confidence,
             allow_saturation=args.allow_saturation, progress=update,
+            static=args.static, allow_motion=args.allow_motion,
+            temperature_compensation=args.temperature_compensation,
         )
     finally:
         close()
@@ -122,6 +133,19 @@ def run(args) -> int:
     out = sys.stdout
     if not args.quiet:
         out.write(format_quality(char))
+        st, temp = char.stationarity, char.temperature
+        if st is not None:  # issue 9: the motion verdict and what was analysed
+            out.write(f"stationarity: {st.verdict}"
+                      + (f", {len(st.moving)} moving stretch(es), {st.moving_s:.1f} s; analysed {st.selection}"
+                         if st.verdict == "moving" else "") + "\n")
+        if temp is not None:
+            out.write(f"temperature: span {temp['span_c']:.3g} degC, compensation {temp['compensation']}"
+                      + (f"; {temp['note']}" if temp["note"] else "") + "\n")
+            for name, f in temp["fits"].items():
+                sl, q = f["slope"], f["quadratic"]
+                out.write(f"  {name}: bias slope {sl['value']:.4g} +- {sl['std']:.2g} {sl['unit']}"
+                          + (f", quadratic {q['value']:.3g} +- {q['std']:.2g} {q['unit']}" if q["significant"] else "")
+                          + "\n")
         out.write("\n")
     # warnings go to stderr even with --quiet: they change how to read the numbers
     for w in (*(char.quality.warnings if char.quality is not None else ()), *char.warnings):
