@@ -11,8 +11,11 @@ Layouts (docs/exporters.md):
 
 Conventions. The reference frame is level with z up (a resting accelerometer reads
 f = (0, 0, +g)); at rest the body axes are taken aligned with it (C = I). The states are
-*estimation errors* (estimate minus truth; the filter integrates rate minus bias estimate), so
-att' = -b_g + n_g, vel' = -[f x] att - b_a + n_a, pos' = vel, and each bias state follows its
+*errors* taken as truth minus estimate (the filter integrates rate minus bias estimate), so
+att' = -b_g - n_g (the sign of a white input does not change Qc), vel' = -[f x] att - b_a + n_a,
+pos' = vel, and the gravity reference has H = +[f x] (h = C^T g_ref with C = I + [att x]); the same
+F and H serve a filter whose state is the total attitude (with estimate minus truth, H would be
+-[f x]). Each bias state follows its
 model (Gauss-Markov b' = -b/T + q w, or random walk b' = K w). F, Qc = G Qc G^T (two-sided
 densities squared, IEEE Std 952-1997) and Qd over the filter step dt_s by Van Loan (1978) are this
 at-rest linearization; a user's fx/HJacobian handle rotation. Quantization is no state
@@ -245,7 +248,7 @@ def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
         "imu_rate_hz": float(imu.sample_rate_hz),
         "dt_s": float(opts.dt_s),
         "states": [{"name": nm, "unit": u} for nm, u in zip(names, units)],
-        "conventions": ("states are estimation errors (estimate - truth) linearized at rest; reference frame "
+        "conventions": ("states are errors (truth - estimate; H = +[f x]) linearized at rest; reference frame "
                         "level, z up, a resting accelerometer reads (0, 0, +g); body axes aligned with it; "
                         "densities two-sided (IEEE Std 952-1997); Qc is G Qc G^T in state space; "
                         "matrix element [i][j] is in unit(i)*unit(j) (Qc: per second)"),
