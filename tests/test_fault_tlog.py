@@ -127,6 +127,9 @@ def test_zero_padding_is_skipped_with_bounded_memory_and_reported(tmp_path, clea
         text = " ".join(log.quality.warnings)
         assert f"{mb << 20} bytes of zero padding skipped" in text, text
         assert "corrupted" not in text
-        assert events and events[-1] == 100 and events == sorted(events)
+        # the one progress signature (inskit.progress.Progress): bytes read, ending at the file size
+        assert events and all(e.unit == "B" and e.total == path.stat().st_size for e in events)
+        done = [e.done for e in events]
+        assert done == sorted(done) and done[-1] == path.stat().st_size
     # 28 MB more padding may not cost more than one screening window's working set
     assert peaks[32] - peaks[4] < 8 << 20, peaks

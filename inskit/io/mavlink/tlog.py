@@ -177,13 +177,9 @@ def _scan_tlog_resync(path: str, size: int, progress=None) -> _TlogScan:
 
     from pymavlink.dialects.v20 import ardupilotmega as mav2
 
-    def on_bytes(event):  # the readers' callback takes a percentage
-        progress(int(100 * event.done / max(event.total, 1)))
-
     with open(path, "rb") as f:
         buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
-    arr, damage, truncated = scan_tlog_resync(buf, mav2, progress=None if progress is None
-                                              else on_bytes)
+    arr, damage, truncated = scan_tlog_resync(buf, mav2, progress=progress)
     rows, autopilot, loss, counts = tlog_contents(arr, mav2)
     stopped = "the last frame is cut off by the end of the file (truncated log)" if truncated else ""
     return _TlogScan(rows=rows, autopilot=autopilot, loss=Counter(loss), bad_data=damage.ranges,
