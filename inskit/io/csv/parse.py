@@ -85,7 +85,7 @@ def _plan_columns(names: list[str], columns, gyro_unit, accel_unit, time_unit, t
                   raw_default: bool, where: str) -> _Plan:
     plan = _Plan()
     low = [n.lower() for n in names]
-    tscale = _TIME_SCALE[time_unit]
+    tscale = _TIME_SCALE[time_unit or "s"]
 
     def find(spec, role):
         if isinstance(spec, int) and not isinstance(spec, bool):
@@ -127,16 +127,19 @@ def _plan_columns(names: list[str], columns, gyro_unit, accel_unit, time_unit, t
         m = _CANON.match(n)
         if m:
             if m["t"] and plan.time is None:
+                if time_unit is not None and time_unit != m["tu"]:  # refused like the others
+                    raise ConfigError(f"{where}: column {names[idx]!r} says {m['tu']} but "
+                                      f"time_unit={time_unit!r}")
                 plan.time = (idx, _TIME_SCALE[m["tu"]])
             elif m["g"]:
                 u = _GYRO_UNITS[m["gu"]]
                 if gyro_unit is not None and gyro_unit != u:
-                    raise ConfigError(f"column {names[idx]!r} says {u} but gyro_unit={gyro_unit!r}")
+                    raise ConfigError(f"{where}: column {names[idx]!r} says {u} but gyro_unit={gyro_unit!r}")
                 plan.gyro[m["ga"]] = (idx, u)
             elif m["a"]:
                 u = _ACCEL_UNITS[m["au"]]
                 if accel_unit is not None and accel_unit != u:
-                    raise ConfigError(f"column {names[idx]!r} says {u} but accel_unit={accel_unit!r}")
+                    raise ConfigError(f"{where}: column {names[idx]!r} says {u} but accel_unit={accel_unit!r}")
                 plan.accel[m["aa"]] = (idx, u)
             elif m["tc"]:
                 plan.temp = (idx, m["tcu"])
@@ -225,6 +228,10 @@ def _parse_fast(block: str, ncols: int, d):
                              count=nlines)
         if (counts != ncols).any():
             return None
+    if d is not None and len(d) == 1:
+        flat = _parse_arrow(raw, ncols, d)
+        if flat is not None and flat.shape[0] == nlines:
+            return flat
     work = raw.replace(d.encode(), b" ") if d is not None else raw
     with _warnings.catch_warnings():
         _warnings.simplefilter("error")
@@ -235,6 +242,34 @@ def _parse_fast(block: str, ncols: int, d):
     if flat.size != nlines * ncols:
         return None
     return flat.reshape(nlines, ncols)
+
+
+def _parse_arrow(raw: bytes, ncols: int, d: str) -> np.ndarray | None:
+    """The same block through pyarrow's CSV parser when it is installed (optional: about twice
+    numpy's speed, multi-threaded); None without pyarrow or when it refuses anything, and numpy
+    then parses. Both round every decimal string to the nearest double (pyarrow's fast_float,
+    numpy's strtod), so the values are the same bit for bit; the layout was checked before."""
+    try:
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+    except ImportError:
+        return None
+    names = [f"c{i}" for i in range(ncols)]
+    try:
+        table = pacsv.read_csv(
+            pa.py_buffer(raw),
+            read_options=pacsv.ReadOptions(column_names=names),
+            parse_options=pacsv.ParseOptions(delimiter=d, quote_char=False),
+            convert_options=pacsv.ConvertOptions(column_types={n: pa.float64() for n in names},
+                                                 strings_can_be_null=False, null_values=[]))
+    except (pa.ArrowException, ValueError, TypeError):
+        return None
+    if table.num_columns != ncols or any(c.null_count for c in table.columns):
+        return None
+    out = np.empty((table.num_rows, ncols))
+    for i, col in enumerate(table.columns):
+        out[:, i] = col.to_numpy()
+    return out
 
 
 def _parse_slow(lines: list[str], first_line: int, ncols: int, d, where: str):

@@ -38,6 +38,7 @@ from ...log import AXES, ImuLog, SourceInfo
 from ...progress import ProgressCallback, report
 from ...quality import make_log
 from ...units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
+from .. import plausible as _plausible
 from .. import presets as _presets
 from .parse import (
     _ACCEL_UNITS,
@@ -60,26 +61,67 @@ _TEMP_UNITS = {"c": "c", "degc": "c", "deg_c": "c", "lsb": "lsb"}
 _TS_KINDS = (None, "host-arrival", "sample-clock", "ignore")
 
 
-def _read_text(path) -> tuple[str, str, int]:
+#: bytes read (and checked for binary content) per step; progress is reported per step
+_READ_STEP = 8 << 20
+
+
+#: characters decoded as the head (preamble and header) when the data stays bytes
+_HEAD_CHARS = 1 << 20
+
+
+def _read_text(path, progress: ProgressCallback | None = None):
+    """(text, name, size, raw): ``raw`` is the file's bytes when it is plain ASCII, and then
+    ``text`` holds only its first ``_HEAD_CHARS`` or so (whole lines); else ``raw`` is None and
+    ``text`` is the whole decoded file."""
     name = os.fspath(path)
+    stage = f"reading {os.path.basename(name)}"
     try:
-        raw = Path(name).read_bytes()
+        with open(name, "rb") as f:
+            size = os.fstat(f.fileno()).st_size
+            report(progress, 0, size, "B", stage)  # before the buffer is even allocated
+            raw = bytearray(size)
+            view = memoryview(raw)
+            done = 0
+            while done < size:  # in steps: progress from the first byte, binary refused early
+                n = f.readinto(view[done:min(done + _READ_STEP, size)])
+                if not n:
+                    break
+                nul = raw.find(b"\x00", done, done + n)
+                if nul >= 0:
+                    line = raw.count(b"\n", 0, nul) + 1
+                    raise FormatError(f"{name}: line {line}: binary data (a NUL byte at byte "
+                                      f"{nul}), not a delimited text log")
+                done += n
+                report(progress, done, size, "B", stage)
+            del view
+            if done < size:
+                del raw[done:]
+            rest = f.read()  # a file that grew, or one whose size the system does not know
+            if rest:
+                if b"\x00" in rest:
+                    raise FormatError(f"{name}: binary data, not a delimited text log")
+                raw += rest
     except FileNotFoundError:
         raise MissingFileError(f"{name}: no such file") from None
     except IsADirectoryError:
         raise MissingFileError(f"{name}: is a directory, not a log file") from None
     except OSError as exc:
         raise MissingFileError(f"{name}: cannot be read ({exc.strerror or exc})") from None
-    if b"\x00" in raw[:4096]:
-        raise FormatError(f"{name}: binary data, not a delimited text log")
+    if raw.isascii() and raw.find(b"\r") < 0:
+        # the common case: keep the bytes, decode only the head; the data block is parsed from
+        # the bytes step by step (:func:`_parse_in_chunks`), so the file is in memory once
+        cut = raw.find(b"\n", _HEAD_CHARS)
+        return raw[:len(raw) if cut < 0 else cut + 1].decode("ascii"), name, len(raw), raw
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         line = raw.count(b"\n", 0, exc.start) + 1
         raise FormatError(f"{name}: line {line}: not UTF-8 text (byte {exc.start})") from None
+    size = len(raw)
+    del raw  # the text alone from here: peak memory about twice the file, only while decoding
     if "\r" in text:
         text = text.replace("\r\n", "\n").replace("\r", "\n")
-    return text, name, len(raw)
+    return text, name, size, None
 
 
 def _unit(table: dict, value, what: str):
@@ -98,7 +140,7 @@ def read_csv(
     gyro_unit: str | None = None,
     accel_unit: str | None = None,
     temp_unit: str | None = None,
-    time_unit: str = "s",
+    time_unit: str | None = None,
     delimiter: str | None = None,
     sensor: str | None = None,
     sample_rate_hz: float | None = None,
@@ -122,8 +164,9 @@ def read_csv(
         Unit of accelerometer columns whose name does not say it.
     temp_unit : {"C", "lsb"}, optional
         Unit of a mapped temperature column (default deg C).
-    time_unit : {"s", "ms", "us", "ns"}
-        Unit of a mapped or unit-less time column.
+    time_unit : {"s", "ms", "us", "ns"}, optional
+        Unit of a mapped or unit-less time column (default s); a column whose name gives
+        another unit (``t_s``, ``t_ms``) is refused with a ConfigError.
     delimiter : str, optional
         Field separator; sniffed (``,`` ``;`` tab ``|`` whitespace) when None.
     sensor : str, optional
@@ -161,19 +204,19 @@ def read_csv(
     """
     if timestamps not in _TS_KINDS:
         raise ConfigError(f"timestamps must be one of {_TS_KINDS}, got {timestamps!r}")
-    if not isinstance(time_unit, str) or time_unit not in _TIME_SCALE:
+    if time_unit is not None and (not isinstance(time_unit, str) or time_unit not in _TIME_SCALE):
         raise ConfigError(f"time_unit must be one of {sorted(_TIME_SCALE)}, got {time_unit!r}")
     gyro_unit = _unit(_GYRO_UNITS, gyro_unit, "gyro_unit")
     accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
     temp_unit = _unit(_TEMP_UNITS, temp_unit, "temp_unit")
-    text, where, size = _read_text(path)
-    report(progress, size, size, "B", f"reading {os.path.basename(where)}")
+    text, where, size, raw = _read_text(path, progress)
     head = _head(text, where, delimiter)
     raw_layout = bool("fs" in {k.lower() for k in head.meta}
                       and {"ax", "gx"} & {n.lower() for n in head.names})
     plan = _plan_columns(head.names, columns, gyro_unit, accel_unit, time_unit, temp_unit,
                          raw_layout, where)
-    data, line_no = _numbers(text, head, where)
+    data, line_no = _numbers(text, head, where, raw)
+    del raw
     warns: list[str] = []
     details: dict = {"columns": head.names, "delimiter": head.delimiter if head.delimiter is not None
                      else "whitespace"}
@@ -186,6 +229,8 @@ def read_csv(
     sensor_name, gyro, accel, temp, gyro_fs, accel_fs = _scaled(
         data, plan, sensor, gyro_range_dps, accel_range_g, warns, details)
     t, kind, rate, rate_source = _time(data, plan, head.meta, sample_rate_hz, timestamps, where, warns)
+    _check_plausible(t, rate, rate_source, gyro, accel, plan, head.names, line_no, where,
+                     time_unit is not None, sensor_name)
     fmt = "tomisuarez2-raw-csv" if raw_layout else "csv"
     source = SourceInfo(path=where, format=fmt, sensor=sensor_name or "unknown", details=details)
 
@@ -240,9 +285,14 @@ def _head(text: str, where: str, delimiter) -> _Head:
     return _Head(lines, ends, hdr, meta, d, names, trailing)
 
 
-def _numbers(text: str, head: _Head, where: str) -> tuple[np.ndarray, np.ndarray]:
+def _numbers(text: str, head: _Head, where: str, raw=None) -> tuple[np.ndarray, np.ndarray]:
     """The data block as an (n, columns) float array and the file line of each row."""
     d = head.delimiter
+    chunked = _parse_in_chunks(text if raw is None else raw, head, d)
+    if chunked is not None:
+        return chunked, np.arange(chunked.shape[0], dtype=np.int64) + head.row + 2
+    if raw is not None:
+        text = raw.decode("ascii")  # the general path needs the whole text
     block = text[head.ends[head.row]:].rstrip()
     if head.trailing:
         block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
@@ -259,6 +309,62 @@ def _numbers(text: str, head: _Head, where: str) -> tuple[np.ndarray, np.ndarray
     if data.shape[0] == 0:
         raise FormatError(f"{where}: header but no data rows")
     return data, line_no
+
+
+def _check_plausible(t, rate, rate_source, gyro, accel, plan, names, line_no, where: str,
+                     unit_told: bool, sensor) -> None:
+    """Rates, stamp resolution and values an IMU can produce (:mod:`inskit.io.plausible`)."""
+    _plausible.check_nominal_rate(rate, where, "Fs" if rate_source == "header" else
+                                  "sample_rate_hz", sensor)
+
+    def line(i: int) -> str:
+        return f"line {int(line_no[min(i, line_no.size - 1)])}"
+
+    _plausible.check_values(gyro, _plausible.GYRO_LIMIT_RAD_S, "gyro", where, line)
+    _plausible.check_values(accel, _plausible.ACCEL_LIMIT_M_S2, "accel", where, line)
+    if t is not None:
+        _plausible.check_stamps(t, where, unit_told=unit_told, column=names[plan.time[0]],
+                                sensor=sensor)
+
+
+#: characters of the data block parsed per step by :func:`_parse_in_chunks`
+_PARSE_STEP = 4 << 20
+
+
+def _parse_in_chunks(src, head: _Head, d) -> np.ndarray | None:
+    """The common case (no quotes, decimal commas or trailing delimiters) parsed step by step
+    into one preallocated array: memory is the file plus the values, not five copies of the
+    text. ``src`` is the text or, for an ASCII file, its bytes (offsets agree). None when any
+    step looks off; the caller then takes the general path."""
+    as_bytes = not isinstance(src, str)
+
+    def lit(c: str):
+        return c.encode("ascii") if as_bytes else c
+
+    start = head.ends[head.row]
+    end = len(src)
+    blank = lit(" \t\n\f\v")
+    while end > start and src[end - 1:end] in blank:  # rstrip without copying the block
+        end -= 1
+    if head.trailing or start >= end or src.find(lit('"'), start) >= 0:
+        return None
+    if d == ";" and src.find(lit(","), start) >= 0:
+        return None  # perhaps decimal commas: the general path decides
+    ncols = len(head.names)
+    nrows = src.count(lit("\n"), start, end) + 1
+    out = np.empty((nrows, ncols))
+    row, pos = 0, start
+    while pos < end:
+        stop = src.find(lit("\n"), min(pos + _PARSE_STEP, end), end)
+        stop = end if stop < 0 else stop
+        piece = src[pos:stop]
+        part = _parse_fast(piece.decode("ascii") if as_bytes else piece, ncols, d)
+        if part is None or row + part.shape[0] > nrows:
+            return None
+        out[row:row + part.shape[0]] = part
+        row += part.shape[0]
+        pos = stop + 1
+    return out if row == nrows else None
 
 
 def _drop_zero_tail(data, line_no, used, stamped: bool, warns: list, details: dict):
@@ -397,8 +503,15 @@ def _guess_kind(t: np.ndarray) -> str:
     dt = np.diff(t)
     if dt.size == 0 or not np.all(np.isfinite(dt)):
         return "host-arrival"
+    if (dt < 0).any():
+        return "host-arrival"
+    # a repeated stamp in an otherwise perfect clock is the sample clock's to judge (exact
+    # repeats dropped, a repeat with other values refused), not a reason to call it host arrival
+    dt = dt[dt != 0]
+    if dt.size == 0:
+        return "host-arrival"
     med = float(np.median(dt))
-    if not med > 0 or (dt <= 0).any():
+    if not med > 0:
         return "host-arrival"
     k = np.rint(dt / med)
     if (k >= 1).all() and np.all(np.abs(dt - k * med) <= 1e-3 * med):
