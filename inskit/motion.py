@@ -288,14 +288,15 @@ def detect_motion(log: ImuLog, *, window_s: float = WINDOW_S, z_score: float = Z
         while j + 1 < n_win and grown[j + 1] == grown[i] and wins[j + 1][0] == wins[j][1]:
             j += 1
         a, b = wins[i][0], wins[j][1]
+        # measured on static stretches too: the report states them, and 0 would claim perfect rest
         angle = 0.0
-        if grown[i] and gyro is not None:
+        if gyro is not None:
             angle = float(np.linalg.norm((gyro[a:b] - g_ref).sum(axis=0)) / log.sample_rate_hz)
         s = Stretch(start=a, stop=b, t_start_s=float(log.t_s[a]),
                     t_stop_s=float(log.t_s[b - 1] + 1.0 / log.sample_rate_hz), moving=bool(grown[i]),
-                    peak_rate_deg_s=float(rate_dev[i:j + 1].max() * _RAD_TO_DEG) if grown[i] else 0.0,
+                    peak_rate_deg_s=float(rate_dev[i:j + 1].max() * _RAD_TO_DEG),
                     angle_deg=angle * _RAD_TO_DEG,
-                    peak_accel_change_m_s2=float(acc_change[i:j + 1].max()) if grown[i] else 0.0)
+                    peak_accel_change_m_s2=float(acc_change[i:j + 1].max()))
         (moving if grown[i] else static).append(s)
         i = j + 1
     return Stationarity(verdict="moving" if moving else "static", window_s=w / log.sample_rate_hz,
