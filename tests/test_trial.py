@@ -160,3 +160,22 @@ def test_a_static_stretch_reports_its_measured_rate_and_angle_not_zero():
     a = log.accel_m_s2[: n * w].reshape(n, w, 3).mean(axis=1)
     assert s.peak_accel_change_m_s2 == pytest.approx(np.linalg.norm(np.diff(a, axis=0), axis=1).max(),
                                                      rel=1e-9)
+
+
+def test_validate_refuses_an_ins_ekf_config_at_once_naming_the_option(bundled_char, tmp_path, capsys):
+    """`validate LOG --model R --ekf-config ins.json` ran the whole drift check and then failed with
+    "run_attitude_filter needs the attitude layout": an internal name, after the work. The option,
+    the file and the way out come first."""
+    from inskit.cli import main
+    from inskit.io import bundled_log_path
+
+    report = inskit.write_report(bundled_char, tmp_path / "r.json")
+    ins = tmp_path / "ins.json"
+    assert main(["export-ekf-config", str(report), "--format", "filterpy", "--layout", "ins",
+                 "-o", str(ins)]) == 0
+    capsys.readouterr()
+    assert main(["validate", str(bundled_log_path()), "--model", str(report), "--ekf-config", str(ins),
+                 "-q"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert f"--ekf-config {ins}" in line and "'ins'" in line and "--layout attitude" in line
+    assert "run_attitude_filter" not in line

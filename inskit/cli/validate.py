@@ -78,6 +78,7 @@ def _run_rotation(args, log, model) -> int:
 
 
 def run(args) -> int:
+    from ..errors import ConfigError
     from ..io import load
     from ..model.imu import load_model
     from .characterize import _load_options
@@ -88,6 +89,9 @@ def run(args) -> int:
         from ..export.filterpy import load_ekf_config
 
         ekf_cfg = load_ekf_config(args.ekf_config)  # a wrong file is refused before the work
+        if ekf_cfg.get("layout") != "attitude":  # the run below takes only that one
+            raise ConfigError(f"--ekf-config {args.ekf_config}: layout {ekf_cfg.get('layout')!r}; validate "
+                              "runs the attitude layout (export-ekf-config --format filterpy --layout attitude)")
     log = load(args.log, **_load_options(args))
     from ..docfile import check_output_path
     from ..validate import validate_drift, write_validation
