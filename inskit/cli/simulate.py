@@ -39,7 +39,8 @@ def register(sub) -> None:
                        "report's gyros: Monte Carlo of many runs and the analytic covariance, with the "
                        "share of each noise term. By default no turn-on bias and no calibration.")
     s.add_argument("report", type=Path, help="characterization report (inskit characterize -o)")
-    s.add_argument("--duration-s", type=_positive(float), default=3600.0, help="simulated time (default 3600)")
+    s.add_argument("--duration-s", type=_positive(float), default=None,
+                   help="simulated time (default 3600; with --trajectory log, the log's length)")
     s.add_argument("--runs", type=_positive(int), default=1000, help="Monte Carlo runs (default 1000)")
     s.add_argument("--trajectory", choices=("static", "coning", "log"), default="static",
                    help="true motion: at rest, classical coning, or the rates of --log (default static)")
@@ -95,6 +96,9 @@ def run(args) -> int:
     if args.plot:
         check_plot_path(args.plot)
     traj = _trajectory(args)
+    duration_s = args.duration_s
+    if duration_s is None:  # a log trajectory cannot run past its log, so it sets the default
+        duration_s = float(traj.duration_s) if args.trajectory == "log" else 3600.0
     tob = None
     if args.turn_on_bias == "recorded":
         tob = turn_on_bias_from_model(model)
@@ -108,7 +112,7 @@ def run(args) -> int:
         tob = [v * RAD_PER_DEG] * 3
     update, close = progress_bar(args, "Monte Carlo")
     try:
-        result = simulate_drift(model, duration_s=args.duration_s, runs=args.runs, trajectory=traj, seed=args.seed,
+        result = simulate_drift(model, duration_s=duration_s, runs=args.runs, trajectory=traj, seed=args.seed,
                                 turn_on_bias_si=tob, calibration_s=args.calibration_s,
                                 sample_rate_hz=args.sample_rate_hz, times=args.times,
                                 monte_carlo=not args.analytic_only, progress=update)
