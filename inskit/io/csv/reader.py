@@ -12,8 +12,11 @@ Layouts read:
 
 Raw counts (``lsb``) are scaled with a sensor preset (:mod:`inskit.io.presets`) at the given
 full-scale ranges (default the power-on ``+-250 deg/s`` and ``+-2 g``); saturation is then
-judged against the 16-bit limits. Numbers are parsed in one pass with :func:`numpy.fromstring`;
-only when that fails is the text walked line by line, to name the first bad line.
+judged against the 16-bit limits. The file is read, checked and parsed in bounded pieces
+(:mod:`inskit.io.csv.stream`): binary content is refused where it is met, with its byte offset
+and line; each piece is parsed in one pass (pyarrow's CSV parser when installed, else
+:func:`numpy.fromstring`) and only when that fails is it walked line by line, to name the first
+bad line.
 
 An axis the layout lacks (no ``gyro_z`` column) is absent: NaN in the log and listed in
 ``ImuLog.absent_channels``, never zeros.
@@ -26,31 +29,17 @@ every axis and 0 deg C): they are dropped with a warning naming the lines.
 from __future__ import annotations
 
 import math
-import os
-import re
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from ...errors import ConfigError, FormatError, InskitError, InputError, MissingFileError
+from ...errors import ConfigError, InskitError, InputError
 from ...log import AXES, ImuLog, SourceInfo
-from ...progress import ProgressCallback, report
+from ...progress import ProgressCallback
 from ...quality import make_log
 from ...units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
 from .. import presets as _presets
-from .parse import (
-    _ACCEL_UNITS,
-    _GYRO_UNITS,
-    _MAX_PREAMBLE,
-    _TIME_SCALE,
-    _fields,
-    _parse_fast,
-    _parse_slow,
-    _plan_columns,
-    _preamble,
-    _show,
-)
+from .parse import _ACCEL_UNITS, _GYRO_UNITS, _TIME_SCALE, _plan_columns
+from .stream import TextLog
 
 __all__ = ["read_csv"]
 
@@ -58,28 +47,6 @@ _GYRO_SCALE = {"rad/s": 1.0, "deg/s": RAD_PER_DEG}
 _ACCEL_SCALE = {"m/s^2": 1.0, "g": STANDARD_GRAVITY_M_S2, "mg": 1e-3 * STANDARD_GRAVITY_M_S2}
 _TEMP_UNITS = {"c": "c", "degc": "c", "deg_c": "c", "lsb": "lsb"}
 _TS_KINDS = (None, "host-arrival", "sample-clock", "ignore")
-
-
-def _read_text(path) -> tuple[str, str, int]:
-    name = os.fspath(path)
-    try:
-        raw = Path(name).read_bytes()
-    except FileNotFoundError:
-        raise MissingFileError(f"{name}: no such file") from None
-    except IsADirectoryError:
-        raise MissingFileError(f"{name}: is a directory, not a log file") from None
-    except OSError as exc:
-        raise MissingFileError(f"{name}: cannot be read ({exc.strerror or exc})") from None
-    if b"\x00" in raw[:4096]:
-        raise FormatError(f"{name}: binary data, not a delimited text log")
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = raw.count(b"\n", 0, exc.start) + 1
-        raise FormatError(f"{name}: line {line}: not UTF-8 text (byte {exc.start})") from None
-    if "\r" in text:
-        text = text.replace("\r\n", "\n").replace("\r", "\n")
-    return text, name, len(raw)
 
 
 def _unit(table: dict, value, what: str):
@@ -139,8 +106,9 @@ def read_csv(
         Full-scale ranges [deg/s], [g] of the sensor (default the preset's power-on ranges
         for raw counts); needed for a saturation count of scaled data.
     progress : callable(Progress), optional
-        Called with an :class:`inskit.progress.Progress` of the bytes read (unit ``"B"``); the
-        file is read in one piece, so once it is in memory.
+        Called with an :class:`inskit.progress.Progress` of the bytes read (unit ``"B"``, total
+        the file size, None for a pipe): at 0 before the first read, after every piece of
+        :data:`inskit.io.csv.stream.CHUNK_BYTES`, and at the size when the data is parsed.
 
     Returns
     -------
@@ -166,14 +134,14 @@ def read_csv(
     gyro_unit = _unit(_GYRO_UNITS, gyro_unit, "gyro_unit")
     accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
     temp_unit = _unit(_TEMP_UNITS, temp_unit, "temp_unit")
-    text, where, size = _read_text(path)
-    report(progress, size, size, "B", f"reading {os.path.basename(where)}")
-    head = _head(text, where, delimiter)
+    text = TextLog(path, progress)  # read in pieces (inskit.io.csv.stream)
+    where = text.where
+    head = text.head(delimiter)
     raw_layout = bool("fs" in {k.lower() for k in head.meta}
                       and {"ax", "gx"} & {n.lower() for n in head.names})
     plan = _plan_columns(head.names, columns, gyro_unit, accel_unit, time_unit, temp_unit,
                          raw_layout, where)
-    data, line_no = _numbers(text, head, where)
+    data, line_no = text.numbers(head)
     warns: list[str] = []
     details: dict = {"columns": head.names, "delimiter": head.delimiter if head.delimiter is not None
                      else "whitespace"}
@@ -203,62 +171,6 @@ def read_csv(
         err = type(exc)(f"{where}: {exc}")
         err.sample_index = exc.sample_index
         raise err from None
-
-
-@dataclass(frozen=True)
-class _Head:
-    """The lines before the data block, and what they say about it."""
-
-    lines: list
-    ends: list  # offset of the character after each line
-    row: int  # index of the header row in ``lines``
-    meta: dict  # key,value preamble (``Fs,100``)
-    delimiter: str | None
-    names: list
-    trailing: bool  # every row ends with a delimiter
-
-
-def _head(text: str, where: str, delimiter) -> _Head:
-    if not text.strip():
-        raise FormatError(f"{where}: empty file")
-    # only the head is split into lines: the data block stays one string for the fast parser
-    lines, ends = [], []
-    pos = 0
-    while len(lines) < _MAX_PREAMBLE + 1 and pos < len(text):
-        e = text.find("\n", pos)
-        e = len(text) if e < 0 else e
-        lines.append(text[pos:e])
-        ends.append(e + 1)
-        pos = e + 1
-    hdr, meta, d = _preamble(lines, where, delimiter)
-    names = _fields(lines[hdr].strip(), d)
-    trailing = bool(d is not None and names and names[-1] == "" and len(names) > 1)
-    if trailing:
-        names = names[:-1]
-    if len(set(n.lower() for n in names)) != len(names) or any(n == "" for n in names):
-        raise FormatError(f"{where}: line {hdr + 1}: empty or repeated column names: {_show(lines[hdr])}")
-    return _Head(lines, ends, hdr, meta, d, names, trailing)
-
-
-def _numbers(text: str, head: _Head, where: str) -> tuple[np.ndarray, np.ndarray]:
-    """The data block as an (n, columns) float array and the file line of each row."""
-    d = head.delimiter
-    block = text[head.ends[head.row]:].rstrip()
-    if head.trailing:
-        block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
-    if '"' in block:
-        block = block.replace('"', "")
-    if d == ";" and "," in block and "." not in block:
-        block = block.replace(",", ".")  # decimal comma
-    ncols = len(head.names)
-    data = _parse_fast(block, ncols, d)
-    if data is not None:
-        line_no = np.arange(data.shape[0], dtype=np.int64) + head.row + 2
-    else:
-        data, line_no = _parse_slow(block.split("\n"), head.row + 2, ncols, d, where)
-    if data.shape[0] == 0:
-        raise FormatError(f"{where}: header but no data rows")
-    return data, line_no
 
 
 def _drop_zero_tail(data, line_no, used, stamped: bool, warns: list, details: dict):

@@ -1,0 +1,341 @@
+"""Read a delimited-text log in bounded pieces: head first, then the data block chunk by chunk.
+
+Why in pieces: a whole-file read held the bytes, the decoded text and several working copies at
+once (4.6 times the file for an 8-hour log) and showed no progress until the parse was over;
+binary content was only looked for in the first 4 kB, so a NUL-padded file was decoded in full
+before being refused. Here the file is read in :data:`CHUNK_BYTES` blocks; each block is checked
+for NUL bytes and UTF-8 as it arrives (refused with the byte offset and line), cut at its last
+line end, parsed on its own and copied into one growing array, and a progress event in bytes
+follows every block.
+
+The parse of a piece is the one of :mod:`inskit.io.csv.parse` (numpy one-pass, then the line walk
+that names the first bad line). When pyarrow is installed, a plain piece (one-character
+delimiter, no quotes, no decimal comma, no trailing delimiter) is first given to
+``pyarrow.csv`` (correctly rounded float parsing, so values equal numpy's ``strtod`` bit for
+bit); anything it does not take cleanly (a comment, an empty field, a wrong field count, a
+blank line) falls back to the numpy path, which owns every error message.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+import stat
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import FormatError, MissingFileError
+from ...progress import ProgressCallback, report
+from .parse import _MAX_PREAMBLE, _fields, _parse_fast, _parse_slow, _preamble, _show
+
+__all__ = ["CHUNK_BYTES", "TextLog"]
+
+#: bytes read, checked and parsed at a time (memory beyond the result is a few times this)
+CHUNK_BYTES = 16 << 20
+#: a line longer than this is no IMU log row: refused instead of buffered
+MAX_LINE_BYTES = 16 << 20
+_HEAD_BLOCK = 1 << 16
+_TERMINATOR = re.compile(rb"\r\n|\r|\n")
+
+try:  # optional fast parser; the numpy path gives the same values without it
+    import pyarrow as _pa
+    import pyarrow.csv as _pacsv
+except ImportError:  # pragma: no cover - depends on the installation
+    _pa = _pacsv = None
+
+
+@dataclass(frozen=True)
+class Head:
+    """The lines before the data block, and what they say about it."""
+
+    lines: list
+    row: int  # index of the header row in ``lines``
+    meta: dict  # key,value preamble (``Fs,100``)
+    delimiter: str | None
+    names: list
+    trailing: bool  # every row ends with a delimiter
+
+
+def _lines_in(raw: bytes) -> int:
+    """Line ends in ``raw`` counted as the reader counts lines (CRLF, CR and LF each one)."""
+    n = raw.count(b"\n")
+    if b"\r" in raw:
+        n += raw.count(b"\r") - raw.count(b"\r\n")
+    return n
+
+
+class TextLog:
+    """One delimited-text log being read: :meth:`head`, then :meth:`numbers`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A file, or a pipe (``<(cat log.csv)``): the file is only read forwards.
+    progress : callable(Progress), optional
+        Called with :class:`inskit.progress.Progress` events in bytes (unit ``"B"``, total the
+        file size, None for a pipe), from 0 before the first read to the size at the end.
+    """
+
+    def __init__(self, path, progress: ProgressCallback | None = None):
+        self.where = os.fspath(path)
+        self._progress = progress
+        self._stage = f"reading {os.path.basename(self.where)}"
+        self._f = self._open()
+        st = os.fstat(self._f.fileno())
+        self.size = st.st_size if stat.S_ISREG(st.st_mode) else None
+        self._buf = b""  # bytes read but not yet consumed
+        self._buf_at = 0  # file offset of self._buf[0]
+        self._eof = False
+        self._line = 1  # file line number of the first line in self._buf
+        report(progress, 0, self.size, "B", self._stage)
+
+    # ------------------------------------------------------------------ reading and checks
+
+    def _open(self):
+        name = self.where
+        try:
+            f = open(name, "rb", buffering=0)
+        except FileNotFoundError:
+            raise MissingFileError(f"{name}: no such file") from None
+        except IsADirectoryError:
+            raise MissingFileError(f"{name}: is a directory, not a log file") from None
+        except OSError as exc:
+            raise MissingFileError(f"{name}: cannot be read ({exc.strerror or exc})") from None
+        if os.path.isdir(name):
+            f.close()
+            raise MissingFileError(f"{name}: is a directory, not a log file")
+        return f
+
+    def _close(self) -> None:
+        if self._f is not None:
+            self._f.close()
+            self._f = None
+
+    def _read_block(self, size: int) -> None:
+        """Append one block to the buffer, refusing it at once if it holds a NUL byte."""
+        try:
+            block = self._f.read(size)
+        except OSError as exc:
+            self._close()
+            raise MissingFileError(f"{self.where}: cannot be read ({exc.strerror or exc})") from None
+        if not block:
+            self._eof = True
+            return
+        nul = block.find(b"\x00")
+        if nul >= 0:
+            at = len(self._buf) + nul
+            line = self._line + _lines_in(self._buf) + _lines_in(block[:nul])
+            self._close()
+            raise FormatError(f"{self.where}: line {line}: binary data (NUL byte at byte "
+                              f"{self._buf_at + at}), not a delimited text log")
+        self._buf = self._buf + block if self._buf else block
+        report(self._progress, self._buf_at + len(self._buf), self.size, "B", self._stage)
+
+    def _decode(self, raw: bytes, at: int, line: int, codec: str = "utf-8") -> str:
+        """``raw`` (starting at file offset ``at``, line ``line``) as text with LF line ends."""
+        try:
+            text = raw.decode(codec)
+        except UnicodeDecodeError as exc:
+            self._close()
+            bad = line + _lines_in(raw[:exc.start])
+            raise FormatError(f"{self.where}: line {bad}: not UTF-8 text (byte {at + exc.start})") from None
+        if "\r" in text:
+            text = text.replace("\r\n", "\n").replace("\r", "\n")
+        return text
+
+    def _take(self, upto: int) -> bytes:
+        """Consume ``self._buf[:upto]``."""
+        raw, self._buf = self._buf[:upto], self._buf[upto:]
+        self._line += _lines_in(raw)
+        self._buf_at += upto
+        return raw
+
+    # ------------------------------------------------------------------ the head
+
+    def head(self, delimiter) -> Head:
+        """Read the preamble and the header row (the first lines, at most a few MB)."""
+        want = _MAX_PREAMBLE + 1
+        while not self._eof and _lines_in(self._buf) < want and len(self._buf) < MAX_LINE_BYTES:
+            self._read_block(_HEAD_BLOCK)
+        if not self._eof and self._buf.endswith(b"\r"):
+            self._read_block(1)  # never cut a CRLF in two
+        ends = [m.end() for m in _TERMINATOR.finditer(self._buf)]
+        if self._eof or not ends:
+            upto = len(self._buf)
+        else:  # whole lines only: a block may end inside a multi-byte character
+            upto = ends[min(want, len(ends)) - 1]
+        text = self._decode(self._buf[:upto], 0, 1, "utf-8-sig")
+        lines = text.split("\n")
+        if text.endswith("\n"):
+            lines.pop()
+        if not text.strip() and self._eof and upto == len(self._buf):
+            self._close()
+            raise FormatError(f"{self.where}: empty file")
+        try:
+            hdr, meta, d = _preamble(lines, self.where, delimiter)
+        except Exception:
+            self._close()
+            raise
+        names = _fields(lines[hdr].strip(), d)
+        trailing = bool(d is not None and names and names[-1] == "" and len(names) > 1)
+        if trailing:
+            names = names[:-1]
+        if len(set(n.lower() for n in names)) != len(names) or any(n == "" for n in names):
+            self._close()
+            raise FormatError(
+                f"{self.where}: line {hdr + 1}: empty or repeated column names: {_show(lines[hdr])}")
+        # the data block starts after the header row's line end
+        self._take(ends[hdr] if hdr < len(ends) else len(self._buf))
+        return Head(lines[:hdr + 1], hdr, meta, d, names, trailing)
+
+    # ------------------------------------------------------------------ the data block
+
+    def _pieces(self):
+        """(text, first line, last) of the data block, cut at line ends, CHUNK_BYTES at a time."""
+        while True:
+            if not self._eof and len(self._buf) < CHUNK_BYTES:
+                self._read_block(CHUNK_BYTES)
+                continue
+            if self._eof:
+                cut = len(self._buf)
+            else:
+                cut = self._buf.rfind(b"\n") + 1
+                if cut == 0:  # CR-only line ends, or one enormous line
+                    cut = self._buf.rfind(b"\r", 0, len(self._buf) - 1) + 1
+                if cut == 0:
+                    if len(self._buf) > MAX_LINE_BYTES:
+                        self._close()
+                        raise FormatError(f"{self.where}: line {self._line}: longer than "
+                                          f"{MAX_LINE_BYTES >> 20} MB, not a delimited text log")
+                    self._read_block(CHUNK_BYTES)
+                    continue
+            at, line = self._buf_at, self._line
+            raw = self._take(cut)
+            last = self._eof and not self._buf
+            if raw or last:
+                yield self._decode(raw, at, line), line, last
+            if last:
+                return
+
+    def numbers(self, head: Head) -> tuple[np.ndarray, np.ndarray]:
+        """The data block as an (n, columns) float array and the file line of each row."""
+        rows = _Rows(len(head.names), self.size)
+        state = _Decimal()
+        try:
+            for text, line, last in self._pieces():
+                block = text.rstrip() if last else text[:-1] if text.endswith("\n") else text
+                if block:
+                    data, line_no = _parse_piece(block, line, head, self.where, state)
+                    rows.add(data, line_no, self._buf_at)
+        finally:
+            self._close()
+        report(self._progress, self._buf_at, self.size, "B", self._stage)
+        data, line_no = rows.result()
+        if data.shape[0] == 0:
+            raise FormatError(f"{self.where}: header but no data rows")
+        return data, line_no
+
+
+class _Decimal:
+    """Decimal comma or point, decided once for the file (``;``-separated logs)."""
+
+    def __init__(self):
+        self.comma: bool | None = None
+
+
+def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _Decimal):
+    d = head.delimiter
+    if head.trailing:
+        block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
+    quoted = '"' in block
+    if quoted:
+        block = block.replace('"', "")
+    comma = False
+    if d == ";":
+        if "." in block:
+            if state.comma:
+                k = block.index(".")
+                line = first_line + block.count("\n", 0, k)
+                raise FormatError(f"{where}: line {line}: a decimal point in a log whose earlier "
+                                  "rows use decimal commas")
+            state.comma = False
+        elif "," in block and state.comma is not False:
+            state.comma = comma = True
+            block = block.replace(",", ".")
+    ncols = len(head.names)
+    if d is not None and not (quoted or comma or head.trailing):
+        data = _parse_arrow(block, ncols, d)
+        if data is not None:
+            return data, np.arange(data.shape[0], dtype=np.int64) + first_line
+    data = _parse_fast(block, ncols, d)
+    if data is not None:
+        return data, np.arange(data.shape[0], dtype=np.int64) + first_line
+    return _parse_slow(block.split("\n"), first_line, ncols, d, where)
+
+
+def _parse_arrow(block: str, ncols: int, d: str):
+    """``block`` parsed by pyarrow.csv, or None when pyarrow is absent or does not take it
+    cleanly (the numpy path then decides, and names the bad line)."""
+    if _pacsv is None:
+        return None
+    raw = block.encode()
+    names = [f"c{j}" for j in range(ncols)]
+    try:
+        table = _pacsv.read_csv(
+            io.BytesIO(raw),
+            read_options=_pacsv.ReadOptions(column_names=names, block_size=4 << 20),
+            parse_options=_pacsv.ParseOptions(delimiter=d, quote_char=False, ignore_empty_lines=False),
+            convert_options=_pacsv.ConvertOptions(
+                column_types={n: _pa.float64() for n in names}, null_values=[],
+                strings_can_be_null=False, quoted_strings_can_be_null=False),
+        )
+    except (_pa.ArrowInvalid, _pa.ArrowNotImplementedError):
+        return None
+    nlines = raw.count(b"\n") + 1
+    if table.num_rows != nlines or any(c.null_count for c in table.columns):
+        return None
+    out = np.empty((nlines, ncols))
+    for j, col in enumerate(table.columns):
+        out[:, j] = col.to_numpy()
+    return out
+
+
+class _Rows:
+    """Rows of every piece in one array, grown by estimate so the total is copied rarely."""
+
+    def __init__(self, ncols: int, size: int | None):
+        self.ncols, self.size = ncols, size
+        self.data = np.empty((0, ncols))
+        self.line_no = np.empty(0, dtype=np.int64)
+        self.n = 0
+
+    def add(self, data: np.ndarray, line_no: np.ndarray, read_bytes: int) -> None:
+        need = self.n + data.shape[0]
+        if need > self.data.shape[0]:
+            # rows per byte so far times the bytes still to come, 5 % spare
+            cap = need
+            if self.size and read_bytes:
+                cap = max(need, int(need * max(self.size, read_bytes) / read_bytes * 1.05) + 16)
+            cap = max(cap, int(self.data.shape[0] * 1.25))
+            self.data = _grown(self.data, self.n, cap)
+            self.line_no = _grown(self.line_no, self.n, cap)
+        self.data[self.n:need] = data
+        self.line_no[self.n:need] = line_no
+        self.n = need
+
+    def result(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.n != self.data.shape[0]:
+            try:  # give the spare rows back (realloc in place) rather than keep a view
+                self.data.resize((self.n, self.ncols), refcheck=False)
+                self.line_no.resize(self.n, refcheck=False)
+            except ValueError:
+                return self.data[:self.n], self.line_no[:self.n]
+        return self.data, self.line_no
+
+
+def _grown(a: np.ndarray, n: int, cap: int) -> np.ndarray:
+    out = np.empty((cap,) + a.shape[1:], dtype=a.dtype)
+    out[:n] = a[:n]
+    return out
