@@ -156,6 +156,7 @@ def read_csv(
     t, kind, rate, rate_source = _time(data, plan, head.meta, sample_rate_hz, timestamps, where, warns)
     fmt = "tomisuarez2-raw-csv" if raw_layout else "csv"
     source = SourceInfo(path=where, format=fmt, sensor=sensor_name or "unknown", details=details)
+    del data  # the parsed table is scaled into the channels: free it before make_log copies them
 
     def at_line(i: int) -> str:  # make_log names a sample by its index; a user wants the line
         return f"sample index {i} (line {int(line_no[min(i, line_no.size - 1)])})"
@@ -177,8 +178,10 @@ def _drop_zero_tail(data, line_no, used, stamped: bool, warns: list, details: di
     """Drop the unwritten zero tail of a preallocated array (module docstring)."""
     # Only with a time column: stamps falling back to 0 with every value 0 are padding; a
     # zero reading alone (a quiet axis, raw counts) is data.
+    if not stamped or np.any(data[-1, used] != 0):
+        return data, line_no  # the common case, decided without a pass over the file
     zero = ~np.any(data[:, used] != 0, axis=1)
-    if stamped and zero[-1] and not zero.all():
+    if zero[-1] and not zero.all():
         first = int(data.shape[0] - np.argmin(zero[::-1]))
         warns.append(
             f"lines {int(line_no[first])}-{int(line_no[-1])} ({data.shape[0] - first} rows) are all "
@@ -190,6 +193,9 @@ def _drop_zero_tail(data, line_no, used, stamped: bool, warns: list, details: di
 
 
 def _check_finite(data, line_no, used, names, where: str) -> None:
+    # column by column first: data[:, used] would copy every used value of a big log
+    if all(np.isfinite(data[:, c]).all() for c in used):
+        return
     bad = ~np.isfinite(data[:, used])
     if bad.any():
         r = int(np.nonzero(bad.any(axis=1))[0][0])

@@ -290,6 +290,8 @@ def _parse_arrow(block: str, ncols: int, d: str):
             convert_options=_pacsv.ConvertOptions(
                 column_types={n: _pa.float64() for n in names}, null_values=[],
                 strings_can_be_null=False, quoted_strings_can_be_null=False),
+            # malloc, not arrow's own pool: what a piece used goes back for numpy to reuse
+            memory_pool=_pa.system_memory_pool(),
         )
     except (_pa.ArrowInvalid, _pa.ArrowNotImplementedError):
         return None
