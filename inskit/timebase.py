@@ -106,8 +106,11 @@ def about_sample(err: InskitError, index: int) -> InskitError:
 # ---------------------------------------------------------------- sample-clock stamps
 
 
-def _sample_clock(h: np.ndarray, values: np.ndarray, min_samples: int, label: Label = _index_label):
-    """Return (keep mask, period, per-sample missing-before counts, dropped count)."""
+def _sample_clock(h: np.ndarray, channels, min_samples: int, label: Label = _index_label):
+    """Return (keep mask, period, per-sample missing-before counts, dropped count).
+
+    ``channels``: the value arrays, compared only at repeated stamps (never stacked whole: that
+    would copy every value of a long log)."""
     dt = np.diff(h)
     back = np.nonzero(dt < 0)[0]
     if back.size:
@@ -121,7 +124,9 @@ def _sample_clock(h: np.ndarray, values: np.ndarray, min_samples: int, label: La
     eq = np.nonzero(dt == 0)[0]
     dropped = 0
     if eq.size:
-        same = np.all(values[eq + 1] == values[eq], axis=1)
+        present = [a for a in channels if a is not None]
+        values = np.column_stack([a[np.concatenate((eq, eq + 1))] for a in present])
+        same = np.all(values[eq.size:] == values[:eq.size], axis=1)
         if not same.all():
             i = int(eq[~same][0]) + 1
             raise about_sample(TimestampError(
@@ -243,8 +248,7 @@ def _sample_clock_base(h, channels, min_samples: int, label: Label, *, non_monot
                        duplicated: int) -> TimeBase:
     """Stamps of the sensor's own clock: fitted period, gaps where a step exceeds GAP_FACTOR."""
     warnings: list[str] = []
-    stacked = np.column_stack([a for a in channels if a is not None])
-    keep, period, miss_steps, dropped = _sample_clock(h, stacked, min_samples, label)
+    keep, period, miss_steps, dropped = _sample_clock(h, channels, min_samples, label)
     if dropped:
         warnings.append(f"{dropped} exact repeated sample(s) (same stamp, same values) dropped")
         h = h[keep]

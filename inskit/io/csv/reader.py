@@ -151,9 +151,10 @@ def read_csv(
                   | ({plan.time[0]} if plan.time else set()) | ({plan.temp[0]} if plan.temp else set()))
     data, line_no = _drop_zero_tail(data, line_no, used, plan.time is not None, warns, details)
     _check_finite(data, line_no, used, head.names, where)
+    # the time base first: its temporaries then never meet the scaled channels and the table
+    t, kind, rate, rate_source = _time(data, plan, head.meta, sample_rate_hz, timestamps, where, warns)
     sensor_name, gyro, accel, temp, gyro_fs, accel_fs = _scaled(
         data, plan, sensor, gyro_range_dps, accel_range_g, warns, details)
-    t, kind, rate, rate_source = _time(data, plan, head.meta, sample_rate_hz, timestamps, where, warns)
     fmt = "tomisuarez2-raw-csv" if raw_layout else "csv"
     source = SourceInfo(path=where, format=fmt, sensor=sensor_name or "unknown", details=details)
     del data  # the parsed table is scaled into the channels: free it before make_log copies them

@@ -32,7 +32,7 @@ from ...errors import FormatError, InskitError
 from ...log import ImuLog
 from ...progress import report
 from ...units import RAD_PER_DEG
-from .dataflash_fast import DataflashFormat, decode_records, scan_dataflash
+from .dataflash_fast import DataflashFormat, decode_records, scan_dataflash, zero_padding
 from .messages import DATAFLASH_NAME_RE as _NAME_RE
 from .messages import DATAFLASH_RANK as _RANK
 from .sources import ImuSource, check_path, finish, mean_rate, select
@@ -64,6 +64,7 @@ class _Log:
     skipped_bytes: int
     truncated: int
     decoder: object
+    padding: tuple = (0, 0, 0)  # zero padding: skipped runs, their bytes, a zero tail's bytes
     cache: dict = field(default_factory=dict)
 
     def columns(self, name: str) -> dict:
@@ -78,8 +79,10 @@ def _load_fast(path: str, progress=None) -> _Log:
             buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
         except ValueError:  # empty file
             buf = b""
-    idx = scan_dataflash(buf)
-    report(progress, len(buf), len(buf), "B", f"reading {os.path.basename(path)}")
+    stage = f"reading {os.path.basename(path)}"
+    report(progress, 0, len(buf), "B", stage)
+    idx = scan_dataflash(buf, progress, stage)
+    report(progress, len(buf), len(buf), "B", stage)
     formats = {f.name: f for t, f in idx.formats.items() if t in idx.offsets}
 
     def dec(fmt: DataflashFormat) -> dict:
@@ -88,7 +91,8 @@ def _load_fast(path: str, progress=None) -> _Log:
         return out
 
     return _Log(path, formats, idx.fmtu, idx.units, idx.mults, idx.skipped_runs,
-                idx.skipped_bytes, idx.truncated, dec)
+                idx.skipped_bytes, idx.truncated, dec,
+                padding=(idx.padding_runs, idx.padding_bytes, idx.tail_padding_bytes))
 
 
 def _load_pymavlink(path: str, progress=None) -> _Log:
@@ -158,8 +162,14 @@ def _load_pymavlink(path: str, progress=None) -> _Log:
     truncated = int(o.size > 0 and o[-1] + ln[-1] > r.data_len)
     r_units = dict(r.unit_lookup)
     r_mults = dict(r.mult_lookup)
+    with open(path, "rb") as f:
+        try:
+            padding = zero_padding(np.frombuffer(mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ),
+                                                 dtype=np.uint8), o, ln)
+        except ValueError:  # empty file
+            padding = (0, 0, 0)
     return _Log(path, formats, fmtu, r_units, r_mults, int((gaps > 0).sum()) + (lead > 0),
-                int(gaps[gaps > 0].sum()) + lead, truncated, dec)
+                int(gaps[gaps > 0].sum()) + lead, truncated, dec, padding=padding)
 
 
 def _factor(log: _Log, fmt: DataflashFormat, col: str, kind: str, warns: list) -> float:
@@ -308,9 +318,14 @@ def _read(path, message, imu, fast, progress):
         imu = implied
     src, warns = select(path, [s for s, _ in pairs], _RANK, message, imu)
     spec = next(sp for s, sp in pairs if s == src)
-    if log.skipped_runs:
-        warns.append(f"{log.skipped_runs} corrupted stretch(es) of the log skipped "
-                     f"({log.skipped_bytes} bytes not inside any record)")
+    pad_runs, pad_bytes, pad_tail = log.padding
+    # zero padding is skipped as damage is, but said apart: it is no damage
+    if log.skipped_runs > pad_runs:
+        warns.append(f"{log.skipped_runs - pad_runs} corrupted stretch(es) of the log skipped "
+                     f"({log.skipped_bytes - pad_bytes} bytes not inside any record)")
+    if pad_bytes + pad_tail:
+        warns.append(f"{path}: {pad_bytes + pad_tail} bytes of zero padding skipped "
+                     f"({pad_runs + (pad_tail > 0)} run(s) holding only zeros, outside every record)")
     if log.truncated:
         warns.append("the last record is cut off by the end of the file (truncated log)")
     batch = spec.kind.startswith("ISB")

@@ -44,14 +44,17 @@ import numpy as np
 
 from ..._frozen import ValueEquality, freeze_mapping
 from ...errors import FormatError
+from ...progress import report
 
-__all__ = ["DataflashFormat", "DataflashIndex", "decode_records", "scan_dataflash"]
+__all__ = ["DataflashFormat", "DataflashIndex", "decode_records", "scan_dataflash", "zero_padding"]
 
 HEAD1 = 0xA3
 HEAD2 = 0x95
 FMT_TYPE = 0x80
 FMT_LENGTH = 89  # 3 header bytes + "BBnNZ" = 1 + 1 + 4 + 16 + 64
 _MAX_ROUNDS = 6
+#: a block log's last page is filled up to this many bytes after its last record (not padding)
+BLOCK_FILL_BYTES = 256
 
 # DataFlash format char -> (numpy dtype, multiplier) after pymavlink DFReader.FORMAT_TO_STRUCT
 _FORMAT_CHARS: dict[str, tuple[str | tuple, float | None]] = {
@@ -127,6 +130,13 @@ class DataflashIndex(ValueEquality):
         Bytes after the last complete record (block logs pad up to 249 bytes).
     truncated : int
         1 when the last record is cut by the end of the file.
+    padding_runs, padding_bytes : int
+        Of the skipped runs, those holding only zero bytes (a log padded to a card's or a
+        partition's size, pre-allocated space): skipped as the rest, reported apart because
+        they are no damage.
+    tail_padding_bytes : int
+        Trailing bytes that are all zero, when :data:`BLOCK_FILL_BYTES` or more (a shorter
+        fill is how block logs end).
     """
 
     offsets: dict
@@ -139,6 +149,9 @@ class DataflashIndex(ValueEquality):
     trailing_bytes: int = 0
     truncated: int = 0
     size: int = 0
+    padding_runs: int = 0
+    padding_bytes: int = 0
+    tail_padding_bytes: int = 0
 
     def __post_init__(self) -> None:
         for name in ("offsets", "formats", "units", "mults", "fmtu"):
@@ -219,20 +232,54 @@ def _sequential_chain(b: np.ndarray, cand: np.ndarray) -> np.ndarray:
     return np.searchsorted(cand, np.asarray(out, dtype=np.int64))
 
 
-def _header_positions(b: np.ndarray, chunk: int = 1 << 26) -> np.ndarray:
+def _header_positions(b: np.ndarray, chunk: int = 1 << 26, progress=None,
+                      stage: str = "") -> np.ndarray:
     """Offsets p <= n - 4 with b[p] == 0xA3 and b[p + 1] == 0x95, found in chunks so that the
-    temporary masks stay small on big logs."""
+    temporary masks stay small on big logs (a progress event in bytes after each chunk)."""
     n = b.shape[0]
     out = []
     for s0 in range(0, n - 3, chunk):
         s1 = min(s0 + chunk, n - 3)
-        hit = np.flatnonzero((b[s0:s1] == HEAD1) & (b[s0 + 1:s1 + 1] == HEAD2))
-        out.append(hit.astype(np.int64) + s0)
+        seg = b[s0:s1 + 1]
+        if seg.any():  # a chunk of zero padding costs one pass and no temporaries
+            hit = np.flatnonzero((seg[:-1] == HEAD1) & (seg[1:] == HEAD2))
+            out.append(hit.astype(np.int64) + s0)
+        report(progress, s1, n, "B", stage)
     return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
 
 
-def scan_dataflash(buf) -> DataflashIndex:
+def zero_padding(b: np.ndarray, pos: np.ndarray, ln: np.ndarray) -> tuple[int, int, int]:
+    """Zero padding outside the records (offsets ``pos`` in file order, lengths ``ln``):
+    ``(runs, bytes)`` of the skipped ranges before and between records that hold only zero
+    bytes, and the bytes of a zero tail after the last record (from :data:`BLOCK_FILL_BYTES`
+    on: a block log's last page is filled)."""
+    n = b.shape[0]
+    if len(pos) == 0:
+        return 0, 0, 0
+    pos, ln = np.asarray(pos, dtype=np.int64), np.asarray(ln, dtype=np.int64)
+    lo = np.concatenate(([0], pos[:-1] + ln[:-1]))
+    hi = pos
+    runs = size = 0
+    for a, z in zip(lo[hi > lo].tolist(), hi[hi > lo].tolist()):
+        if not b[a:z].any():
+            runs += 1
+            size += z - a
+    end = int(pos[-1] + ln[-1])
+    tail = n - end if n - end >= BLOCK_FILL_BYTES and not b[end:].any() else 0
+    return runs, size, tail
+
+
+def scan_dataflash(buf, progress=None, stage: str = "reading") -> DataflashIndex:
     """Index the records of a DataFlash log held in memory (bytes, mmap or uint8 array).
+
+    Parameters
+    ----------
+    buf : bytes, mmap or uint8 ndarray
+    progress : callable(Progress), optional
+        Called with :class:`inskit.progress.Progress` events in bytes (unit ``"B"``) as the
+        file is screened for record headers.
+    stage : str
+        The events' label.
 
     Returns
     -------
@@ -243,7 +290,7 @@ def scan_dataflash(buf) -> DataflashIndex:
     n = b.shape[0]
     if n < 4:
         return DataflashIndex(offsets={}, formats={}, size=n, trailing_bytes=n)
-    cand = _header_positions(b)
+    cand = _header_positions(b, progress=progress, stage=stage)
     ctype = b[cand + 2].astype(np.int64)
     is_fmt = ctype == FMT_TYPE
     fpos = cand[is_fmt]
@@ -282,6 +329,7 @@ def scan_dataflash(buf) -> DataflashIndex:
     skipped_runs = int(np.count_nonzero(gaps > 0)) + int(0 < lead < n)
     skipped_bytes = int(gaps[gaps > 0].sum()) + (lead if lead < n else 0)
     truncated = int(len(pos) > 0 and pos[-1] + ln[-1] > n)
+    padding_runs, padding_bytes, tail_padding = zero_padding(b, pos, ln)
     if truncated:
         pos, typ, ln = pos[:-1], typ[:-1], ln[:-1]
     trailing = 0 if truncated else (n - int(pos[-1] + ln[-1]) if len(pos) else n)
@@ -299,7 +347,8 @@ def scan_dataflash(buf) -> DataflashIndex:
     return DataflashIndex(
         offsets=offsets, formats=formats, units=units, mults=mults, fmtu=fmtu,
         skipped_runs=skipped_runs, skipped_bytes=skipped_bytes, trailing_bytes=trailing,
-        truncated=truncated, size=n,
+        truncated=truncated, size=n, padding_runs=padding_runs, padding_bytes=padding_bytes,
+        tail_padding_bytes=tail_padding,
     )
 
 
