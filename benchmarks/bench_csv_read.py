@@ -9,13 +9,15 @@ and imports included) is its own:
 
 * ``inskit``: :func:`inskit.io.csv.read_csv` (the whole reader: parse, checks, time base, log),
   with the progress callback counting events;
+* ``inskit-parse``: its streaming parse alone (:class:`inskit.io.csv.stream.TextLog`), to
+  compare with the parse-only peers;
 * ``old-inskit``: what the reader did before (whole file in memory, decoded, one
   ``numpy.fromstring`` pass), the parse alone;
 * ``numpy.loadtxt``: the parse alone (numpy's C reader);
 * ``pandas.read_csv``: the parse alone, when pandas is installed.
 
 Wall times on a shared machine move with its load; CPU time (user + system) is printed too.
-The last line is ``ratio NNx``: numpy.loadtxt's wall time over inskit's. Not a test: run
+The last line is ``ratio NNx``: the old reader's wall time over inskit's (whole reader). Not a test: run
 ``python benchmarks/bench_csv_read.py [--hours 8] [--rate-hz 200]``.
 """
 
@@ -69,7 +71,7 @@ _CHILD = r"""
 import json, os, resource, sys, time
 which, path = sys.argv[1], sys.argv[2]
 import numpy as np
-if which == "inskit":
+if which.startswith("inskit"):
     import inskit.quality  # scipy and friends imported outside the timing, as for the peers
     from inskit.io.csv import read_csv
 elif which == "pandas":
@@ -79,6 +81,11 @@ events = []
 if which == "inskit":
     log = read_csv(path, progress=events.append)
     rows = int(log.gyro_rad_s.shape[0])
+    first = [e.done for e in events[:2]]
+elif which == "inskit-parse":
+    from inskit.io.csv.stream import TextLog
+    text = TextLog(path, progress=events.append)
+    rows = int(text.numbers(text.head(None))[0].shape[0])
     first = [e.done for e in events[:2]]
 elif which == "old-inskit":
     text = open(path, "rb").read().decode("utf-8-sig")
@@ -132,7 +139,7 @@ def main() -> None:
         print("pyarrow installed: inskit parses plain pieces with pyarrow.csv")
     except ImportError:
         print("pyarrow not installed: inskit parses with numpy (pip install 'inskit[fast]')")
-    readers = ["inskit", "old-inskit", "numpy.loadtxt"]
+    readers = ["inskit", "inskit-parse", "old-inskit", "numpy.loadtxt"]
     try:
         import pandas  # noqa: F401
         readers.append("pandas")
@@ -155,11 +162,11 @@ def main() -> None:
     print(f"target (issue 10): under 8 s -> {'met' if ins['wall_s'] < 8 else 'NOT met'} "
           f"(wall {ins['wall_s']:.2f} s, cpu {ins['cpu_s']:.2f} s); under 2x the file -> "
           f"{'met' if ins['maxrss_mb'] < 2 * size_mb else 'NOT met'} ({ins['maxrss_mb'] / size_mb:.2f}x)")
-    for peer in readers[1:]:
+    for peer in readers[2:]:
         if peer in res:
             print(f"{peer}: wall {res[peer]['wall_s'] / ins['wall_s']:.2f}x inskit, "
                   f"memory {res[peer]['maxrss_mb'] / ins['maxrss_mb']:.2f}x inskit")
-    peer = res.get("numpy.loadtxt")
+    peer = res.get("old-inskit")
     print(f"ratio {peer['wall_s'] / ins['wall_s']:.1f}x" if peer else "ratio n/a")
 
 

@@ -18,7 +18,6 @@ blank line) falls back to the numpy path, which owns every error message.
 
 from __future__ import annotations
 
-import io
 import os
 import re
 import stat
@@ -215,7 +214,7 @@ class TextLog:
             raw = self._take(cut)
             last = self._eof and not self._buf
             if raw or last:
-                yield self._decode(raw, at, line), line, last
+                yield self._decode(raw, at, line), raw, line, last
             if last:
                 return
 
@@ -224,10 +223,13 @@ class TextLog:
         rows = _Rows(len(head.names), self.size)
         state = _Decimal()
         try:
-            for text, line, last in self._pieces():
+            for text, raw, line, last in self._pieces():
                 block = text.rstrip() if last else text[:-1] if text.endswith("\n") else text
                 if block:
-                    data, line_no = _parse_piece(block, line, head, self.where, state)
+                    # the undecoded bytes serve the arrow parse when they are the same text
+                    same = len(raw) == len(text) and b"\r" not in raw
+                    data, line_no = _parse_piece(block, line, head, self.where, state,
+                                                 raw if same else None)
                     rows.add(data, line_no, self._buf_at)
         finally:
             self._close()
@@ -245,7 +247,8 @@ class _Decimal:
         self.comma: bool | None = None
 
 
-def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _Decimal):
+def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _Decimal,
+                 raw: bytes | None = None):
     d = head.delimiter
     if head.trailing:
         block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
@@ -266,7 +269,7 @@ def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _De
             block = block.replace(",", ".")
     ncols = len(head.names)
     if d is not None and not (quoted or comma or head.trailing):
-        data = _parse_arrow(block, ncols, d)
+        data = _parse_arrow(block, ncols, d, raw)
         if data is not None:
             return data, np.arange(data.shape[0], dtype=np.int64) + first_line
     data = _parse_fast(block, ncols, d)
@@ -275,16 +278,17 @@ def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _De
     return _parse_slow(block.split("\n"), first_line, ncols, d, where)
 
 
-def _parse_arrow(block: str, ncols: int, d: str):
+def _parse_arrow(block: str, ncols: int, d: str, raw: bytes | None = None):
     """``block`` parsed by pyarrow.csv, or None when pyarrow is absent or does not take it
-    cleanly (the numpy path then decides, and names the bad line)."""
+    cleanly (the numpy path then decides, and names the bad line). ``raw``: the piece's bytes
+    when they are ``block`` as ASCII (with trailing white space), saving an encode."""
     if _pacsv is None:
         return None
-    raw = block.encode()
+    raw = block.encode() if raw is None else memoryview(raw)[:len(block)]
     names = [f"c{j}" for j in range(ncols)]
     try:
         table = _pacsv.read_csv(
-            io.BytesIO(raw),
+            _pa.BufferReader(_pa.py_buffer(raw)),  # no copy of the piece
             read_options=_pacsv.ReadOptions(column_names=names, block_size=4 << 20),
             parse_options=_pacsv.ParseOptions(delimiter=d, quote_char=False, ignore_empty_lines=False),
             convert_options=_pacsv.ConvertOptions(
@@ -295,7 +299,7 @@ def _parse_arrow(block: str, ncols: int, d: str):
         )
     except (_pa.ArrowInvalid, _pa.ArrowNotImplementedError):
         return None
-    nlines = raw.count(b"\n") + 1
+    nlines = block.count("\n") + 1
     if table.num_rows != nlines or any(c.null_count for c in table.columns):
         return None
     out = np.empty((nlines, ncols))
@@ -305,36 +309,37 @@ def _parse_arrow(block: str, ncols: int, d: str):
 
 
 class _Rows:
-    """Rows of every piece in one array, grown by estimate so the total is copied rarely."""
+    """Rows of every piece in one array, grown by estimate so the total is copied rarely.
+
+    Stored column by column (``(columns, rows)``) and handed out transposed: the readers take
+    whole columns (a channel, the stamps), which are then contiguous."""
 
     def __init__(self, ncols: int, size: int | None):
         self.ncols, self.size = ncols, size
-        self.data = np.empty((0, ncols))
+        self.cols = np.empty((ncols, 0))
         self.line_no = np.empty(0, dtype=np.int64)
         self.n = 0
 
     def add(self, data: np.ndarray, line_no: np.ndarray, read_bytes: int) -> None:
         need = self.n + data.shape[0]
-        if need > self.data.shape[0]:
+        if need > self.cols.shape[1]:
             # rows per byte so far times the bytes still to come, 5 % spare
             cap = need
             if self.size and read_bytes:
                 cap = max(need, int(need * max(self.size, read_bytes) / read_bytes * 1.05) + 16)
-            cap = max(cap, int(self.data.shape[0] * 1.25))
-            self.data = _grown(self.data, self.n, cap)
+            cap = max(cap, int(self.cols.shape[1] * 1.25))
+            grown = np.empty((self.ncols, cap))
+            grown[:, :self.n] = self.cols[:, :self.n]
+            self.cols = grown
             self.line_no = _grown(self.line_no, self.n, cap)
-        self.data[self.n:need] = data
+        self.cols[:, self.n:need] = data.T
         self.line_no[self.n:need] = line_no
         self.n = need
 
     def result(self) -> tuple[np.ndarray, np.ndarray]:
-        if self.n != self.data.shape[0]:
-            try:  # give the spare rows back (realloc in place) rather than keep a view
-                self.data.resize((self.n, self.ncols), refcheck=False)
-                self.line_no.resize(self.n, refcheck=False)
-            except ValueError:
-                return self.data[:self.n], self.line_no[:self.n]
-        return self.data, self.line_no
+        if self.n != self.line_no.shape[0]:
+            self.line_no.resize(self.n, refcheck=False)  # realloc in place
+        return self.cols[:, :self.n].T, self.line_no
 
 
 def _grown(a: np.ndarray, n: int, cap: int) -> np.ndarray:
