@@ -90,8 +90,9 @@ def run(which: str, path: str, timeout_s: float) -> dict:
 def show(which: str, r: dict, size: int) -> None:
     if r["timed_out"]:
         got = r.get("reached", 0)
-        print(f"{which:15s} TIMED OUT after {r['timeout_s']:.0f} s, at byte {got} of {size} "
-              f"({100 * got / size:.2f} %)")
+        where = (f"at byte {got} of {size} ({100 * got / size:.2f} %)" if got else
+                 "before returning its first IMU record (it indexes the whole file first)")
+        print(f"{which:15s} TIMED OUT after {r['timeout_s']:.0f} s, {where}")
         return
     print(f"{which:15s} {r['wall_s']:8.2f} {r['cpu_s']:8.2f} {r['heap_mb']:9.1f} "
           f"{r['maxrss_mb']:9.0f} {r['samples']:9d} {r['events']:7d}")

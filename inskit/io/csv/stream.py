@@ -228,8 +228,10 @@ class TextLog:
                 if block:
                     # the undecoded bytes serve the arrow parse when they are the same text
                     same = len(raw) == len(text) and b"\r" not in raw
+                    # lines of the block: counted once already when the piece was taken
+                    nlines = self._line - line if same and not last else None
                     data, line_no = _parse_piece(block, line, head, self.where, state,
-                                                 raw if same else None)
+                                                 raw if same else None, nlines)
                     rows.add(data, line_no, self._buf_at)
         finally:
             self._close()
@@ -248,7 +250,7 @@ class _Decimal:
 
 
 def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _Decimal,
-                 raw: bytes | None = None):
+                 raw: bytes | None = None, nlines: int | None = None):
     d = head.delimiter
     if head.trailing:
         block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
@@ -269,7 +271,7 @@ def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _De
             block = block.replace(",", ".")
     ncols = len(head.names)
     if d is not None and not (quoted or comma or head.trailing):
-        data = _parse_arrow(block, ncols, d, raw)
+        data = _parse_arrow(block, ncols, d, raw, nlines)
         if data is not None:
             return data, np.arange(data.shape[0], dtype=np.int64) + first_line
     data = _parse_fast(block, ncols, d)
@@ -278,7 +280,8 @@ def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _De
     return _parse_slow(block.split("\n"), first_line, ncols, d, where)
 
 
-def _parse_arrow(block: str, ncols: int, d: str, raw: bytes | None = None):
+def _parse_arrow(block: str, ncols: int, d: str, raw: bytes | None = None,
+                 nlines: int | None = None):
     """``block`` parsed by pyarrow.csv, or None when pyarrow is absent or does not take it
     cleanly (the numpy path then decides, and names the bad line). ``raw``: the piece's bytes
     when they are ``block`` as ASCII (with trailing white space), saving an encode."""
@@ -299,13 +302,14 @@ def _parse_arrow(block: str, ncols: int, d: str, raw: bytes | None = None):
         )
     except (_pa.ArrowInvalid, _pa.ArrowNotImplementedError):
         return None
-    nlines = block.count("\n") + 1
+    if nlines is None:
+        nlines = block.count("\n") + 1
     if table.num_rows != nlines or any(c.null_count for c in table.columns):
         return None
-    out = np.empty((nlines, ncols))
+    out = np.empty((ncols, nlines))  # column by column: contiguous copies here and in _Rows
     for j, col in enumerate(table.columns):
-        out[:, j] = col.to_numpy()
-    return out
+        out[j] = col.to_numpy()
+    return out.T
 
 
 class _Rows:
