@@ -10,9 +10,10 @@ reader, each bounded by ``--timeout-s``:
   telemetry-log reader (``recv_msg`` loop, robust parsing, as inskit's old fallback did). The
   child reports how far into the file it got, so a timeout still says how fast it was going.
 
-Printed per reader: wall and CPU time, peak heap (tracemalloc, Python and numpy allocations) and
-peak resident set (``ru_maxrss``; a memory-mapped file's pages count there although the kernel
-can drop them at will), IMU samples read. The last line is ``ratio NNx``: pymavlink's wall time
+Printed per reader: wall and CPU time, peak resident set (``ru_maxrss``; the pages of a
+memory-mapped file count there although the kernel can drop them at will, so inskit's peak is
+about the file size plus a bounded working set; tracemalloc is not used: it slows the many small
+numpy allocations of the CRC pass tenfold), IMU samples read, progress events. The last line is ``ratio NNx``: pymavlink's wall time
 over inskit's on the padded tlog (a lower bound when pymavlink timed out, as the line before it
 says). Files go to ``benchmarks/_data/`` (gitignored). Not a test: run
 ``python benchmarks/bench_padded_logs.py [--size-mb 2048] [--timeout-s 120]``.
@@ -32,7 +33,7 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, os.path.join(ROOT, "tests"))
 
 _CHILD = r"""
-import json, os, resource, sys, time, tracemalloc
+import json, os, resource, sys, time
 which, path = sys.argv[1], sys.argv[2]
 size = os.path.getsize(path)
 if which.startswith("inskit"):
@@ -40,7 +41,6 @@ if which.startswith("inskit"):
     from inskit.io.mavlink import read_dataflash, read_tlog
 else:
     from pymavlink import DFReader, mavutil
-tracemalloc.start()
 t0, c0 = time.perf_counter(), time.process_time()
 events, samples, reached = [], 0, 0
 def mark(done):
@@ -62,9 +62,8 @@ elif which == "pymavlink-tlog":
         if k % 20000 == 0:
             mark(mf.f.tell())
 wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-heap = tracemalloc.get_traced_memory()[1]
 rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-print(json.dumps({"wall_s": wall, "cpu_s": cpu, "heap_mb": heap / 2**20, "maxrss_mb": rss,
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "maxrss_mb": rss,
                   "samples": int(samples), "events": len(events), "reached": size}), flush=True)
 """
 
@@ -94,8 +93,8 @@ def show(which: str, r: dict, size: int) -> None:
                  "before returning its first IMU record (it indexes the whole file first)")
         print(f"{which:15s} TIMED OUT after {r['timeout_s']:.0f} s, {where}")
         return
-    print(f"{which:15s} {r['wall_s']:8.2f} {r['cpu_s']:8.2f} {r['heap_mb']:9.1f} "
-          f"{r['maxrss_mb']:9.0f} {r['samples']:9d} {r['events']:7d}")
+    print(f"{which:15s} {r['wall_s']:8.2f} {r['cpu_s']:8.2f} {r['maxrss_mb']:9.0f} "
+          f"{r['samples']:9d} {r['events']:7d}")
 
 
 def pad(path: str, data: bytes, size: int) -> None:
@@ -121,8 +120,8 @@ def main() -> None:
     pad(tlog_path, tl, size)
     print(f"DataFlash: {len(df)} bytes of log, tlog: {len(tl)} bytes of log, each padded with "
           f"zeros to {size} bytes")
-    print(f"{'reader':15s} {'wall s':>8s} {'cpu s':>8s} {'heap MiB':>9s} {'rss MiB':>9s} "
-          f"{'samples':>9s} {'events':>7s}")
+    print(f"{'reader':15s} {'wall s':>8s} {'cpu s':>8s} {'rss MiB':>9s} {'samples':>9s} "
+          f"{'events':>7s}")
     res = {}
     for which, path in (("inskit-bin", bin_path), ("pymavlink-bin", bin_path),
                         ("inskit-tlog", tlog_path), ("pymavlink-tlog", tlog_path)):
