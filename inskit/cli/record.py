@@ -6,6 +6,7 @@ import signal
 import sys
 from pathlib import Path
 
+from ..errors import ConfigError
 from ._common import EXIT_OK, Parser, int_auto, status_line
 
 
@@ -42,6 +43,9 @@ def register(sub) -> None:
     i.add_argument("--out", required=True, type=Path, help="output FILE.csv")
     i.add_argument("--emulate", action="store_true",
                    help="record from the built-in emulated MPU6050 on a virtual clock (a dry run; needs --duration-s)")
+    i.add_argument("--model", type=Path, metavar="REPORT",
+                   help="with --emulate: draw the samples from this characterization report's error model "
+                   "(and its recorded means), so the log has a known truth")
     i.add_argument("-q", "--quiet", action="store_true")
     i.set_defaults(func=run_mpu6050)
 
@@ -86,12 +90,24 @@ def run_mpu6050(args) -> int:
     progress, done = status_line(args, lambda ev: f"{ev.detail.get('samples', 0)} samples, "
                                   f"{ev.detail.get('elapsed_s', 0.0):.0f} s, gaps {ev.detail.get('gaps', 0)}, "
                                   f"overflows {ev.detail.get('overflows', 0)}")
+    bus, emulate = args.bus, args.emulate
+    if args.model is not None:
+        if not args.emulate:
+            raise ConfigError("--model draws emulated samples: it needs --emulate")
+        if args.duration_s is None:
+            raise ConfigError("--emulate runs on a virtual clock as fast as the CPU allows: give --duration-s")
+        from ..io.mpu6050.emulator import EmulatedMpu6050
+        from ..model.imu import load_model
+        from ..sim.emulation import mpu6050_source
+
+        # the emulated chip with the report's model as its sample source (a known truth)
+        bus, emulate = EmulatedMpu6050(seed=0, source=mpu6050_source(load_model(args.model), seed=0)), False
     try:
         summary = record_mpu6050(
-            args.bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
+            bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
             gyro_range_dps=args.gyro_range_dps, accel_range_g=args.accel_range_g,
             dlpf_hz=args.dlpf_hz, duration_s=args.duration_s, progress=progress,
-            emulate=args.emulate,
+            emulate=emulate,
         )
     finally:
         done()
