@@ -100,3 +100,17 @@ def test_tcp_peer_that_closes_at_once_exits_2_and_leaves_no_file(tmp_path):
     line = one_error_line(r.stderr)
     assert f"127.0.0.1:{port}" in line and "heartbeat" in line
     assert not out.exists()
+
+
+def test_record_in_process_leaves_no_sigterm_handler_behind(tmp_path):
+    # main(argv) from a script or a test must not leave the recorder's SIGTERM handler installed:
+    # a later SIGTERM would raise KeyboardInterrupt wherever the process happens to be
+    import signal
+
+    from inskit.cli import main
+
+    before = signal.getsignal(signal.SIGTERM)
+    out = tmp_path / "e.csv"
+    assert main(["record", "mpu6050", "--emulate", "--duration-s", "1", "-q", "--out", str(out)]) == 0
+    assert out.stat().st_size > 0
+    assert signal.getsignal(signal.SIGTERM) is before

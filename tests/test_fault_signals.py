@@ -35,12 +35,11 @@ WRITE_PATH = {"write_rows", "write_columns", "maybe_flush", "flush", "_write_all
 @contextmanager
 def cli_signal_handling():
     """What ``inskit record`` installs before it calls the recorder."""
-    old_term, old_int = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
-    cli_record._sigterm_as_interrupt()
+    old_int = signal.getsignal(signal.SIGINT)
     try:
-        yield
+        with cli_record._sigterm_as_interrupt():
+            yield
     finally:
-        signal.signal(signal.SIGTERM, old_term)
         signal.signal(signal.SIGINT, old_int)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import sys
 from pathlib import Path
@@ -50,19 +51,31 @@ def register(sub) -> None:
     i.set_defaults(func=run_mpu6050)
 
 
-def _sigterm_as_interrupt() -> None:
-    """SIGTERM ends a recording the way Ctrl-C does: the recorder closes its file and returns."""
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM ends a recording the way Ctrl-C does: the recorder closes its file and returns.
+
+    The previous handler comes back afterwards, so a command run in-process (``main(argv)``
+    from a script or a test) leaves no handler of its own behind.
+    """
 
     def handler(signum, frame):
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, handler)
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def run_mavlink(args) -> int:
-    from ..io.mavlink.live import record_mavlink
+    with _sigterm_as_interrupt():
+        return _run_mavlink(args)
 
-    _sigterm_as_interrupt()
+
+def _run_mavlink(args) -> int:
+    from ..io.mavlink.live import record_mavlink
 
     progress, done = status_line(args, lambda ev: f"{ev.detail.get('frames', 0)} frames, "
                                   f"{ev.detail.get('rate_hz', 0.0):.1f} Hz, lost {ev.detail.get('lost', 0)}")
@@ -83,9 +96,12 @@ def run_mavlink(args) -> int:
 
 
 def run_mpu6050(args) -> int:
-    from ..io.mpu6050.recorder import record_mpu6050
+    with _sigterm_as_interrupt():
+        return _run_mpu6050(args)
 
-    _sigterm_as_interrupt()
+
+def _run_mpu6050(args) -> int:
+    from ..io.mpu6050.recorder import record_mpu6050
 
     progress, done = status_line(args, lambda ev: f"{ev.detail.get('samples', 0)} samples, "
                                   f"{ev.detail.get('elapsed_s', 0.0):.0f} s, gaps {ev.detail.get('gaps', 0)}, "
