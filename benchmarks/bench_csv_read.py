@@ -1,14 +1,24 @@
-"""Benchmark: reading a long canonical CSV with inskit against numpy.loadtxt and the stdlib csv.
+"""Benchmark: inskit's CSV reader on a long log against numpy's readers (and pandas if installed).
 
-The file is an 8 h, 200 Hz, 6-axis recording by default (5.76 M rows, about 530 MB: issue 10's
-case), written once to a temporary directory. Each reader runs in its own process so that its
-peak memory (``VmHWM`` of that child, Linux; ``ru_maxrss`` would include the parent it forked from) is its own; the values must agree with the peers
-(bitwise: every reader parses the same shortest-repr decimal strings). Prints time, peak memory
-and its ratio to the file size, the time to the first progress event, and inskit's time ratio
-to each peer. Targets (issue 10): under 8 s and under 2x the file size.
+Issue 10 section 4: an 8-hour, 200 Hz, 6-axis canonical CSV (5.76 M rows, about 520 MB) must be
+read in under 8 s with a peak memory under twice the file's size, with progress from the first
+byte. The file is generated once into ``benchmarks/_data/`` (gitignored; values from a seeded
+normal distribution, written with fixed digits so the generation itself is vectorized). Each
+reader runs in its own child process, so its peak resident memory (``ru_maxrss``, interpreter
+and imports included) is its own:
 
-Not a test: run ``python benchmarks/bench_csv_read.py [--hours 8] [--rate-hz 200] [--peers]``
-(the peers take minutes at full size; ``--peers`` turns them on).
+* ``inskit``: :func:`inskit.io.csv.read_csv` (the whole reader: parse, checks, time base, log),
+  with the progress callback counting events;
+* ``inskit-parse``: its streaming parse alone (:class:`inskit.io.csv.stream.TextLog`), to
+  compare with the parse-only peers;
+* ``old-inskit``: what the reader did before (whole file in memory, decoded, one
+  ``numpy.fromstring`` pass), the parse alone;
+* ``numpy.loadtxt``: the parse alone (numpy's C reader);
+* ``pandas.read_csv``: the parse alone, when pandas is installed.
+
+Wall times on a shared machine move with its load; CPU time (user + system) is printed too.
+The last line is ``ratio NNx``: the old reader's wall time over inskit's (whole reader). Not a test: run
+``python benchmarks/bench_csv_read.py [--hours 8] [--rate-hz 200]``.
 """
 
 from __future__ import annotations
@@ -18,101 +28,146 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 import time
 
 import numpy as np
 
-HEADER = "t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2"
+HERE = os.path.dirname(os.path.abspath(__file__))
+DATA = os.path.join(HERE, "_data")
+ROOT = os.path.dirname(HERE)
+HEADER = b"t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2\n"
+_SKIP = 255  # placeholder byte removed after formatting (variable-width sign)
 
-CHILD = r"""
-import json, resource, sys, time
+
+def _fixed(v: np.ndarray, int_digits: int, frac_digits: int) -> np.ndarray:
+    """Decimal text of ``v`` as an (n, width) uint8 matrix: sign, digits, '.', digits."""
+    u = np.rint(np.abs(v) * 10.0 ** frac_digits).astype(np.uint64)
+    k = int_digits + frac_digits
+    p = 10 ** np.arange(k - 1, -1, -1, dtype=np.uint64)
+    d = ((u[:, None] // p) % 10).astype(np.uint8) + ord("0")
+    sign = np.where(v < 0, ord("-"), _SKIP).astype(np.uint8)[:, None]
+    dot = np.full((v.size, 1), ord("."), np.uint8)
+    return np.hstack([sign, d[:, :int_digits], dot, d[:, int_digits:]])
+
+
+def generate(path: str, n: int, rate_hz: float, seed: int = 0) -> None:
+    rng = np.random.default_rng(seed)
+    block = 250_000
+    with open(path + ".part", "wb") as f:
+        f.write(HEADER)
+        for s in range(0, n, block):
+            m = min(block, n - s)
+            cols = [_fixed(np.arange(s, s + m) / rate_hz, 5, 6)]
+            for sd, mean, frac in ((0.01, 0.0, 10),) * 3 + ((0.05, 0.0, 9), (0.05, 0.0, 9), (0.05, 9.81, 9)):
+                cols.append(np.full((m, 1), ord(","), np.uint8))
+                cols.append(_fixed(np.clip(rng.normal(mean, sd, m), -9.99, 9.99), 1, frac))
+            cols.append(np.full((m, 1), ord("\n"), np.uint8))
+            flat = np.hstack(cols).ravel()
+            f.write(flat[flat != _SKIP].tobytes())
+    os.replace(path + ".part", path)
+
+
+_CHILD = r"""
+import json, os, resource, sys, time
+which, path = sys.argv[1], sys.argv[2]
 import numpy as np
-kind, path, out = sys.argv[1], sys.argv[2], sys.argv[3]
-first = [None]
-t0 = time.perf_counter()
-if kind == "inskit":
-    import inskit.quality  # scipy and friends, outside the timing
+if which.startswith("inskit"):
+    import inskit.quality  # scipy and friends imported outside the timing, as for the peers
     from inskit.io.csv import read_csv
-    def progress(ev):
-        if first[0] is None:
-            first[0] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    log = read_csv(path, progress=progress)
-    values = np.column_stack([log.host_t_s if log.host_t_s is not None else log.t_s,
-                              log.gyro_rad_s, log.accel_m_s2])
-elif kind == "loadtxt":
-    values = np.loadtxt(path, delimiter=",", skiprows=1)
+elif which == "pandas":
+    import pandas as pd
+t0, c0 = time.perf_counter(), time.process_time()
+events = []
+if which == "inskit":
+    log = read_csv(path, progress=events.append)
+    rows = int(log.gyro_rad_s.shape[0])
+    first = [e.done for e in events[:2]]
+elif which == "inskit-parse":
+    from inskit.io.csv.stream import TextLog
+    text = TextLog(path, progress=events.append)
+    rows = int(text.numbers(text.head(None))[0].shape[0])
+    first = [e.done for e in events[:2]]
+elif which == "old-inskit":
+    text = open(path, "rb").read().decode("utf-8-sig")
+    block = text[text.index("\n") + 1:].rstrip()
+    rows = int(np.fromstring(block.encode().replace(b",", b" "), sep=" ").size // 7)
+    first = []
+elif which == "numpy.loadtxt":
+    rows = int(np.loadtxt(path, delimiter=",", skiprows=1).shape[0])
+    first = []
 else:
-    import csv
-    with open(path, newline="") as f:
-        r = csv.reader(f)
-        next(r)
-        values = np.array([[float(x) for x in row] for row in r])
-dt = time.perf_counter() - t0
-np.save(out, values[:: max(1, values.shape[0] // 100000)])  # a sample, to compare the readers
-hwm = [int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM")][0]
-print(json.dumps({"time_s": dt, "maxrss_kb": hwm,
-                  "first_progress_s": first[0], "rows": int(values.shape[0])}))
+    rows = int(pd.read_csv(path).to_numpy().shape[0])
+    first = []
+wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+ru = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "maxrss_mb": ru.ru_maxrss / 1024, "rows": rows,
+                  "events": len(events), "first_events_b": first}))
 """
 
 
-def write_csv(path: str, rows: int, rate_hz: float, seed: int = 0) -> None:
-    rng = np.random.default_rng(seed)
-    step = 500_000
-    with open(path, "w") as f:
-        f.write(HEADER + "\n")
-        for s in range(0, rows, step):
-            n = min(step, rows - s)
-            v = rng.normal(0.0, 0.01, (n, 6))
-            v[:, 5] += 9.80665
-            t = (s + np.arange(n)) / rate_hz
-            block = np.column_stack([t, v])
-            f.write("\n".join(",".join(map(repr, r)) for r in block.tolist()) + "\n")
-
-
-def run(kind: str, path: str, tmp: str) -> dict:
-    out = os.path.join(tmp, f"{kind}.npy")
-    env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(__file__), ".."))
-    r = subprocess.run([sys.executable, "-c", CHILD, kind, path, out], capture_output=True,
-                       text=True, env=env, timeout=3600)
-    if r.returncode:
-        raise SystemExit(f"{kind} failed: {r.stderr.strip().splitlines()[-1]}")
-    res = json.loads(r.stdout.strip().splitlines()[-1])
-    res["values"] = np.load(out)
-    return res
+def run(which: str, path: str, timeout_s: float) -> dict | None:
+    env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    try:
+        out = subprocess.run([sys.executable, "-c", _CHILD, which, path], capture_output=True,
+                             text=True, timeout=timeout_s, env=env, cwd=ROOT)
+    except subprocess.TimeoutExpired:
+        print(f"{which:16s} timed out after {timeout_s:.0f} s")
+        return None
+    if out.returncode != 0:
+        print(f"{which:16s} failed: {out.stderr.strip().splitlines()[-1] if out.stderr else out.returncode}")
+        return None
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--hours", type=float, default=8.0)
     ap.add_argument("--rate-hz", type=float, default=200.0)
-    ap.add_argument("--peers", action="store_true", help="also time numpy.loadtxt and stdlib csv")
-    args = ap.parse_args()
-    rows = int(round(args.hours * 3600 * args.rate_hz))
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "long.csv")
+    ap.add_argument("--timeout-s", type=float, default=600.0, help="per reader")
+    a = ap.parse_args()
+    n = int(round(a.hours * 3600 * a.rate_hz))
+    os.makedirs(DATA, exist_ok=True)
+    path = os.path.join(DATA, f"imu_{n}rows_{a.rate_hz:g}hz.csv")
+    if not os.path.exists(path):
         t0 = time.perf_counter()
-        write_csv(path, rows, args.rate_hz)
-        size = os.path.getsize(path)
-        print(f"file: {rows} rows, {size / 1e6:.0f} MB (written in {time.perf_counter() - t0:.0f} s)")
-        results = {"inskit": run("inskit", path, tmp)}
-        if args.peers:
-            results["numpy.loadtxt"] = run("loadtxt", path, tmp)
-            results["stdlib csv"] = run("csv", path, tmp)
-        for name, r in results.items():
-            mem = r["maxrss_kb"] * 1024
-            extra = (f", first progress after {r['first_progress_s']:.3f} s"
-                     if r["first_progress_s"] is not None else "")
-            print(f"{name:14s} {r['time_s']:7.2f} s  peak {mem / 1e6:6.0f} MB "
-                  f"({mem / size:.2f}x the file){extra}")
-        ref = results["inskit"]
-        for name, r in results.items():
-            if name == "inskit":
-                continue
-            same = np.array_equal(ref["values"], r["values"])
-            print(f"inskit vs {name}: time ratio {ref['time_s'] / r['time_s']:.2f} "
-                  f"(inskit {r['time_s'] / ref['time_s']:.1f}x faster), values identical: {same}")
+        generate(path, n, a.rate_hz)
+        print(f"generated {path} in {time.perf_counter() - t0:.1f} s")
+    size_mb = os.path.getsize(path) / 2**20
+    print(f"file: {path}, {n} rows, {size_mb:.0f} MiB")
+    try:
+        import pyarrow  # noqa: F401
+        print("pyarrow installed: inskit parses plain pieces with pyarrow.csv")
+    except ImportError:
+        print("pyarrow not installed: inskit parses with numpy (pip install 'inskit[fast]')")
+    readers = ["inskit", "inskit-parse", "old-inskit", "numpy.loadtxt"]
+    try:
+        import pandas  # noqa: F401
+        readers.append("pandas")
+    except ImportError:
+        print("pandas not installed: pandas.read_csv skipped")
+    res = {}
+    print(f"{'reader':16s} {'wall s':>8s} {'cpu s':>8s} {'peak MiB':>9s} {'x file':>7s}  rows")
+    for which in readers:
+        r = run(which, path, a.timeout_s)
+        if r is None:
+            continue
+        res[which] = r
+        print(f"{which:16s} {r['wall_s']:8.2f} {r['cpu_s']:8.2f} {r['maxrss_mb']:9.0f} "
+              f"{r['maxrss_mb'] / size_mb:7.2f}  {r['rows']}")
+    ins = res.get("inskit")
+    if ins is None:
+        print("ratio n/a (inskit failed)")
+        return
+    print(f"inskit progress: {ins['events']} events, the first at bytes {ins['first_events_b']}")
+    print(f"target (issue 10): under 8 s -> {'met' if ins['wall_s'] < 8 else 'NOT met'} "
+          f"(wall {ins['wall_s']:.2f} s, cpu {ins['cpu_s']:.2f} s); under 2x the file -> "
+          f"{'met' if ins['maxrss_mb'] < 2 * size_mb else 'NOT met'} ({ins['maxrss_mb'] / size_mb:.2f}x)")
+    for peer in readers[2:]:
+        if peer in res:
+            print(f"{peer}: wall {res[peer]['wall_s'] / ins['wall_s']:.2f}x inskit, "
+                  f"memory {res[peer]['maxrss_mb'] / ins['maxrss_mb']:.2f}x inskit")
+    peer = res.get("old-inskit")
+    print(f"ratio {peer['wall_s'] / ins['wall_s']:.1f}x" if peer else "ratio n/a")
 
 
 if __name__ == "__main__":

@@ -12,8 +12,11 @@ Layouts read:
 
 Raw counts (``lsb``) are scaled with a sensor preset (:mod:`inskit.io.presets`) at the given
 full-scale ranges (default the power-on ``+-250 deg/s`` and ``+-2 g``); saturation is then
-judged against the 16-bit limits. Numbers are parsed in one pass with :func:`numpy.fromstring`;
-only when that fails is the text walked line by line, to name the first bad line.
+judged against the 16-bit limits. The file is read, checked and parsed in bounded pieces
+(:mod:`inskit.io.csv.stream`): binary content is refused where it is met, with its byte offset
+and line; each piece is parsed in one pass (pyarrow's CSV parser when installed, else
+:func:`numpy.fromstring`) and only when that fails is it walked line by line, to name the first
+bad line.
 
 An axis the layout lacks (no ``gyro_z`` column) is absent: NaN in the log and listed in
 ``ImuLog.absent_channels``, never zeros.
@@ -26,32 +29,18 @@ every axis and 0 deg C): they are dropped with a warning naming the lines.
 from __future__ import annotations
 
 import math
-import os
-import re
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from ...errors import ConfigError, FormatError, InskitError, InputError, MissingFileError
+from ...errors import ConfigError, InskitError, InputError
 from ...log import AXES, ImuLog, SourceInfo
-from ...progress import ProgressCallback, report
+from ...progress import ProgressCallback
 from ...quality import make_log
 from ...units import RAD_PER_DEG, STANDARD_GRAVITY_M_S2
 from .. import plausible as _plausible
 from .. import presets as _presets
-from .parse import (
-    _ACCEL_UNITS,
-    _GYRO_UNITS,
-    _MAX_PREAMBLE,
-    _TIME_SCALE,
-    _fields,
-    _parse_fast,
-    _parse_slow,
-    _plan_columns,
-    _preamble,
-    _show,
-)
+from .parse import _ACCEL_UNITS, _GYRO_UNITS, _TIME_SCALE, _plan_columns
+from .stream import TextLog
 
 __all__ = ["read_csv"]
 
@@ -59,69 +48,6 @@ _GYRO_SCALE = {"rad/s": 1.0, "deg/s": RAD_PER_DEG}
 _ACCEL_SCALE = {"m/s^2": 1.0, "g": STANDARD_GRAVITY_M_S2, "mg": 1e-3 * STANDARD_GRAVITY_M_S2}
 _TEMP_UNITS = {"c": "c", "degc": "c", "deg_c": "c", "lsb": "lsb"}
 _TS_KINDS = (None, "host-arrival", "sample-clock", "ignore")
-
-
-#: bytes read (and checked for binary content) per step; progress is reported per step
-_READ_STEP = 8 << 20
-
-
-#: characters decoded as the head (preamble and header) when the data stays bytes
-_HEAD_CHARS = 1 << 20
-
-
-def _read_text(path, progress: ProgressCallback | None = None):
-    """(text, name, size, raw): ``raw`` is the file's bytes when it is plain ASCII, and then
-    ``text`` holds only its first ``_HEAD_CHARS`` or so (whole lines); else ``raw`` is None and
-    ``text`` is the whole decoded file."""
-    name = os.fspath(path)
-    stage = f"reading {os.path.basename(name)}"
-    try:
-        with open(name, "rb") as f:
-            size = os.fstat(f.fileno()).st_size
-            report(progress, 0, size, "B", stage)  # before the buffer is even allocated
-            raw = bytearray(size)
-            view = memoryview(raw)
-            done = 0
-            while done < size:  # in steps: progress from the first byte, binary refused early
-                n = f.readinto(view[done:min(done + _READ_STEP, size)])
-                if not n:
-                    break
-                nul = raw.find(b"\x00", done, done + n)
-                if nul >= 0:
-                    line = raw.count(b"\n", 0, nul) + 1
-                    raise FormatError(f"{name}: line {line}: binary data (a NUL byte at byte "
-                                      f"{nul}), not a delimited text log")
-                done += n
-                report(progress, done, size, "B", stage)
-            del view
-            if done < size:
-                del raw[done:]
-            rest = f.read()  # a file that grew, or one whose size the system does not know
-            if rest:
-                if b"\x00" in rest:
-                    raise FormatError(f"{name}: binary data, not a delimited text log")
-                raw += rest
-    except FileNotFoundError:
-        raise MissingFileError(f"{name}: no such file") from None
-    except IsADirectoryError:
-        raise MissingFileError(f"{name}: is a directory, not a log file") from None
-    except OSError as exc:
-        raise MissingFileError(f"{name}: cannot be read ({exc.strerror or exc})") from None
-    if raw.isascii() and raw.find(b"\r") < 0:
-        # the common case: keep the bytes, decode only the head; the data block is parsed from
-        # the bytes step by step (:func:`_parse_in_chunks`), so the file is in memory once
-        cut = raw.find(b"\n", _HEAD_CHARS)
-        return raw[:len(raw) if cut < 0 else cut + 1].decode("ascii"), name, len(raw), raw
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = raw.count(b"\n", 0, exc.start) + 1
-        raise FormatError(f"{name}: line {line}: not UTF-8 text (byte {exc.start})") from None
-    size = len(raw)
-    del raw  # the text alone from here: peak memory about twice the file, only while decoding
-    if "\r" in text:
-        text = text.replace("\r\n", "\n").replace("\r", "\n")
-    return text, name, size, None
 
 
 def _unit(table: dict, value, what: str):
@@ -182,8 +108,9 @@ def read_csv(
         Full-scale ranges [deg/s], [g] of the sensor (default the preset's power-on ranges
         for raw counts); needed for a saturation count of scaled data.
     progress : callable(Progress), optional
-        Called with an :class:`inskit.progress.Progress` of the bytes read (unit ``"B"``); the
-        file is read in one piece, so once it is in memory.
+        Called with an :class:`inskit.progress.Progress` of the bytes read (unit ``"B"``, total
+        the file size, None for a pipe): at 0 before the first read, after every piece of
+        :data:`inskit.io.csv.stream.CHUNK_BYTES`, and at the size when the data is parsed.
 
     Returns
     -------
@@ -209,14 +136,14 @@ def read_csv(
     gyro_unit = _unit(_GYRO_UNITS, gyro_unit, "gyro_unit")
     accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
     temp_unit = _unit(_TEMP_UNITS, temp_unit, "temp_unit")
-    text, where, size, raw = _read_text(path, progress)
-    head = _head(text, where, delimiter)
+    text = TextLog(path, progress)  # read in pieces (inskit.io.csv.stream)
+    where = text.where
+    head = text.head(delimiter)
     raw_layout = bool("fs" in {k.lower() for k in head.meta}
                       and {"ax", "gx"} & {n.lower() for n in head.names})
     plan = _plan_columns(head.names, columns, gyro_unit, accel_unit, time_unit, temp_unit,
                          raw_layout, where)
-    data, line_no = _numbers(text, head, where, raw)
-    del raw
+    data, line_no = text.numbers(head)
     warns: list[str] = []
     details: dict = {"columns": head.names, "delimiter": head.delimiter if head.delimiter is not None
                      else "whitespace"}
@@ -226,9 +153,11 @@ def read_csv(
                   | ({plan.time[0]} if plan.time else set()) | ({plan.temp[0]} if plan.temp else set()))
     data, line_no = _drop_zero_tail(data, line_no, used, plan.time is not None, warns, details)
     _check_finite(data, line_no, used, head.names, where)
+    # the time base first: its temporaries then never meet the scaled channels and the table
+    t, kind, rate, rate_source = _time(data, plan, head.meta, sample_rate_hz, timestamps, where, warns)
     sensor_name, gyro, accel, temp, gyro_fs, accel_fs = _scaled(
         data, plan, sensor, gyro_range_dps, accel_range_g, warns, details)
-    t, kind, rate, rate_source = _time(data, plan, head.meta, sample_rate_hz, timestamps, where, warns)
+    del data  # scaled into the channels: freed before the checks and make_log copy them
     _check_plausible(t, rate, rate_source, gyro, accel, plan, head.names, line_no, where,
                      time_unit is not None, sensor_name)
     fmt = "tomisuarez2-raw-csv" if raw_layout else "csv"
@@ -250,67 +179,6 @@ def read_csv(
         raise err from None
 
 
-@dataclass(frozen=True)
-class _Head:
-    """The lines before the data block, and what they say about it."""
-
-    lines: list
-    ends: list  # offset of the character after each line
-    row: int  # index of the header row in ``lines``
-    meta: dict  # key,value preamble (``Fs,100``)
-    delimiter: str | None
-    names: list
-    trailing: bool  # every row ends with a delimiter
-
-
-def _head(text: str, where: str, delimiter) -> _Head:
-    if not text.strip():
-        raise FormatError(f"{where}: empty file")
-    # only the head is split into lines: the data block stays one string for the fast parser
-    lines, ends = [], []
-    pos = 0
-    while len(lines) < _MAX_PREAMBLE + 1 and pos < len(text):
-        e = text.find("\n", pos)
-        e = len(text) if e < 0 else e
-        lines.append(text[pos:e])
-        ends.append(e + 1)
-        pos = e + 1
-    hdr, meta, d = _preamble(lines, where, delimiter)
-    names = _fields(lines[hdr].strip(), d)
-    trailing = bool(d is not None and names and names[-1] == "" and len(names) > 1)
-    if trailing:
-        names = names[:-1]
-    if len(set(n.lower() for n in names)) != len(names) or any(n == "" for n in names):
-        raise FormatError(f"{where}: line {hdr + 1}: empty or repeated column names: {_show(lines[hdr])}")
-    return _Head(lines, ends, hdr, meta, d, names, trailing)
-
-
-def _numbers(text: str, head: _Head, where: str, raw=None) -> tuple[np.ndarray, np.ndarray]:
-    """The data block as an (n, columns) float array and the file line of each row."""
-    d = head.delimiter
-    chunked = _parse_in_chunks(text if raw is None else raw, head, d)
-    if chunked is not None:
-        return chunked, np.arange(chunked.shape[0], dtype=np.int64) + head.row + 2
-    if raw is not None:
-        text = raw.decode("ascii")  # the general path needs the whole text
-    block = text[head.ends[head.row]:].rstrip()
-    if head.trailing:
-        block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
-    if '"' in block:
-        block = block.replace('"', "")
-    if d == ";" and "," in block and "." not in block:
-        block = block.replace(",", ".")  # decimal comma
-    ncols = len(head.names)
-    data = _parse_fast(block, ncols, d)
-    if data is not None:
-        line_no = np.arange(data.shape[0], dtype=np.int64) + head.row + 2
-    else:
-        data, line_no = _parse_slow(block.split("\n"), head.row + 2, ncols, d, where)
-    if data.shape[0] == 0:
-        raise FormatError(f"{where}: header but no data rows")
-    return data, line_no
-
-
 def _check_plausible(t, rate, rate_source, gyro, accel, plan, names, line_no, where: str,
                      unit_told: bool, sensor) -> None:
     """Rates, stamp resolution and values an IMU can produce (:mod:`inskit.io.plausible`)."""
@@ -327,52 +195,14 @@ def _check_plausible(t, rate, rate_source, gyro, accel, plan, names, line_no, wh
                                 sensor=sensor)
 
 
-#: characters of the data block parsed per step by :func:`_parse_in_chunks`
-_PARSE_STEP = 4 << 20
-
-
-def _parse_in_chunks(src, head: _Head, d) -> np.ndarray | None:
-    """The common case (no quotes, decimal commas or trailing delimiters) parsed step by step
-    into one preallocated array: memory is the file plus the values, not five copies of the
-    text. ``src`` is the text or, for an ASCII file, its bytes (offsets agree). None when any
-    step looks off; the caller then takes the general path."""
-    as_bytes = not isinstance(src, str)
-
-    def lit(c: str):
-        return c.encode("ascii") if as_bytes else c
-
-    start = head.ends[head.row]
-    end = len(src)
-    blank = lit(" \t\n\f\v")
-    while end > start and src[end - 1:end] in blank:  # rstrip without copying the block
-        end -= 1
-    if head.trailing or start >= end or src.find(lit('"'), start) >= 0:
-        return None
-    if d == ";" and src.find(lit(","), start) >= 0:
-        return None  # perhaps decimal commas: the general path decides
-    ncols = len(head.names)
-    nrows = src.count(lit("\n"), start, end) + 1
-    out = np.empty((nrows, ncols))
-    row, pos = 0, start
-    while pos < end:
-        stop = src.find(lit("\n"), min(pos + _PARSE_STEP, end), end)
-        stop = end if stop < 0 else stop
-        piece = src[pos:stop]
-        part = _parse_fast(piece.decode("ascii") if as_bytes else piece, ncols, d)
-        if part is None or row + part.shape[0] > nrows:
-            return None
-        out[row:row + part.shape[0]] = part
-        row += part.shape[0]
-        pos = stop + 1
-    return out if row == nrows else None
-
-
 def _drop_zero_tail(data, line_no, used, stamped: bool, warns: list, details: dict):
     """Drop the unwritten zero tail of a preallocated array (module docstring)."""
     # Only with a time column: stamps falling back to 0 with every value 0 are padding; a
     # zero reading alone (a quiet axis, raw counts) is data.
+    if not stamped or np.any(data[-1, used] != 0):
+        return data, line_no  # the common case, decided without a pass over the file
     zero = ~np.any(data[:, used] != 0, axis=1)
-    if stamped and zero[-1] and not zero.all():
+    if zero[-1] and not zero.all():
         first = int(data.shape[0] - np.argmin(zero[::-1]))
         warns.append(
             f"lines {int(line_no[first])}-{int(line_no[-1])} ({data.shape[0] - first} rows) are all "
@@ -384,6 +214,9 @@ def _drop_zero_tail(data, line_no, used, stamped: bool, warns: list, details: di
 
 
 def _check_finite(data, line_no, used, names, where: str) -> None:
+    # column by column first: data[:, used] would copy every used value of a big log
+    if all(np.isfinite(data[:, c]).all() for c in used):
+        return
     bad = ~np.isfinite(data[:, used])
     if bad.any():
         r = int(np.nonzero(bad.any(axis=1))[0][0])

@@ -177,9 +177,11 @@ def _scan_tlog_resync(path: str, size: int, progress=None) -> _TlogScan:
 
     from pymavlink.dialects.v20 import ardupilotmega as mav2
 
+    stage = f"reading {os.path.basename(path)}"
+    report(progress, 0, size, "B", stage)  # before the first window: progress from byte 0
     with open(path, "rb") as f:
         buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
-    arr, damage, truncated = scan_tlog_resync(buf, mav2, progress=progress)
+    arr, damage, truncated = scan_tlog_resync(buf, mav2, progress=progress, stage=stage)
     rows, autopilot, loss, counts = tlog_contents(arr, mav2)
     stopped = "the last frame is cut off by the end of the file (truncated log)" if truncated else ""
     return _TlogScan(rows=rows, autopilot=autopilot, loss=Counter(loss), bad_data=damage.ranges,
