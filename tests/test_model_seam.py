@@ -142,3 +142,14 @@ def test_error_model_dict_round_trip_and_units():
     nan_range = ErrorModel(kind="gyro", rate_unit="rad/s", white_si_per_sqrt_hz=1e-3, gauss_markov=(),
                            random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0)
     assert nan_range == ErrorModel.from_dict(nan_range.to_dict()) and math.isnan(nan_range.tau_min_s)
+
+
+def test_report_gives_the_papers_eq7_percent_error(bundled, tmp_path):
+    # eq. 7 of the reference paper: delta = 1 / sqrt(2 (N/n - 1)), N samples, n per cluster, in %
+    log, char = bundled
+    data = json.loads(inskit.write_report(char, tmp_path / "r.json").read_text())
+    block = data["channels"]["gyro_x"]["allan"]
+    n = np.rint(np.asarray(block["tau_s"]) * log.sample_rate_hz)
+    expect = 100.0 / np.sqrt(2.0 * (log.samples / n - 1.0))
+    assert block["percent_error_eq7"]["unit"] == "%"
+    np.testing.assert_allclose(block["percent_error_eq7"]["value"], expect, rtol=1e-9)

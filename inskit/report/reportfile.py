@@ -146,6 +146,8 @@ def characterization_to_dict(char) -> dict:
                 "edf": _array(c.edf),
                 "alpha": _array(c.alpha),
                 "clusters": _array(c.n_clusters),
+                # the reference paper's eq. 7 error of sigma(tau) from a finite number of clusters
+                "percent_error_eq7": {"value": _array(100.0 * np.asarray(c.percent_error)), "unit": "%"},
             },
             "regions": [
                 {"nominal_slope": _num(r.nominal_slope), "slope": _num(r.slope),
