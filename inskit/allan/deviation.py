@@ -242,7 +242,9 @@ def _sweep(x, segs, lengths, m, t_seg, overlapping, alpha_out, identify, bar) ->
             seg = x[a:b, ch]
             theta[0] = 0.0
             # remove the mean before integrating: the phase then stays small and precise
-            np.subtract(seg, seg.mean(dtype=np.float64), out=theta[1:], casting="unsafe")
+            # dtype=float64 forces the float64 loop: under numpy < 2 a float32 array minus a float64
+            # scalar would be computed in float32 (value-based casting) and only then widened
+            np.subtract(seg, seg.mean(dtype=np.float64), out=theta[1:], dtype=np.float64, casting="unsafe")
             np.cumsum(theta, out=theta)
             live = np.flatnonzero(t_seg[si] > 0)
             if overlapping:
