@@ -253,6 +253,17 @@ def characterize_channel(curve: AllanCurve, name: str, kind: str,
         guidance=guidance(curve, regions, graphical, fit), statistics=statistics)
 
 
+def _misfit_warning(ch: ChannelResult) -> Optional[str]:
+    """A warning when the channel's chosen model fails its own :func:`check_model`, so that a
+    model that does not follow the measured curve is never exported silently."""
+    if ch.check.within or np.isnan(ch.check.worst_ratio):  # nan: no usable curve, the model says so
+        return None
+    return (f"{ch.name}: the error model does not follow the measured Allan curve (worst ratio "
+            f"{ch.check.worst_ratio:.3g} at tau {ch.check.tau_at_worst_s:.3g} s; inside the intervals "
+            f"at {100 * ch.check.fraction_within:.0f} % of the taus); read its terms with care before "
+            "exporting it to a filter")
+
+
 def _summed_progress(progress: Optional[ProgressCallback], n_blocks: int):
     """A callback for one sensor block's Allan taus that reports taus summed over all blocks;
     ``next_block(taus)`` moves the offset on once a block is done."""
@@ -348,6 +359,7 @@ def characterize(
         results.extend(characterize_channel(curves.channel(i), f"{kind}_{axis}", kind,
                                             channel_statistics(data[:, i]))
                        for i, axis in enumerate(axes))
+    warnings.extend(w for w in map(_misfit_warning, results) if w is not None)
     return Characterization(
         source=log.source,
         quality=log.quality,

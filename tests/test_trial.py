@@ -68,16 +68,27 @@ def test_ulog_with_a_gap_has_no_rate_mismatch_against_its_own_stamps():
 
 
 def test_terms_table_model_line_names_the_quantization_the_model_holds():
-    """The rotation log's static stretches give gyro_y a graphical Q, which the filter model
-    takes: the table's model line must show it, since the model/measured ratio printed under it
-    (and the plot's filter-model curve) include the Q term sqrt(3) Q / tau (IEEE 952 Annex C)."""
+    """A gyro_y with a genuine quantization term (white angle noise: slope -1 below the white
+    region) gets a Q the filter model takes: the table's model line must show it, since the
+    model/measured ratio printed under it (and the plot's filter-model curve) include the Q term
+    sqrt(3) Q / tau (IEEE 952 Annex C). (This test used the rotation log's gyro_y, whose -1 region
+    lies after the white one: that Q was the out-of-order read-off fixed since, see
+    tests/test_readoff_order.py.)"""
+    import numpy as np
+    import synth
+    from inskit.log import ImuLog, SourceInfo
     from inskit.report.tables import format_terms_table
 
-    log = inskit.load("tests/data/tomisuarez2-ImuCalibration/rotation-90deg-about-x-100hz-raw.csv")
-    char = inskit.characterize(log, sensors="gyro", static="auto")
+    fs_hz, n = 100.0, 60_000  # 10 min at 100 Hz
+    rng = np.random.default_rng(953)
+    white = [synth.white(n, fs_hz, 1e-3, rng) for _ in range(3)]
+    white[1] = white[1] + synth.quantization(n, fs_hz, 3.16e-4, rng)  # Q = sqrt(0.1) N: -1 up to ~0.3 s
+    log = ImuLog(t_s=np.arange(n) / fs_hz, sample_rate_hz=fs_hz, gyro_rad_s=np.column_stack(white),
+                 source=SourceInfo(format="array", sensor="synthetic"))
+    char = inskit.characterize(log, sensors="gyro")
     (gy,) = [c for c in char.channels if c.name == "gyro_y"]
     q = gy.model.quantization_si_s
-    assert q > 0 and q == gy.graphical.quantization.value
+    assert q > 0 and q in (gy.graphical.quantization.value, gy.fit.terms.quantization.value)
     block = format_terms_table(char).split("gyro_y")[1].split("gyro_z")[0]
     (model_line,) = [ln for ln in block.splitlines() if ln.lstrip().startswith("model")]
     assert f"; Q {q:.3g} rad" in model_line

@@ -76,8 +76,13 @@ def guidance(curve, regions, graphical: NoiseTerms, fit: FitResult) -> tuple[str
             out.append(f"The minimum (tau1 = {bi.tau_s:.3g} s) lies where only {n1} clusters remain "
                        f"(fewer than 9: the paper's 25 % error bound, eq. 8, is not met); B is uncertain. "
                        f"Record at least {_duration_text(need)} (9 x 2 x tau1).")
-    reg = main_region(regions, 0.5)
-    if reg is not None:
+    rw = graphical.random_walk
+    # the region K was read from; one the read-off ruled out of order (before the white region or
+    # the minimum) is not K, so the advice quotes why instead of speaking of it
+    reg = (rw.region or main_region(regions, 0.5)) if rw.code != "out_of_order" else None
+    if rw.code == "out_of_order":
+        out.append(f"Random walk: {rw.reason}.")
+    elif reg is not None:
         n_end = clusters_at(reg.tau_to_s)
         if n_end < _MIN_CLUSTERS:
             need = 9 * reg.tau_to_s

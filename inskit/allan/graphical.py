@@ -5,6 +5,11 @@ constant log-log slope (nominal -1, -1/2, 0, +1/2, +1), put the nominal line thr
 points and read it at the standard tau (Q at sqrt(3) s, N at 1 s, K at 3 s, R at sqrt(2) s); B is
 the curve's interior minimum divided by sqrt(2 ln2 / pi) = 0.6642824703.
 
+The terms dominate in order of increasing tau (IEEE Std 952-1997 Annex C; El-Sheimy et al. 2008):
+Q (-1), N (-1/2), B (0, the minimum), K (+1/2), R (+1). A region out of that order is not the term
+its slope suggests (e.g. a -1 stretch after the white region is an artefact of a short record, not
+quantization): the term is absent with code ``out_of_order``.
+
 Units: values are in the channel's SI units (:data:`inskit.allan.terms.TERM_UNITS`); taus in s.
 """
 
@@ -122,7 +127,16 @@ def _in_region(tau, reg: SlopeRegion) -> np.ndarray:
     return (tau >= reg.tau_from_s * (1 - 1e-9)) & (tau <= reg.tau_to_s * (1 + 1e-9))
 
 
-def _bias_minimum(tau, y, s, regions=()):
+def _span(reg: SlopeRegion) -> str:
+    return f"{reg.tau_from_s:.3g}-{reg.tau_to_s:.3g} s"
+
+
+def _before(a_to_s: float, b_from_s: float) -> bool:
+    """True when tau ``a_to_s`` is at or below ``b_from_s`` (to rounding of the tau grid)."""
+    return a_to_s <= b_from_s * (1 + 1e-9)
+
+
+def _bias_minimum(tau, y, s, regions=(), white: Optional[SlopeRegion] = None):
     """(index of the minimum that gives B, flat region used or None, None, None) or
     (None, None, code, reason).
 
@@ -130,24 +144,50 @@ def _bias_minimum(tau, y, s, regions=()):
     tau1 is the lowest point inside it, so that the scatter of the last few points (about 25 % at
     nine clusters) cannot push the global minimum to the end of the curve and hide a plateau that
     is plainly there. Without a flat region the minimum must be interior and the curve must not
-    still be falling at its end.
+    still be falling at its end. With a white region, bias instability dominates only after it
+    (IEEE 952 Annex C): a flat stretch or a minimum before its end is not B, and the minimum is
+    sought from the white region's last point on; when that finds none the code is
+    ``out_of_order``, naming what was passed over.
     """
-    reg = main_region(regions, 0.0)
+    flats = [r for r in regions if r.nominal_slope == 0.0]
+    early = []
+    if white is not None:
+        early = [r for r in flats if not _before(white.tau_to_s, r.tau_from_s)]
+        flats = [r for r in flats if _before(white.tau_to_s, r.tau_from_s)]
+    reg = main_region(flats, 0.0)
     if reg is not None:
         sel = np.flatnonzero(_in_region(tau, reg))
         if len(sel):
             return int(sel[np.argmin(y[sel])]), reg, None, None
-    i = int(np.argmin(y))
+    start = 0 if white is None else int(np.searchsorted(tau, white.tau_to_s * (1 - 1e-9)))
+    passed = None  # what the order rule passed over, in words
+    if early:
+        passed = (f"the flat stretch at {_span(main_region(early, 0.0))} lies before the white (-1/2) "
+                  f"region at {_span(white)}")
+    elif start > 0 and int(np.argmin(y)) < start:
+        passed = (f"the lowest point at {tau[int(np.argmin(y))]:.3g} s lies before the end of the white "
+                  f"(-1/2) region at {_span(white)}")
+
+    def absent(code, words):
+        if passed is None:
+            return None, None, code, words
+        return None, None, "out_of_order", (
+            f"{passed}, so it is not bias instability (B dominates after white noise, IEEE 952 "
+            f"Annex C); after the white region {words}")
+
+    if start >= len(y):
+        return absent("no_minimum", "no minimum within the analysed range; record longer")
+    i = start + int(np.argmin(y[start:]))
     if i == len(y) - 1:
-        return None, None, "no_minimum", "no minimum within the analysed range; record longer"
+        return absent("no_minimum", "no minimum within the analysed range; record longer")
     # the slope over the last half decade: noisy single points near the end must not fake a minimum
     tail = np.flatnonzero(np.log(tau) >= np.log(tau[-1]) - 0.5 * math.log(10.0))
     if len(tail) >= 3:
         end_slope = wls_line(np.log(tau[tail]), y[tail], s[tail])[0]
         if end_slope < -0.25:
-            return None, None, "still_falling", (
+            return absent("still_falling", (
                 f"no minimum within the analysed range (the curve is still falling at {tau[-1]:.3g} s); "
-                "record longer")
+                "record longer"))
     if i == 0:
         return None, None, "minimum_below_range", (
             f"the curve rises from the shortest tau ({tau[0]:.3g} s): its minimum lies below the "
@@ -201,21 +241,54 @@ def graphical_terms(curve, kind: str, regions=None) -> NoiseTerms:
                           **{n: absent_term(n, units[n], "no_points", NO_POINTS) for n in TERM_NAMES})
     span = f"{tau[0]:.3g}-{tau[-1]:.3g} s"
     out = {}
+    white = main_region(regions, -0.5)
+    i, flat, code, reason = _bias_minimum(tau, y, s, regions, white)
+    if i is None:
+        out["bias_instability"] = absent_term("bias_instability", units["bias_instability"], code, reason)
+        tau1 = None
+    else:
+        b = math.exp(y[i]) / BI_FACTOR
+        tau1 = float(tau[i])
+        out["bias_instability"] = TermEstimate(
+            name="bias_instability", value=b, unit=units["bias_instability"], sigma=b * float(s_raw[i]),
+            tau_s=tau1, reason=None, region=flat)
     for name, nominal in _SLOPE.items():
         if name == "bias_instability":
             continue
-        reg = main_region(regions, nominal)
-        if reg is None:
+        cands = [r for r in regions if r.nominal_slope == nominal]
+        kept = cands if name == "white" else [r for r in cands if _in_order(name, r, white, tau1)]
+        reg = main_region(kept, nominal)
+        if reg is not None:
+            out[name] = _line_read_off(name, units[name], tau, y, s, f, reg, span)
+        elif cands:
+            out[name] = absent_term(name, units[name], "out_of_order",
+                                    _order_reason(name, main_region(cands, nominal), white, tau1))
+        else:
             out[name] = absent_term(name, units[name], "no_region",
                                     f"no {_SLOPE_WORDS[name]} region in {span}")
-        else:
-            out[name] = _line_read_off(name, units[name], tau, y, s, f, reg, span)
-    i, flat, code, reason = _bias_minimum(tau, y, s, regions)
-    if i is None:
-        out["bias_instability"] = absent_term("bias_instability", units["bias_instability"], code, reason)
+    return NoiseTerms(method="graphical", **{n: out[n] for n in TERM_NAMES})
+
+
+def _in_order(name: str, reg: SlopeRegion, white: Optional[SlopeRegion], tau1_s: Optional[float]) -> bool:
+    """Whether ``reg`` sits where term ``name`` can dominate (IEEE 952 Annex C order along tau):
+    a -1 (Q) region ends at or before the white region starts; a +1/2 (K) or +1 (R) region starts
+    at or after the white region ends and at or after the bias-instability minimum tau1."""
+    if name == "quantization":
+        return white is None or _before(reg.tau_to_s, white.tau_from_s)
+    after_white = white is None or _before(white.tau_to_s, reg.tau_from_s)
+    return after_white and (tau1_s is None or _before(tau1_s, reg.tau_from_s))
+
+
+def _order_reason(name: str, reg: SlopeRegion, white: Optional[SlopeRegion], tau1_s: Optional[float]) -> str:
+    """Why the region ``reg`` of ``name``'s slope is not that term, in words."""
+    what = f"the {_SLOPE_WORDS[name]} region at {_span(reg)}"
+    if name == "quantization":
+        return (f"{what} does not end before the white (-1/2) region at {_span(white)} starts; "
+                "quantization dominates only below white noise (IEEE 952 Annex C), so it is not Q")
+    if white is not None and not _before(white.tau_to_s, reg.tau_from_s):
+        where = f"starts before the white (-1/2) region at {_span(white)} ends"
     else:
-        b = math.exp(y[i]) / BI_FACTOR
-        out["bias_instability"] = TermEstimate(
-            name="bias_instability", value=b, unit=units["bias_instability"], sigma=b * float(s_raw[i]),
-            tau_s=float(tau[i]), reason=None, region=flat)
-    return NoiseTerms(method="graphical", **out)
+        where = f"starts before the bias-instability minimum at tau1 = {tau1_s:.3g} s"
+    term = "rate random walk" if name == "random_walk" else "rate ramp"
+    return (f"{what} {where}; {term} dominates only after white noise and the minimum "
+            "(IEEE 952 Annex C), so it is not that term")

@@ -56,6 +56,8 @@ REASON_CODES = {
     "no_minimum": "the curve's minimum is its last point: no interior minimum in the analysed taus",
     "still_falling": "the curve is still falling at its longest tau: the minimum lies beyond it",
     "minimum_below_range": "the curve rises from its shortest tau: the minimum lies below it",
+    "out_of_order": ("the term's region (or minimum) lies where IEEE 952 Annex C's order along tau "
+                     "(Q, N, B, K, R) rules that term out, e.g. a -1 region after the white region"),
     "too_short": "too few usable taus for the fit",
     "zero_bound": "the fitted coefficient sits at the zero bound (not supported by the data)",
     "not_significant": "the fitted coefficient is not significant at 2 sigma",
