@@ -1,9 +1,17 @@
-"""End to end through the console script: real logs in, report/plot/tables out, bad input -> exit 2."""
+"""End to end through the CLI: real logs in, report/plot/tables out, bad input -> exit 2.
+
+Most tests call ``inskit.cli.main(argv)`` in this process (what the console script runs, minus
+the interpreter start-up, which cost ~1.5 s per test); a few run a real process where the process
+boundary is what is tested: the installed console script, exit codes and stderr as a shell sees
+them. SIGTERM during a recording is tested in a real process in test_mavlink_live.py.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -25,12 +33,45 @@ _UNITLESS_KEYS = {"samples", "count", "missing_samples", "index", "points", "dof
 _UNIT_SUFFIXES = ("_s", "_hz", "_c", "_rad_s", "_m_s2", "_dps", "_g")
 
 
-def run(*args, check_rc=None):
-    p = subprocess.run([sys.executable, "-m", "inskit", *map(str, args)], capture_output=True,
-                       text=True, timeout=300)
+@dataclasses.dataclass
+class Result:
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def _check(p, check_rc):
     if check_rc is not None:
         assert p.returncode == check_rc, (p.returncode, p.stdout[-2000:], p.stderr[-2000:])
     return p
+
+
+def run_process(*args, check_rc=None, timeout_s=120.0):
+    """``python -m inskit ARGS`` in a child process, bounded by ``timeout_s``."""
+    p = subprocess.run([sys.executable, "-m", "inskit", *map(str, args)], capture_output=True,
+                       text=True, timeout=timeout_s)
+    return _check(Result(p.returncode, p.stdout, p.stderr), check_rc)
+
+
+@pytest.fixture
+def run(capsys):
+    """``inskit ARGS`` through ``inskit.cli.main`` in this process: exit code, stdout, stderr."""
+    from inskit.cli import main
+
+    def call(*args, check_rc=None):
+        capsys.readouterr()  # drop what an earlier call left
+        # `record` turns SIGTERM into KeyboardInterrupt for its own process: keep pytest's
+        sigterm = signal.getsignal(signal.SIGTERM)
+        try:
+            code = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse: --help (0) and bad usage (2)
+            code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+        finally:
+            signal.signal(signal.SIGTERM, sigterm)
+        out, err = capsys.readouterr()
+        return _check(Result(code, out, err), check_rc)
+
+    return call
 
 
 def _numbers_have_units(node, key="", parent=None, path="$"):
@@ -52,12 +93,12 @@ def _numbers_have_units(node, key="", parent=None, path="$"):
 
 @pytest.mark.parametrize("cmd", [[], ["characterize"], ["record"], ["record", "mavlink"],
                                  ["record", "mpu6050"]])
-def test_help_on_every_command(cmd):
+def test_help_on_every_command(cmd, run):
     p = run(*cmd, "--help", check_rc=0)
     assert "usage: inskit" in p.stdout
 
 
-def test_bundled_log_end_to_end(tmp_path):
+def test_bundled_log_end_to_end(tmp_path, run):
     rep, png = tmp_path / "report.json", tmp_path / "adev.png"
     p = run("characterize", "-o", rep, "--plot", png, check_rc=0)
     assert "bundled" in p.stderr
@@ -71,7 +112,7 @@ def test_bundled_log_end_to_end(tmp_path):
     assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
 
 
-def test_white_noise_term_matches_peer_on_real_log(tmp_path):
+def test_white_noise_term_matches_peer_on_real_log(tmp_path, run):
     """On the real 7.5 min log the -1/2 line read at tau = 1 s must agree with allantools' OADEV at
     1 s when white noise dominates there; the fit's total must pass through allantools' curve.
     Tolerance 15 %: the -1/2 line extrapolated from shorter taus and the curve at 1 s differ by the
@@ -88,7 +129,7 @@ def test_white_noise_term_matches_peer_on_real_log(tmp_path):
     assert n["value"] == pytest.approx(ad, rel=0.15)
 
 
-def test_paper_table_and_yaml(tmp_path):
+def test_paper_table_and_yaml(tmp_path, run):
     rep = tmp_path / "r.yaml"
     p = run("characterize", TOMI / "static-100s-100hz-raw.csv", "--paper", "--sensors", "gyro", "-q",
             "-o", rep, check_rc=0)
@@ -97,7 +138,7 @@ def test_paper_table_and_yaml(tmp_path):
     assert set(data["channels"]) == {"gyro_x", "gyro_y", "gyro_z"}
 
 
-def test_host_stamped_log_runs(tmp_path):
+def test_host_stamped_log_runs(tmp_path, run):
     rep = tmp_path / "r.json"
     p = run("characterize", SUN / "unmoved-with-x-pointing-forward-10min" / "mpu6050.csv", "-o", rep)
     assert p.returncode == 0, p.stderr
@@ -108,7 +149,7 @@ def test_host_stamped_log_runs(tmp_path):
     assert q["policy"]
 
 
-def test_dirty_log_is_a_clear_line_or_a_warning(tmp_path):
+def test_dirty_log_is_a_clear_line_or_a_warning(tmp_path, run):
     p = run("characterize", SUN / "unmoved-z-pointing-left" / "mpu6050.csv", "-q")
     assert "Traceback" not in p.stderr
     if p.returncode == 0:
@@ -126,17 +167,45 @@ def _one_clear_line(p, *needles):
         assert n in lines[0], lines[0]
 
 
-def test_bad_input_missing_file(tmp_path):
+def test_bad_input_missing_file(tmp_path, run):
     _one_clear_line(run("characterize", tmp_path / "nope.csv"), "nope.csv")
 
 
-def test_bad_input_unknown_format(tmp_path):
+# ---- a real process: what a shell sees -------------------------------------------------------
+def test_console_script_is_installed_and_runs():
+    """The `inskit` entry point the package declares exists beside this interpreter (the README's
+    `pip install -e .` puts it there) and runs main: --version names the package version."""
+    from importlib.metadata import entry_points
+
+    import inskit
+
+    (ep,) = [e for e in entry_points(group="console_scripts") if e.name == "inskit"]
+    assert ep.value == "inskit.cli:main"
+    script = Path(sys.executable).parent / "inskit"
+    if not script.exists():
+        pytest.skip(f"no console script beside {sys.executable} (package not pip-installed here)")
+    p = subprocess.run([str(script), "--version"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and p.stdout.strip() == f"inskit {inskit.__version__}", p
+
+
+@pytest.mark.parametrize("args, rc, needle", [
+    (["characterize", "{tmp}/nope.csv"], 2, "nope.csv"),  # bad input
+    (["characterize", "--grid", "nonsense"], 2, "--grid"),  # bad usage (argparse)
+    ([], 2, "usage: inskit"),  # no command: the help, on stderr
+])
+def test_exit_codes_of_a_real_process(tmp_path, args, rc, needle):
+    p = run_process(*(a.format(tmp=tmp_path) for a in args))
+    assert p.returncode == rc, p
+    assert "Traceback" not in p.stderr and needle in p.stderr, p.stderr
+
+
+def test_bad_input_unknown_format(tmp_path, run):
     f = tmp_path / "log.xyz"
     f.write_bytes(b"\x00\x01binary junk")
     _one_clear_line(run("characterize", f), "log.xyz")
 
 
-def test_bad_input_unparsable_row_names_line(tmp_path):
+def test_bad_input_unparsable_row_names_line(tmp_path, run):
     f = tmp_path / "bad.csv"
     rows = ["t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s"]
     rows += [f"{i / 100:.2f},0.001,0.002,0.003" for i in range(2000)]
@@ -145,7 +214,7 @@ def test_bad_input_unparsable_row_names_line(tmp_path):
     _one_clear_line(run("characterize", f), "bad.csv", "1235")
 
 
-def test_bad_input_nan(tmp_path):
+def test_bad_input_nan(tmp_path, run):
     f = tmp_path / "nan.csv"
     rows = ["gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s"] + ["0.001,0.002,0.003"] * 3000
     rows[77] = "0.001,nan,0.003"
@@ -153,18 +222,18 @@ def test_bad_input_nan(tmp_path):
     _one_clear_line(run("characterize", f, "--sample-rate-hz", 100), "nan.csv")
 
 
-def test_bad_input_too_short(tmp_path):
+def test_bad_input_too_short(tmp_path, run):
     f = tmp_path / "short.csv"
     f.write_text("gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s\n" + "0.001,0.002,0.003\n" * 5)
     _one_clear_line(run("characterize", f, "--sample-rate-hz", 100), "short")
 
 
-def test_bad_usage_exit_2():
+def test_bad_usage_exit_2(run):
     p = run("characterize", "--grid", "nonsense")
     assert p.returncode == 2 and "Traceback" not in p.stderr
 
 
-def test_saturated_log_refused_then_allowed(tmp_path):
+def test_saturated_log_refused_then_allowed(tmp_path, run):
     rng = np.random.default_rng(5)
     counts = rng.normal(0, 30, (6000, 6)).round()
     counts[100:110, 3] = 32767  # gyro x pinned at the int16 limit
@@ -175,7 +244,7 @@ def test_saturated_log_refused_then_allowed(tmp_path):
     assert run("characterize", f, "--allow-saturation", "-q").returncode == 0
 
 
-def test_report_numbers_match_closed_form_on_synthetic_csv(tmp_path):
+def test_report_numbers_match_closed_form_on_synthetic_csv(tmp_path, run):
     """White rate noise of density N: the report's graphical N and fit N come back within the
     statistical scatter. 2 h at 50 Hz: edf at tau = 1 s is ~5000, so ~1 % sigma; 5 % tolerance."""
     rng = np.random.default_rng(2024)
@@ -192,18 +261,18 @@ def test_report_numbers_match_closed_form_on_synthetic_csv(tmp_path):
         assert ch[f"gyro_{axis}"]["fit"]["terms"]["white"]["value"] == pytest.approx(n_density, rel=0.05)
 
 
-def test_real_dataflash_log_too_short_for_identification():
+def test_real_dataflash_log_too_short_for_identification(run):
     """test.BIN holds 45 IMU samples at ~50 Hz in segments of at most 39: one decade of tau with
     nine clusters needs 9 x 10 = 90 samples in a stretch (the paper's eq. 8), so inskit refuses."""
     _one_clear_line(run("characterize", DATA / "pymavlink" / "test.BIN"), "test.BIN", "too short")
 
 
-def test_dataflash_instance_choice_lists_what_is_there():
+def test_dataflash_instance_choice_lists_what_is_there(run):
     _one_clear_line(run("characterize", DATA / "pymavlink" / "test.BIN", "--imu", "5"),
                     "instance 5", "IMU instance 0", "IMU instance 1")
 
 
-def test_generated_tlog_end_to_end(tmp_path):
+def test_generated_tlog_end_to_end(tmp_path, run):
     """A .tlog written by pymavlink's own encoder with HIGHRES_IMU white rate noise of known density:
     characterize reads it and returns N within 10 % (10 min at 100 Hz: edf at tau = 1 s ~ 1000,
     sigma ~ 2 %; float32 message fields add nothing measurable)."""
@@ -233,7 +302,7 @@ def test_generated_tlog_end_to_end(tmp_path):
         assert got == pytest.approx(n_density, rel=0.10)
 
 
-def test_record_emulated_mpu6050_then_characterize(tmp_path):
+def test_record_emulated_mpu6050_then_characterize(tmp_path, run):
     """`inskit record mpu6050 --emulate` (the real driver against the emulated chip on a virtual
     clock) writes a canonical CSV that `characterize` reads back: the gyro N equals the emulator's
     datasheet density 0.005 deg/s/sqrt(Hz) plus the LSB rounding of rate samples,
@@ -251,11 +320,11 @@ def test_record_emulated_mpu6050_then_characterize(tmp_path):
         assert ch[f"gyro_{axis}"]["graphical"]["white"]["value"] == pytest.approx(n_expected, rel=0.10)
 
 
-def test_record_emulated_needs_duration(tmp_path):
+def test_record_emulated_needs_duration(tmp_path, run):
     _one_clear_line(run("record", "mpu6050", "--emulate", "--out", tmp_path / "x.csv"), "--duration-s")
 
 
-def test_user_tau_with_few_clusters_warns_and_too_long_tau_fails():
+def test_user_tau_with_few_clusters_warns_and_too_long_tau_fails(run):
     """The 100 s log at 100 Hz has 9,986 samples: tau = 40 s (4,000 samples) holds 2 whole clusters,
     fewer than nine (paper eq. 8): a warning; tau = 60 s needs 2 x 6,000 samples: exit 2."""
     log = TOMI / "static-100s-100hz-raw.csv"
@@ -264,7 +333,7 @@ def test_user_tau_with_few_clusters_warns_and_too_long_tau_fails():
     _one_clear_line(run("characterize", log, "--tau-s", "1,60"), "60")
 
 
-def test_raw_imu_from_non_ardupilot_needs_a_choice(tmp_path):
+def test_raw_imu_from_non_ardupilot_needs_a_choice(tmp_path, run):
     """RAW_IMU is "raw" by the MAVLink spec but ArduPilot sends it scaled (REFERENCE 8): from a PX4
     heartbeat (autopilot 12) inskit will not guess; --raw-imu-units decides."""
     import mavgen

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import select
 import signal
 import socket
 import struct
@@ -99,8 +100,16 @@ def start_sender(procs, connect: str, record: Path, *args: str) -> subprocess.Po
     p = subprocess.Popen([sys.executable, str(SENDER), "--connect", connect, "--record",
                           str(record), *args], stdout=subprocess.PIPE, text=True, env=_env())
     procs.append(p)
-    assert p.stdout.readline().strip() == "READY"
+    assert _readline(p, timeout_s=20.0).strip() == "READY", "the sender did not start"
     return p
+
+
+def _readline(p: subprocess.Popen, timeout_s: float) -> str:
+    """One line of ``p``'s stdout, waiting at most ``timeout_s`` (a bare readline() would wait
+    for ever on a sender that hangs before printing)."""
+    if not select.select([p.stdout], [], [], timeout_s)[0]:
+        raise AssertionError(f"no line from {p.args[1]} within {timeout_s:g} s")
+    return p.stdout.readline()
 
 
 def finish_recorder(p: subprocess.Popen, timeout_s: float = 20.0) -> tuple[int, dict, list[dict]]:
