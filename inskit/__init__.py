@@ -7,8 +7,10 @@ Conventions (the same everywhere in the package):
   in; reports and tables convert on the way out (:mod:`inskit.units`).
 * **Frames**: the body frame is the sensor's own x, y, z axes as printed on the part.
 * **Quaternions** are Hamilton, scalar first ``[w, x, y, z]``, rotating body to reference.
-* **Noise densities** are one-sided, as datasheets and Kalibr quote them: white rate noise of
-  density N [rad/s/sqrt(Hz)] has Allan deviation N / sqrt(tau).
+* **Noise densities** follow IEEE Std 952: white rate noise of density N [rad/s/sqrt(Hz)] has the
+  two-sided PSD N^2 (a one-sided PSD would be 2 N^2) and Allan deviation N / sqrt(tau); its
+  per-sample std at rate f is N sqrt(f) (:func:`inskit.units.per_sample_std`). How Kalibr,
+  MATLAB, datasheets and autopilots map to this N: ``docs/conventions.md``.
 """
 
 from __future__ import annotations
