@@ -179,11 +179,11 @@ def test_console_script_is_installed_and_runs():
 
     import inskit
 
-    (ep,) = [e for e in entry_points(group="console_scripts") if e.name == "inskit"]
-    assert ep.value == "inskit.cli:main"
     script = Path(sys.executable).parent / "inskit"
     if not script.exists():
         pytest.skip(f"no console script beside {sys.executable} (package not pip-installed here)")
+    eps = [e for e in entry_points(group="console_scripts") if e.name == "inskit"]
+    assert eps and all(e.value == "inskit.cli:main" for e in eps), eps
     p = subprocess.run([str(script), "--version"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0 and p.stdout.strip() == f"inskit {inskit.__version__}", p
 

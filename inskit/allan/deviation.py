@@ -372,7 +372,9 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
             seg = x[a:b, ch]
             theta[0] = 0.0
             # remove the mean before integrating: the phase then stays small and precise
-            np.subtract(seg, seg.mean(dtype=np.float64), out=theta[1:], casting="unsafe")
+            # dtype: numpy < 2 would subtract a float64 scalar from float32 samples in float32
+            np.subtract(seg, seg.mean(dtype=np.float64), out=theta[1:], dtype=np.float64,
+                        casting="unsafe")
             np.cumsum(theta, out=theta)
             live = np.flatnonzero(t_seg[si] > 0)
             if overlapping:
