@@ -12,8 +12,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..units import QUOTED_UNITS, STANDARD_GRAVITY_M_S2
 from ..docfile import check_output_path, dumps, read_document, write_text
+from ..units import QUOTED_UNITS, STANDARD_GRAVITY_M_S2
 
 # a key that ends in one of these names its number's unit (tau_s, sample_rate_hz, temp_span_c ...)
 UNIT_SUFFIXES = ("_s", "_hz", "_c", "_rad_s", "_m_s2", "_dps", "_g", "_us", "_ms")
@@ -44,7 +44,7 @@ def _array(a) -> list:
 
 def _term(term, kind: str) -> dict:
     if term.value is None:
-        return {"value": None, "unit": term.unit, "reason": term.reason}
+        return {"value": None, "unit": term.unit, "reason": term.reason, "code": term.code}
     out = {
         "value": _num(term.value),
         "unit": term.unit,
@@ -58,6 +58,8 @@ def _term(term, kind: str) -> dict:
     }
     if term.reason:
         out["note"] = term.reason
+    if term.code:
+        out["code"] = term.code
     return out
 
 
@@ -157,7 +159,7 @@ def characterization_to_dict(char) -> dict:
                 "reduced_chi2": _num(ch.fit.reduced_chi2),
                 "tau_from_s": _num(ch.fit.tau_from_s),
                 "tau_to_s": _num(ch.fit.tau_to_s),
-                "dropped": [{"term": t, "reason": r} for t, r in ch.fit.dropped],
+                "dropped": [{"term": d.term, "reason": d.reason, "code": d.code} for d in ch.fit.dropped],
             },
             "statistics": None if ch.statistics is None else ch.statistics.to_dict(ch.unit),
             "model": ch.model.to_dict(),
@@ -184,7 +186,7 @@ def characterization_to_dict(char) -> dict:
             "samples": int(char.samples),
             "quality": _quality(char.quality),
         },
-        "options": char.options,
+        "options": dict(char.options),
         "warnings": list(char.warnings),
         "statistics": _statistics(char),
         "channels": channels,
