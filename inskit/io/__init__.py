@@ -18,6 +18,21 @@ from .detect import log_kind
 __all__ = ["bundled_log_path", "load"]
 
 _BUNDLED = ("data", "tomisuarez2-ImuCalibration", "static-7.5min-100hz-raw.csv")
+_ULOG_HEAD = b"ULog\x01\x12\x35"  # PX4 ULog file magic (ULog file format, header)
+_ROS_SUFFIXES = (".bag", ".db3", ".mcap")
+
+
+def _new_kind(p: Path) -> str | None:
+    """PX4 ULog or ROS bag by name (a ROS 2 bag folder by its metadata.yaml), ULog by magic."""
+    if p.is_dir() or p.suffix.lower() in _ROS_SUFFIXES:
+        return "rosbag"
+    if p.suffix.lower() == ".ulg":
+        return "ulog"
+    try:
+        with open(p, "rb") as f:
+            return "ulog" if f.read(len(_ULOG_HEAD)) == _ULOG_HEAD else None
+    except OSError:
+        return None  # log_kind reports an unreadable file
 
 
 def load(path, **options) -> ImuLog:
@@ -28,8 +43,10 @@ def load(path, **options) -> ImuLog:
     path : str or os.PathLike
         ``.csv`` ``.txt`` ``.tsv`` ``.dat`` (delimited text, :func:`inskit.io.csv.read_csv`),
         ``.tlog`` (MAVLink telemetry, :func:`inskit.io.mavlink.read_tlog`), ``.bin`` / ``.BIN``
-        (ArduPilot DataFlash, :func:`inskit.io.mavlink.read_dataflash`). Other names (``.log``
-        included) are sniffed by :func:`inskit.io.detect.log_kind`: DataFlash by its record
+        (ArduPilot DataFlash, :func:`inskit.io.mavlink.read_dataflash`), ``.ulg`` (PX4 ULog,
+        :func:`inskit.io.ulog.read_ulog`), ``.bag`` / ``.db3`` / ``.mcap`` or a ROS 2 bag folder
+        (:func:`inskit.io.rosbag.read_rosbag`). Other names (``.log`` included) are sniffed: ULog
+        by its magic, the rest by :func:`inskit.io.detect.log_kind`: DataFlash by its record
         header, text by being UTF-8 without NUL bytes, a tlog by a MAVLink frame after its stamp.
     **options
         Passed to the reader (see each reader's parameters).
@@ -50,10 +67,18 @@ def load(path, **options) -> ImuLog:
     p = Path(name)
     if not p.exists():
         raise MissingFileError(f"{name}: no such file")
-    if p.is_dir():
-        raise MissingFileError(f"{name}: is a directory, not a log file")
+    if p.is_dir() and not (p / "metadata.yaml").is_file():
+        raise MissingFileError(f"{name}: is a directory, not a log file (nor a ROS 2 bag folder)")
     suffix = p.suffix.lower()
-    kind = log_kind(name)
+    kind = _new_kind(p) or log_kind(name)
+    if kind == "ulog":
+        from .ulog import read_ulog
+
+        return _call(read_ulog, name, "PX4 ULog .ulg", options)
+    if kind == "rosbag":
+        from .rosbag import read_rosbag
+
+        return _call(read_rosbag, name, "ROS bag", options)
     if kind == "text":
         from .csv.reader import read_csv
 
@@ -66,7 +91,8 @@ def load(path, **options) -> ImuLog:
         return _call(reader, name, "MAVLink .tlog" if kind == "tlog" else "DataFlash .bin", options)
     raise FormatError(
         f"{name}: unknown log format (suffix {suffix or 'none'!r}); supported: delimited text "
-        "(.csv, .txt, .tsv), MAVLink telemetry (.tlog), ArduPilot DataFlash (.bin)"
+        "(.csv, .txt, .tsv), MAVLink telemetry (.tlog), ArduPilot DataFlash (.bin), PX4 ULog (.ulg), "
+        "ROS bags (.bag, .db3, .mcap, a ROS 2 bag folder)"
     )
 
 
