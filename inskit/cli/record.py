@@ -6,6 +6,7 @@ import signal
 import sys
 from pathlib import Path
 
+from ..errors import ConfigError
 from ._common import EXIT_OK, Parser, int_auto, status_line
 
 
@@ -18,10 +19,12 @@ def register(sub) -> None:
                         "tlog incrementally; Ctrl-C or SIGTERM closes it with everything received.")
     m.add_argument("--connect", required=True,
                    help="udpin:0.0.0.0:14550, udpout:HOST:PORT, tcp:HOST:PORT, or a serial device")
-    m.add_argument("--baud", type=int, default=57600, help="serial baud rate (default 57600)")
-    m.add_argument("--duration-s", type=float, help="stop after this many seconds (default: until Ctrl-C)")
-    m.add_argument("--imu-rate-hz", type=float, default=200.0, help="IMU message rate to ask for")
-    m.add_argument("--heartbeat-timeout-s", type=float, default=10.0)
+    m.add_argument("--baud", type=int, default=57600, help="serial baud rate, a positive integer (default 57600)")
+    m.add_argument("--duration-s", type=float,
+                   help="stop after this many seconds, a positive number (default: until Ctrl-C)")
+    m.add_argument("--imu-rate-hz", type=float, default=200.0, help="IMU message rate to ask for, a positive number of Hz (default 200)")
+    m.add_argument("--heartbeat-timeout-s", type=float, default=10.0,
+                   help="wait this long for the vehicle, a positive number of seconds (default 10)")
     m.add_argument("--out", required=True, type=Path, help="output FILE.tlog")
     m.add_argument("-q", "--quiet", action="store_true")
     m.set_defaults(func=run_mavlink)
@@ -29,15 +32,20 @@ def register(sub) -> None:
                         description="Configure the chip, read it through its FIFO, and write the "
                         "canonical CSV incrementally (a kill loses at most the last second).")
     i.add_argument("--bus", default="1", help="I2C bus number N (/dev/i2c-N) or device path (default 1)")
-    i.add_argument("--address", type=int_auto, default=0x68, help="I2C address (default 0x68)")
-    i.add_argument("--sample-rate-hz", type=float, default=50.0)
+    i.add_argument("--address", type=int_auto, default=0x68, help="7-bit I2C address, 0x03 to 0x77 (default 0x68)")
+    i.add_argument("--sample-rate-hz", type=float, default=50.0,
+                   help="a rate the chip makes exactly: 1 kHz / n (8 kHz / n with --dlpf-hz 256), n = 1..256 (default 50)")
     i.add_argument("--gyro-range-dps", type=int, default=250, choices=(250, 500, 1000, 2000))
     i.add_argument("--accel-range-g", type=int, default=2, choices=(2, 4, 8, 16))
     i.add_argument("--dlpf-hz", type=int, default=42, help="gyro digital low-pass bandwidth in Hz: 256 (DLPF off, 8 kHz), 188, 98, 42, 20, 10, 5 (default 42)")
-    i.add_argument("--duration-s", type=float, help="stop after this many seconds (default: until Ctrl-C)")
+    i.add_argument("--duration-s", type=float,
+                   help="stop after this many seconds, a positive number (default: until Ctrl-C)")
     i.add_argument("--out", required=True, type=Path, help="output FILE.csv")
     i.add_argument("--emulate", action="store_true",
                    help="record from the built-in emulated MPU6050 on a virtual clock (a dry run; needs --duration-s)")
+    i.add_argument("--model", type=Path, metavar="REPORT",
+                   help="with --emulate: draw the samples from this characterization report's error model "
+                   "(and its recorded means), so the log has a known truth")
     i.add_argument("-q", "--quiet", action="store_true")
     i.set_defaults(func=run_mpu6050)
 
@@ -82,12 +90,24 @@ def run_mpu6050(args) -> int:
     progress, done = status_line(args, lambda ev: f"{ev.detail.get('samples', 0)} samples, "
                                   f"{ev.detail.get('elapsed_s', 0.0):.0f} s, gaps {ev.detail.get('gaps', 0)}, "
                                   f"overflows {ev.detail.get('overflows', 0)}")
+    bus, emulate = args.bus, args.emulate
+    if args.model is not None:
+        if not args.emulate:
+            raise ConfigError("--model draws emulated samples: it needs --emulate")
+        if args.duration_s is None:
+            raise ConfigError("--emulate runs on a virtual clock as fast as the CPU allows: give --duration-s")
+        from ..io.mpu6050.emulator import EmulatedMpu6050
+        from ..model.imu import load_model
+        from ..sim.emulation import mpu6050_source
+
+        # the emulated chip with the report's model as its sample source (a known truth)
+        bus, emulate = EmulatedMpu6050(seed=0, source=mpu6050_source(load_model(args.model), seed=0)), False
     try:
         summary = record_mpu6050(
-            args.bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
+            bus, args.out, address=args.address, sample_rate_hz=args.sample_rate_hz,
             gyro_range_dps=args.gyro_range_dps, accel_range_g=args.accel_range_g,
             dlpf_hz=args.dlpf_hz, duration_s=args.duration_s, progress=progress,
-            emulate=args.emulate,
+            emulate=emulate,
         )
     finally:
         done()

@@ -19,6 +19,7 @@ import struct
 import time
 from typing import Any
 
+from ..._interrupt import StopRequest
 from ...errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileError
 from ...progress import ProgressCallback, report
 from ..recording import RecordSummary
@@ -199,6 +200,7 @@ class _Recorder:
         self.ds_sent = 0
         self.interval_us = max(1, int(round(1.0e6 / imu_rate_hz)))  # 0 would mean 'default'
         self.t_heartbeat: float | None = None  # monotonic time of the vehicle's first heartbeat
+        self.stop: StopRequest | None = None  # set by record_mavlink: a signal asked to stop
 
     # -- receiving ------------------------------------------------------------------------
     def on_message(self, msg: Any, now_unix_s: float) -> None:
@@ -281,6 +283,8 @@ class _Recorder:
         t_flush = t_gcs_hb = t_open - 10.0
         meter = _Meter(t_open)
         while True:
+            if self.stop is not None and self.stop.requested:
+                raise KeyboardInterrupt  # the frame in hand is written and counted: stop here
             now = time.monotonic()
             if now - t_gcs_hb >= _GCS_HEARTBEAT_PERIOD_S:
                 # Some autopilots (PX4) only stream to a link that shows a GCS heartbeat.
@@ -312,6 +316,9 @@ class _Recorder:
         try:
             msg = self.conn.recv_msg()
         except _LinkClosed:
+            if self.target is None:  # no heartbeat ever: a failed connection, as on UDP
+                raise DeviceTimeoutError(f"MAVLink connection {connect} closed by the other side "
+                                         "before any vehicle heartbeat; nothing recorded") from None
             _log.warning("MAVLink connection %s closed by the other side; stopping", connect)
             return False
         except OSError as exc:  # serial unplugged, socket reset
@@ -393,6 +400,14 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
     ConfigError
         A rate, duration or timeout that is not a positive number, or a bad connection string.
     """
+    # SIGINT/SIGTERM only set a flag while recording: the frame in hand is written and counted
+    with StopRequest() as stop:
+        return _record(stop, connect, out_path, baud, duration_s, imu_rate_hz,
+                       heartbeat_timeout_s, progress)
+
+
+def _record(stop: StopRequest, connect, out_path, baud, duration_s, imu_rate_hz,
+            heartbeat_timeout_s, progress) -> RecordSummary:
     for name, value in (("imu_rate_hz", imu_rate_hz), ("heartbeat_timeout_s", heartbeat_timeout_s),
                         ("duration_s", 1.0 if duration_s is None else duration_s)):
         if isinstance(value, bool) or not (isinstance(value, (int, float))
@@ -411,6 +426,7 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
     try:
         writer = _TlogWriter(out)
         rec = _Recorder(conn, writer, float(imu_rate_hz))
+        rec.stop = stop
         rec.run(connect, duration_s, heartbeat_timeout_s, progress)
     except KeyboardInterrupt:
         interrupted = True
@@ -426,6 +442,7 @@ def record_mavlink(connect: str, out_path: str | os.PathLike[str], *, baud: int 
                     os.remove(out)  # do not leave an empty log behind a failed connection
         finally:
             conn.close()
+    interrupted = interrupted or stop.requested
     if rec is None or writer is None:  # interrupted before the file existed
         return _nothing_recorded(out, interrupted)
     return rec.summary(out, t_end, interrupted)

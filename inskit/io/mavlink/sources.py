@@ -8,9 +8,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import FormatError, MissingFileError
+from ...errors import ConfigError, FormatError, MissingFileError
 from ...log import ImuLog, SourceInfo
 from ...quality import make_log
+from ..plausible import ACCEL_LIMIT_M_S2, GYRO_LIMIT_RAD_S
 from .messages import TLOG_IMU_MESSAGES
 
 __all__ = ["ImuSource", "check_path", "finish", "mean_rate", "select"]
@@ -69,9 +70,39 @@ def mean_rate(t_s: np.ndarray) -> float:
     return float((t_s.size - 1) / (t_s[-1] - t_s[0]))
 
 
+def _as_id(value, name: str) -> int | None:
+    """An instance/system/component id as an int ("1" and 1 mean the same instance)."""
+    if value is None:
+        return None
+    if isinstance(value, str) and value.strip().isdigit():
+        return int(value)
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ConfigError(f"{name} must be an integer such as 0 or 1, got {value!r}")
+    return int(value)
+
+
+def _as_name(message) -> str | None:
+    if message is None:
+        return None
+    if not isinstance(message, str):
+        raise ConfigError(f"message must be a message name such as 'RAW_IMU' or 'IMU', "
+                          f"got {message!r}")
+    return message.strip().upper()
+
+
+def check_progress(progress) -> None:
+    """A progress argument is None or callable: a ConfigError that blames the argument."""
+    if progress is not None and not callable(progress):
+        raise ConfigError(f"progress must be None or a callable taking one "
+                          f"inskit.progress.Progress, got {progress!r}")
+
+
 def select(path: str, sources: list[ImuSource], rank: dict, message, imu, system=None,
            component=None) -> tuple[ImuSource, list[str]]:
     """Choose one source; FormatError listing what is there when the choice is absent."""
+    message = _as_name(message)
+    imu, system, component = (_as_id(imu, "imu"), _as_id(system, "system"),
+                               _as_id(component, "component"))
     have = "; ".join(s.describe() for s in sources)
     if not sources:
         raise FormatError(f"{path}: no IMU messages in the file")
@@ -95,20 +126,79 @@ def select(path: str, sources: list[ImuSource], rank: dict, message, imu, system
     return chosen, warns
 
 
+#: a stamp this many median steps away from where its two neighbours put it is damaged
+SPIKE_STEPS = 50.0
+
+
+def stamp_spikes(t_s: np.ndarray) -> np.ndarray:
+    """Mask of single records whose stamp is implausible against their neighbours.
+
+    Record ``i`` is a spike when its two neighbours agree with each other (they advance by at
+    most 4 median steps) but ``t[i]`` lies more than :data:`SPIKE_STEPS` median steps outside
+    the interval they span: one damaged stamp (a flipped bit), not a clock that runs backwards
+    or a real gap (the neighbours of a gap disagree). The first and last records are judged by
+    the two records next to them. Non-finite stamps are not spikes (dropped elsewhere).
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    n = t.size
+    out = np.zeros(n, dtype=bool)
+    if n < 5:
+        return out
+    with np.errstate(invalid="ignore"):
+        d = np.diff(t)
+        pos = d[np.isfinite(d) & (d > 0)]
+        if pos.size == 0:
+            return out
+        step = float(np.median(pos))
+        tol = SPIKE_STEPS * step
+        lo, hi = t[:-2], t[2:]
+        agree = (hi >= lo) & (hi - lo <= 4 * step)
+        mid = t[1:-1]
+        out[1:-1] = agree & ((mid < lo - tol) | (mid > hi + tol))
+        # ends: the next two (previous two) records agree and the end stamp is far from them
+        if 0 <= t[2] - t[1] <= 4 * step and not (t[1] - tol - 4 * step <= t[0] <= t[1] + tol):
+            out[0] = True
+        if 0 <= t[-2] - t[-3] <= 4 * step and not (t[-2] - tol <= t[-1] <= t[-2] + tol + 4 * step):
+            out[-1] = True
+    return out
+
+
 def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_rate_hz=None,
            rate_source="timestamps", host_t_s=None, packet_loss=None, warnings=(),
            gyro_fs=None, accel_fs=None) -> ImuLog:
-    """Drop non-finite rows (corruption), then hand the arrays to quality.make_log."""
+    """Drop non-finite rows and records with an implausible stamp (corruption), then hand the
+    arrays to quality.make_log."""
     warnings = list(warnings)
     cols = [a for a in (gyro, accel) if a is not None]
     ok = np.isfinite(t_s)
+    spikes = stamp_spikes(np.where(ok, t_s, np.nan))
+    if spikes.any():
+        first = int(np.flatnonzero(spikes)[0])
+        warnings.append(f"{path}: {int(spikes.sum())} record(s) with a time stamp implausible "
+                        f"against its neighbours dropped as damaged, first at record index "
+                        f"{first} ({t_s[first]:.9g} s)")
+        ok &= ~spikes
     for a in cols:
         ok &= np.all(np.isfinite(a), axis=1)
     if temp is not None:
         ok &= np.isfinite(temp)
+    n_spikes = int(spikes.sum())
+    n_nonfinite = int(ok.size - np.count_nonzero(ok)) - n_spikes
+    if n_nonfinite:
+        warnings.append(f"{n_nonfinite} message(s) with non-finite values dropped (corrupted?)")
+    absurd = np.zeros(ok.size, dtype=bool)
+    with np.errstate(invalid="ignore"):  # NaN rows are already out
+        for a, limit in ((gyro, GYRO_LIMIT_RAD_S), (accel, ACCEL_LIMIT_M_S2)):
+            if a is not None:
+                absurd |= np.any(np.abs(a) > limit, axis=1)
+    absurd &= ok
+    if absurd.any():  # no CRC on a DataFlash float: a flipped exponent bit gives 1e38
+        warnings.append(f"{path}: {int(absurd.sum())} message(s) with values beyond any "
+                        f"sensor's range dropped as damaged, first at record index "
+                        f"{int(np.flatnonzero(absurd)[0])}")
+        ok &= ~absurd
     bad = int(ok.size - np.count_nonzero(ok))
     if bad:
-        warnings.append(f"{bad} message(s) with non-finite values dropped (corrupted?)")
         t_s = t_s[ok]
         gyro = gyro[ok] if gyro is not None else None
         accel = accel[ok] if accel is not None else None
@@ -119,4 +209,5 @@ def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_
                     sample_rate_hz=sample_rate_hz, rate_source=rate_source,
                     timestamp_kind="sample-clock", source=src, gyro_full_scale_rad_s=gyro_fs,
                     accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
-                    extra_warnings=warnings, non_finite_dropped=bad, host_t_s=host_t_s)
+                    extra_warnings=warnings, non_finite_dropped=n_nonfinite,
+                    host_t_s=host_t_s)
