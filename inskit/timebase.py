@@ -40,8 +40,9 @@ instead the sample clock is modelled and the log is split where samples were rea
       steps of ``MIN_STEP`` or more are counted in a warning as "buffering or a few lost samples".
       Steps within one window of either end are not judged (persistence cannot be seen).
     * A gap is placed at the longest stamp step on the plateau of the envelope step (where the
-      backlog after a stall starts: an overflowing FIFO loses its oldest samples, REFERENCE 7);
-      without a stall in the stamps the place is known only to within one window. Its size is
+      backlog after a stall starts: an overflowing FIFO loses its oldest samples,
+      docs/datasheet-mpu6050.md §5); without a stall in the stamps the place is known only to
+      within one window. Its size is
       ``round((after - before) / T)`` from the floors over two windows either side.
     * ``T`` starts from the median slope of the stamps' block minima one to four blocks apart
       (short logs: the nominal rate if it agrees with the mean step within 5 %, else the mean

@@ -6,7 +6,7 @@ not terms of an error model, so they stay here.
 
 All generators return rate samples (the channel's unit per s, e.g. rad/s) at ``fs_hz``. Densities
 are the two-sided ones of IEEE Std 952-1997 Annex C (white rate of density N has ADEV N/sqrt(tau)),
-see REFERENCE.md section 2.
+see docs/theory.md §3.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ def _draw(n: int, fs_hz: float, rng: np.random.Generator, **terms) -> np.ndarray
 
 
 def white(n: int, fs_hz: float, density: float, rng: np.random.Generator) -> np.ndarray:
-    """White rate noise of density N: per-sample std N sqrt(fs) (REFERENCE 6: N = sigma sqrt(dt))."""
+    """White rate noise of density N: per-sample std N sqrt(fs) (docs/theory.md §7: N = sigma sqrt(dt))."""
     return _draw(n, fs_hz, rng, white=density)
 
 
@@ -63,7 +63,7 @@ def flicker(n: int, fs_hz: float, b: float, rng: np.random.Generator) -> np.ndar
 
 
 def quantization(n: int, fs_hz: float, q: float, rng: np.random.Generator) -> np.ndarray:
-    """Rate from white angle noise of std Q: AVAR = 3 Q^2 / tau^2 (REFERENCE 2, discrete consequence)."""
+    """Rate from white angle noise of std Q: AVAR = 3 Q^2 / tau^2 (docs/theory.md §3, quantization notes)."""
     return _draw(n, fs_hz, rng, quantization=q)
 
 
@@ -72,7 +72,7 @@ def ramp(n: int, fs_hz: float, r: float) -> np.ndarray:
     return r * np.arange(n) / fs_hz
 
 
-# closed forms (REFERENCE.md sections 2 and 3)
+# closed forms (docs/theory.md §3 and §4)
 def adev_white(tau, n):
     return n / np.sqrt(tau)
 
@@ -90,7 +90,7 @@ def adev_ramp(tau, r):
 
 
 def avar_gauss_markov(tau, sigma, tc_s):
-    """(sigma^2 T / tau^2) [2 tau - T (3 - 4 e^-tau/T + e^-2tau/T)] (REFERENCE 3)."""
+    """(sigma^2 T / tau^2) [2 tau - T (3 - 4 e^-tau/T + e^-2tau/T)] (docs/theory.md §4.1)."""
     tau = np.asarray(tau, dtype=float)
     return sigma**2 * tc_s / tau**2 * (2 * tau - tc_s * (3 - 4 * np.exp(-tau / tc_s) + np.exp(-2 * tau / tc_s)))
 

@@ -1,7 +1,7 @@
 """Tests of inskit.allan.deviation and inskit.allan.edf.
 
 Every expected number comes from outside the code under test: allantools run on the same data,
-published values (NBS 10-point set, the REFERENCE 4 edf table), closed forms of the Allan variance
+published values (NBS 10-point set, the docs/theory.md §5.1 edf table), closed forms of the Allan variance
 of power-law noises, or a binomial bound on a seeded Monte Carlo.
 """
 
@@ -26,7 +26,7 @@ REL_PEER = 1e-9
 
 
 def nist_1000() -> np.ndarray:
-    """NIST SP 1065 1000-point test suite: the 'minimal standard' LCG, REFERENCE 1a."""
+    """NIST SP 1065 1000-point test suite: the 'minimal standard' LCG, docs/theory.md §9."""
     n = 1234567890
     out = np.empty(1000)
     for i in range(1000):

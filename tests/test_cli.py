@@ -307,7 +307,7 @@ def test_record_emulated_mpu6050_then_characterize(tmp_path, run):
     """`inskit record mpu6050 --emulate` (the real driver against the emulated chip on a virtual
     clock) writes a canonical CSV that `characterize` reads back: the gyro N equals the emulator's
     datasheet density 0.005 deg/s/sqrt(Hz) plus the LSB rounding of rate samples,
-    N^2 = N_ds^2 + LSB^2/(12 fs) (REFERENCE 2, quantization row), LSB = 1/131 deg/s at +-250 deg/s.
+    N^2 = N_ds^2 + LSB^2/(12 fs) (docs/theory.md §3, quantization notes), LSB = 1/131 deg/s at +-250 deg/s.
     10 min at 50 Hz: edf at tau = 1 s ~ 500, 1 sigma ~ 3 %; tolerance 10 %."""
     out = tmp_path / "static.csv"
     p = run("record", "mpu6050", "--emulate", "--duration-s", 600, "--sample-rate-hz", 50,
@@ -335,7 +335,7 @@ def test_user_tau_with_few_clusters_warns_and_too_long_tau_fails(run):
 
 
 def test_raw_imu_from_non_ardupilot_needs_a_choice(tmp_path, run):
-    """RAW_IMU is "raw" by the MAVLink spec but ArduPilot sends it scaled (REFERENCE 8): from a PX4
+    """RAW_IMU is "raw" by the MAVLink spec but ArduPilot sends it scaled (docs/mavlink.md §1): from a PX4
     heartbeat (autopilot 12) inskit will not guess; --raw-imu-units decides."""
     import mavgen
 

@@ -1,7 +1,7 @@
 """CSV readers, sensor presets and the load() dispatcher.
 
 Expected values come from an independent parse with Python's csv module and the MPU6050 datasheet
-scale factors (REFERENCE section 7: 131 LSB per deg/s at +-250 deg/s, 65.5 at +-500, 16384 LSB
+scale factors (docs/datasheet-mpu6050.md §2-§3: 131 LSB per deg/s at +-250 deg/s, 65.5 at +-500, 16384 LSB
 per g at +-2 g, T = counts / 340 + 36.53), and from the summary statistics published with the
 sunsided data (sensor-stats.csv, computed by the data's author).
 """
@@ -427,7 +427,7 @@ def test_load_dispatches_dataflash():
 def test_preset_matches_datasheet():
     p = load_preset("mpu6050")
     assert "mpu6050" in known_presets()
-    # REFERENCE 7 (PS-MPU-6000A-00 rev 3.4, 6.1-6.3; RM 4.18)
+    # docs/datasheet-mpu6050.md §2-§4 (PS-MPU-6000A-00 rev 3.4, 6.1-6.3; RM 4.18)
     assert p["gyro"]["lsb_per_dps"] == {250: 131.0, 500: 65.5, 1000: 32.8, 2000: 16.4}
     assert p["accel"]["lsb_per_g"] == {2: 16384.0, 4: 8192.0, 8: 4096.0, 16: 2048.0}
     assert (p["temperature"]["lsb_per_c"], p["temperature"]["offset_c"]) == (340.0, 36.53)

@@ -15,7 +15,7 @@ import pytest
 from inskit.errors import InputError, MissingFileError
 from inskit.io.csv.writer import CANONICAL_COLUMNS, CanonicalCsvWriter
 
-# ARCHITECTURE.md section 4, written out here rather than imported
+# docs/conventions.md §5, written out here rather than imported
 HEADER = ["t_s", "gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s",
           "accel_x_m_s2", "accel_y_m_s2", "accel_z_m_s2", "temp_c"]
 

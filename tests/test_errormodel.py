@@ -1,6 +1,6 @@
 """ErrorModel: closed-form ADEV, shaping filter, and the check against a measured curve.
 
-References: REFERENCE.md section 2 (ARW, RRW, quantization rows) and section 3 (first-order
+References: docs/theory.md §3 (ARW, RRW, quantization rows) and §4 (first-order
 Gauss-Markov: exact AVAR, peak u* = 1.892618, ADEV_peak = 0.617364 sigma).
 """
 
@@ -29,7 +29,7 @@ def _model(n=0.0, gms=(), k=0.0, q=0.0):
 
 
 def _gm_avar_mp(tau, sigma, tc):
-    """The REFERENCE 3 closed form in 50-digit arithmetic (no cancellation at small tau/T)."""
+    """The docs/theory.md §4.1 closed form in 50-digit arithmetic (no cancellation at small tau/T)."""
     mpmath.mp.dps = 50
     t, T, s = mpmath.mpf(tau), mpmath.mpf(tc), mpmath.mpf(sigma)
     return float(s**2 * T / t**2 * (2 * t - T * (3 - 4 * mpmath.e**(-t / T) + mpmath.e**(-2 * t / T))))
@@ -51,7 +51,7 @@ def test_adev_equals_closed_forms():
 
 def test_gm_small_and_large_tau_limits():
     sigma, tc = 1.0, 1.0
-    # tau << T: RRW-like, q_c^2 tau / 3 with q_c = sigma sqrt(2/T) (REFERENCE 3 limits)
+    # tau << T: RRW-like, q_c^2 tau / 3 with q_c = sigma sqrt(2/T) (docs/theory.md §4.1 limits)
     for u in (1e-7, 1e-4, 3e-3, 2e-2):
         assert avar_gauss_markov(u, sigma, tc) == pytest.approx(_gm_avar_mp(u, sigma, tc), rel=1e-6)
     assert avar_gauss_markov(1e-7, sigma, tc) == pytest.approx(2 * sigma**2 / tc * 1e-7 / 3, rel=1e-6)
@@ -61,7 +61,7 @@ def test_gm_small_and_large_tau_limits():
 
 def test_gm_peak_constants_match_reference():
     u, ratio = gm_peak_constants()
-    assert u == pytest.approx(1.892618, abs=2e-6)  # REFERENCE 3 [V]
+    assert u == pytest.approx(1.892618, abs=2e-6)  # docs/theory.md §4.2
     assert ratio == pytest.approx(0.617364, abs=2e-6)
 
 

@@ -197,7 +197,7 @@ def test_ros_covariances():
 
 def test_k_vs_b_trap_gm_equivalent_and_upper_bound():
     # gyro x: only a slow GM (no K): the random walk written is the GM's driving density q
-    # (tau << T, REFERENCE 3 limits), never the bias instability; gyro y, z: nothing -> K_max
+    # (tau << T, docs/theory.md §4.1 limits), never the bias instability; gyro y, z: nothing -> K_max
     sigma, t = 1e-3, 1e6
     imu = _imu(gyro_k=(0.0, 0.0, 0.0), gyro_gms=(((sigma, t),), (), ()))
     r = export(imu, "basalt", ExportOptions())

@@ -72,7 +72,7 @@ def test_van_loan_angle_gm_pair(dt, tc, n):
 
 
 def test_angle_gm_pair_by_hand_at_moderate_step():
-    # where the direct formula has no cancellation (dt/T = 2), the REFERENCE expressions verbatim
+    # where the direct formula has no cancellation (dt/T = 2), the docs/theory.md §6.5 expressions verbatim
     dt, tc, q, n = 2.0, 1.0, 0.3, 0.1
     e1, e2 = math.exp(-dt / tc), math.exp(-2 * dt / tc)
     q11 = q**2 * tc**2 / 2 * (2 * dt - 3 * tc + 4 * tc * e1 - tc * e2) + n**2 * dt
@@ -84,7 +84,7 @@ def test_angle_gm_pair_by_hand_at_moderate_step():
 
 
 def test_angle_gm_small_step_limit_is_the_rw_pair():
-    # dt << T: the GM is a random walk of density q over the step (REFERENCE 3 limits); the
+    # dt << T: the GM is a random walk of density q over the step (docs/theory.md §4.1 limits); the
     # relative difference of Q11 is O(dt/T)
     q, tc, dt = 1e-4, 1e6, 0.01
     _, qd = angle_gm_discrete(q, tc, dt)

@@ -53,7 +53,7 @@ def test_bank_to_one_gm_error_is_what_it_claims():
 
 
 def test_slow_gm_is_the_random_walk_of_its_driving_density():
-    # for tau << T a GM is a random walk of K = q = sigma sqrt(2/T) (REFERENCE section 3 limits)
+    # for tau << T a GM is a random walk of K = q = sigma sqrt(2/T) (docs/theory.md §4.1 limits)
     sigma, t = 1e-3, 1e6
     m = _model(n=1e-5, gms=[(sigma, t)], lo=0.01, hi=100.0)
     red, rep = reduce_bias(m, "random-walk")

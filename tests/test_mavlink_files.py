@@ -2,7 +2,7 @@
 
 Outside references: the integer and float32 values ``tests/mavgen.py`` wrote (through pymavlink's
 own MAVLink encoder for .tlog, struct for .bin), the unit definitions of MAVLink common.xml and
-ArduPilot (mG, mrad/s, cdegC; REFERENCE.md section 8), the MPU6050 datasheet LSB scales, and
+ArduPilot (mG, mrad/s, cdegC; docs/mavlink.md), the MPU6050 datasheet LSB scales, and
 pymavlink's own readers (``mavlogfile.mav_loss``, ``DFReader``) run on the same files.
 """
 

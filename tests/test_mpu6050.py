@@ -1,8 +1,9 @@
 """MPU6050 driver and recorder against the strict emulator; the emulator against the datasheet.
 
-Reference numbers come from the register map / product specification as quoted in REFERENCE.md
-section 7 (written out in this file, not imported from the code under test) and from the emulator,
-which knows which samples it produced and dropped (an outside reference for the driver).
+Reference numbers come from the register map / product specification as quoted in
+docs/datasheet-mpu6050.md (written out in this file, not imported from the code under test) and
+from the emulator, which knows which samples it produced and dropped (an outside reference for
+the driver).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from inskit.io.mpu6050 import Mpu6050
 from inskit.io.mpu6050.emulator import EmulatedMpu6050, EmulatorViolation, NoiseSpec, VirtualClock
 from inskit.io.mpu6050.recorder import RecordingError, record_mpu6050
 
-# ---- datasheet facts (REFERENCE.md section 7) -------------------------------------------------
+# ---- datasheet facts (docs/datasheet-mpu6050.md) -------------------------------------------------
 PWR_MGMT_1, WHO_AM_I, SMPLRT_DIV, CONFIG = 0x6B, 0x75, 0x19, 0x1A
 GYRO_CONFIG, ACCEL_CONFIG, FIFO_EN, INT_ENABLE, INT_STATUS = 0x1B, 0x1C, 0x23, 0x38, 0x3A
 USER_CTRL, FIFO_COUNTH, FIFO_COUNTL, FIFO_R_W = 0x6A, 0x72, 0x73, 0x74

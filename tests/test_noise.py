@@ -1,6 +1,6 @@
 """Slope regions, graphical read-off and the weighted fit, on seeded synthetic noise.
 
-Expected numbers come from the IEEE 952 closed forms (REFERENCE.md section 2); tolerances are
+Expected numbers come from the IEEE 952 closed forms (docs/theory.md §3); tolerances are
 stated next to each check, from the edf of the points used or a seeded Monte Carlo
 (benchmarks/bench_noise_paper.py).
 """
@@ -37,7 +37,7 @@ def white_curve():
 
 
 def test_bias_instability_factor_is_exact():
-    # IEEE 952 C.3: sqrt(2 ln2 / pi) = 0.6642824703 (REFERENCE 2)
+    # IEEE 952 C.3: sqrt(2 ln2 / pi) = 0.6642824703 (docs/theory.md §3)
     assert BI_FACTOR == pytest.approx(0.6642824703, abs=1e-10)
 
 
@@ -102,7 +102,7 @@ def test_gauss_markov_exact_formula():
 def test_quantization_minus_one_slope_and_q():
     q = 1e-3
     c = synth.curve(synth.quantization(200_000, FS, q, np.random.default_rng(8)), FS, alpha=2)
-    # white angle noise: AVAR = 3 Q^2 / tau^2 exactly for every m (REFERENCE 2)
+    # white angle noise: AVAR = 3 Q^2 / tau^2 exactly for every m (docs/theory.md §3)
     assert np.all(_z_log(c, synth.adev_quantization(c.tau_s, q)) < 3.5)
     regions = find_regions(c)
     minus1 = [r for r in regions if r.nominal_slope == -1.0]
@@ -148,7 +148,7 @@ def test_fit_recovers_white_plus_rrw_within_sigma():
 @settings(max_examples=25, deadline=None)
 @given(st.floats(0.7, 1.4), st.floats(0.7, 1.4), st.floats(0.7, 1.4))
 def test_fit_on_noiseless_closed_form(fn, fb, fk):
-    # a curve that is exactly N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 (REFERENCE 2), each term
+    # a curve that is exactly N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 (docs/theory.md §3), each term
     # dominating over more than a decade of tau (white-flat crossing 100-900 s, flat-RRW crossing
     # 3.7e4-6e5 s): the fit must return the coefficients to rounding
     n, b, k = 1e-3 * fn, 1e-4 * fb, 3e-7 * fk
@@ -235,7 +235,7 @@ def test_guidance_minimum_not_reached(white_curve):
 
 
 def test_guidance_minimum_with_few_clusters():
-    # a noiseless white + RRW curve (minimum at sqrt(3) N / K = 173 s, REFERENCE 2) from a record of
+    # a noiseless white + RRW curve (minimum at sqrt(3) N / K = 173 s, docs/theory.md §3) from a record of
     # 1000 s analysed down to 2 clusters: the minimum sits where only floor(1000/tau1) < 9 remain
     n_w, k_rw, record_s = 0.01, 1e-4, 1000.0
     tau = np.logspace(-2, math.log10(500.0), 48)
@@ -260,7 +260,7 @@ def test_guidance_minimum_with_few_clusters():
 
 def test_real_mpu6050_log_white_density_matches_sample_std():
     # the bundled real MPU6050 log (7.5 min at rest, 100 Hz). A sensor whose short-tau ADEV is
-    # white has N = sigma_sample sqrt(dt) (REFERENCE 6, Woodman); the per-sample std of the raw
+    # white has N = sigma_sample sqrt(dt) (docs/theory.md §7, Woodman); the per-sample std of the raw
     # data is a number from outside the read-off. The slow bias terms add < 1 % to that variance
     # over 7.5 min (their ADEV is < 1/10 of sigma at every tau), so 3 % covers it.
     from inskit.allan.deviation import allan_deviation

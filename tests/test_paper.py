@@ -1,6 +1,6 @@
 """The reference paper's x axis, reproduced on synthetic data.
 
-Paper (ARCHITECTURE.md section 1): MPU6050 gyro, 50 Hz, 8 h static; x axis: -1/2 region of fitted
+Paper (docs/theory.md §8): MPU6050 gyro, 50 Hz, 8 h static; x axis: -1/2 region of fitted
 slope -0.4974, N = 7.972e-2 deg/sqrt(s) at tau0 = 1 s, B = 1.35e-2 deg/s at tau1 = 150 s, no +1/2
 region (K not determined), no -1 region (quantization negligible).
 
@@ -59,7 +59,7 @@ def test_synthetic_adev_shape(paper_x):
     z = np.abs(np.log(curve.adev / expected)) / s
     # within 2 sigma at >= 75 % of the taus (correlated points; see ModelCheck) and 4 sigma at all
     assert np.mean(z <= 2) >= 0.75 and z.max() < 4
-    # the flat part tends to sqrt(2 ln2/pi) B (REFERENCE 2): at the last tau within 35 % (1 sigma
+    # the flat part tends to sqrt(2 ln2/pi) B (docs/theory.md §3): at the last tau within 35 % (1 sigma
     # at 9 clusters is ~25 %)
     assert curve.adev[-1] == pytest.approx(0.6642824703 * B_RAD, rel=0.35)
 
@@ -101,7 +101,7 @@ def test_paper_k_and_q_absent(paper_x):
 
 def test_paper_units(paper_x):
     _, _, g, _ = paper_x
-    # the conversions themselves (REFERENCE 2): 1 deg/sqrt(s) = 60 deg/sqrt(h); 1 deg/s = 3600 deg/h
+    # the conversions themselves (docs/theory.md §3.1): 1 deg/sqrt(s) = 60 deg/sqrt(h); 1 deg/s = 3600 deg/h
     assert units.arw_to_deg_per_sqrt_h(N_RAD) == pytest.approx(N_DEG * 60.0, rel=1e-12)
     assert units.rate_to_deg_per_h(B_RAD) == pytest.approx(B_DEG * 3600.0, rel=1e-12)
     # the recovered N as the paper would print it, and in deg/sqrt(h) (4.783): 1 % as above

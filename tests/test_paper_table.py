@@ -23,7 +23,7 @@ from inskit.log import ImuLog, SourceInfo
 from inskit.report.tables import format_paper_table
 
 FS_HZ = 50.0
-# the paper's table (ARCHITECTURE.md section 1): N [deg/sqrt(s)], B [deg/s]
+# the paper's table (docs/theory.md §8): N [deg/sqrt(s)], B [deg/s]
 PAPER = {"x": (7.972e-2, 1.35e-2), "y": (10.29e-2, 2.1e-2), "z": (9.143e-2, 9.409e-3)}
 
 

@@ -29,7 +29,7 @@ def _host_stream(n_true, period_s, stalls=(), lose_at=(), seed=0, byte_time_s=0.
     reads everything produced so far, one sample per ``byte_time_s``. ``stalls`` lists
     (true sample number, stall_s, lost): before the first poll after that sample the host stalls
     for ``stall_s`` and the FIFO overflows, losing the ``lost`` OLDEST unread samples (what the
-    MPU6050 does, REFERENCE 7). ``lose_at`` lists (true sample number, count) lost without a
+    MPU6050 does, docs/datasheet-mpu6050.md §5). ``lose_at`` lists (true sample number, count) lost without a
     stall (a transport fault). Returns kept true-sample numbers, true times and arrival stamps.
     """
     rng = np.random.default_rng(seed)

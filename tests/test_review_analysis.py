@@ -14,8 +14,8 @@ from inskit.model.errormodel import ErrorModel, _gm_bank, check_model, model_fro
 
 
 def test_gm_bank_on_a_narrow_tau_span_is_empty_not_an_error():
-    # The bank's T grid is 10^(k/2) s inside [tau_min, sqrt(10) tau_max / 1.8926] (u* of REFERENCE
-    # 3): for tau 1.03-1.05 s that is [1.03, 1.75] s, which holds neither 1 s nor 3.16 s.
+    # The bank's T grid is 10^(k/2) s inside [tau_min, sqrt(10) tau_max / 1.8926] (u* of docs/theory.md
+    # §4.2): for tau 1.03-1.05 s that is [1.03, 1.75] s, which holds neither 1 s nor 3.16 s.
     tau = np.array([1.03, 1.04, 1.05])
     assert _gm_bank(tau, np.array([1.0, 0.9, 1.0]), np.full(3, 0.1), np.zeros(3)) == ()
 

@@ -1,4 +1,4 @@
-"""The noise generator against the closed forms of the integrated angle (REFERENCE section 6).
+"""The noise generator against the closed forms of the integrated angle (docs/theory.md §7).
 
 Each check draws R independent runs and compares the sample variance of the angle error at a time t
 with its closed form. With R runs of a Gaussian the sample variance has relative std sqrt(2/(R-1));

@@ -177,7 +177,7 @@ def test_bad_input_is_one_clear_error():
 # ---------------------------------------------------------------------------- the prediction
 def _closed_form_var(n, gms, k, h, c):
     """Var of theta = int_C^{C+h} e - (h/C) int_0^C e, derived here term by term (docs/validation.md):
-    white N^2 (h + h^2/C); a stationary GM from V(t) = 2 s^2 T^2 (t/T - 1 + e^-t/T) (REFERENCE 6) and
+    white N^2 (h + h^2/C); a stationary GM from V(t) = 2 s^2 T^2 (t/T - 1 + e^-t/T) (docs/theory.md §7) and
     Cov(I[0,C], I[C,C+h]) = (V(C+h) - V(C) - V(h))/2; a random walk from Cov(int_0^s W, int_0^t W) =
     s^2 t/2 - s^3/6 (s <= t)."""
     r = h / c

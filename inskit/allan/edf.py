@@ -117,7 +117,7 @@ def edf_greenhall(alpha: int, m: int, n_phase: int, overlapping: bool = True, *,
     m : int
         Averaging factor (tau = m tau0).
     n_phase : int
-        Number of phase points, i.e. rate samples + 1 (the REFERENCE 4 table uses 1001 for 1000
+        Number of phase points, i.e. rate samples + 1 (the docs/theory.md §5.1 table uses 1001 for 1000
         rate samples).
     overlapping : bool
         True for the fully overlapped estimator (stride 1), False for the classic one (stride m).

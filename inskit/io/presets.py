@@ -2,7 +2,7 @@
 
 Presets are YAML files shipped in ``inskit/configs`` (package data), read with
 :mod:`importlib.resources` so they work from a wheel or a zip. The MPU6050 preset quotes
-PS-MPU-6000A-00 rev 3.4 and RM-MPU-6000A-00 rev 4.2 (REFERENCE section 7).
+PS-MPU-6000A-00 rev 3.4 and RM-MPU-6000A-00 rev 4.2 (docs/datasheet-mpu6050.md).
 """
 
 from __future__ import annotations

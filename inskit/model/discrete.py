@@ -130,7 +130,10 @@ def gm_discrete(sigma_si: float, correlation_time_s: float, dt_s: float) -> tupl
 
 
 def rw_discrete(random_walk_si_per_s_per_sqrt_hz: float, dt_s: float) -> tuple[float, float]:
-    """Scalar random walk b' = K w over a step: (phi, qd) = (1, K^2 dt) (REFERENCE identity, Kalibr wiki)."""
+    """Scalar random walk b' = K w over a step: (phi, qd) = (1, K^2 dt).
+
+    docs/theory.md §6.3 (the Kalibr wiki's discretization).
+    """
     dt = _check_dt(dt_s)
     return 1.0, float(random_walk_si_per_s_per_sqrt_hz) ** 2 * dt
 

@@ -2,14 +2,14 @@
 
 Per channel the rate error is e(t) = N w0(t) + sum_i b_i(t) + r(t), with unit white noises w_j
 (E[w(t) w(s)] = delta(t - s)), first-order Gauss-Markov biases b_i' = -b_i/T_i + sigma_i sqrt(2/T_i) w_i
-(stationary std sigma_i, REFERENCE 3), and a random walk r' = K w_r. Quantization (white *angle*
+(stationary std sigma_i, docs/theory.md §4), and a random walk r' = K w_r. Quantization (white *angle*
 noise, Q) has no finite state-space form; it is kept as a number and in :meth:`ErrorModel.adev`.
 
-Bias instability to Gauss-Markov (the choice, REFERENCE 3 option 1, peak matching as IEEE 952 C.6):
+Bias instability to Gauss-Markov (the choice, docs/theory.md §4.3 option 1, peak matching as IEEE 952 C.6):
 the GM whose ADEV peak sits at the measured minimum tau1 with the height of the bias part of the
 curve there (the measured AVAR minus the white, random-walk and quantization terms at tau1). The
 peak constants are not hard-coded: :func:`gm_peak_constants` finds u* = tau_peak/T and
-ADEV_peak/sigma from the closed form (1.8926 and 0.6174, matching REFERENCE 3). One GM peaks and falls
+ADEV_peak/sigma from the closed form (1.8926 and 0.6174, docs/theory.md §4.2). One GM peaks and falls
 again (slope -1/2) while flicker stays flat; if the single GM does not follow the curve within its
 intervals (:func:`check_model`), a bank of GMs one half decade apart in T is fitted instead
 (non-negative least squares on the bias part of the AVAR; the closed form is linear in sigma_i^2).
@@ -74,7 +74,7 @@ def _num(x):
 def avar_gauss_markov(tau_s, sigma: float, correlation_time_s: float) -> np.ndarray:
     """Allan variance of a first-order GM, (sigma^2 T/tau^2)[2 tau - T (3 - 4e^-u + e^-2u)], u = tau/T.
 
-    REFERENCE 3 (IEEE 952 C.6). For u < 1e-2 the bracket is replaced by its series
+    docs/theory.md §4.1 (IEEE 952 C.6). For u < 1e-2 the bracket is replaced by its series
     2u^3/3 - u^4/2 + 7u^5/30 (times T) to avoid cancellation (relative error < 1e-6).
     """
     tau = np.asarray(tau_s, dtype=float)
@@ -91,7 +91,7 @@ def avar_gauss_markov(tau_s, sigma: float, correlation_time_s: float) -> np.ndar
 
 @lru_cache(maxsize=1)
 def gm_peak_constants() -> tuple[float, float]:
-    """(u*, ADEV_peak / sigma) of a first-order GM, from the closed form (REFERENCE 3: 1.8926, 0.6174)."""
+    """(u*, ADEV_peak / sigma) of a first-order GM from the closed form (docs/theory.md §4.2)."""
     res = minimize_scalar(lambda lu: -avar_gauss_markov(math.exp(lu), 1.0, 1.0),
                           bracket=(-1.0, 0.5, 2.0), tol=1e-12)
     u = math.exp(res.x)
@@ -214,7 +214,7 @@ class ErrorModel:
             raise InputError(f"{where}: malformed model block ({type(exc).__name__}: {exc})") from None
 
     def avar(self, tau_s) -> np.ndarray:
-        """Closed-form Allan variance: the sum of the terms' variances (REFERENCE 2 table, 3)."""
+        """Closed-form Allan variance: the sum of the terms' variances (docs/theory.md §3 table, §4)."""
         tau = np.asarray(tau_s, dtype=float)
         bad = ~(tau > 0)
         if np.any(bad):

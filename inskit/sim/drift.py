@@ -8,7 +8,7 @@ prediction holds at any output spacing. Terms are independent, so each term's co
 own propagation and the variances add.
 
 Closed forms this reproduces for each term alone (docs/drift.md; Woodman 2007 TR-696 sec. 4;
-REFERENCE section 6): Var theta = N^2 t; K^2 t^3/3; 2 sigma^2 T^2 (t/T - 1 + e^{-t/T}) for a
+docs/theory.md §7): Var theta = N^2 t; K^2 t^3/3; 2 sigma^2 T^2 (t/T - 1 + e^{-t/T}) for a
 stationary GM; sigma_b0^2 t^2 for a turn-on bias; Q^2 for quantization (white angle noise, not a
 state: added outside the state space).
 

@@ -2,7 +2,7 @@
 
 Layouts read:
 
-* **canonical CSV** (ARCHITECTURE section 4): a header row whose names carry the unit,
+* **canonical CSV** (docs/conventions.md §5): a header row whose names carry the unit,
   ``t_s`` (or ``t_ms``, ``t_us``), ``gyro_x_rad_s`` | ``gyro_x_deg_s`` | ``gyro_x_lsb``,
   ``accel_x_m_s2`` | ``accel_x_g`` | ``accel_x_lsb``, ``temp_c`` | ``temp_lsb``; any subset of
   axes, other columns ignored. The sunsided/sensor-fusion exports are of this form.

@@ -1,4 +1,4 @@
-"""Incremental writer of the canonical CSV (ARCHITECTURE section 4).
+"""Incremental writer of the canonical CSV (docs/conventions.md §5).
 
 A long recording (hours) must survive a kill: rows are handed to the operating system at least
 every ``flush_interval_s`` (as long as the caller writes or calls :meth:`CanonicalCsvWriter.maybe_flush`

@@ -3,7 +3,7 @@
 Decoding is either the vectorized :mod:`inskit.io.mavlink.dataflash_fast` or pymavlink's ``DFReader``;
 both give the same column arrays (bitwise), and everything here works on those columns.
 
-Sources (REFERENCE.md section 8, ArduPilot ``LogStructure.h``):
+Sources (docs/mavlink.md, ArduPilot ``LogStructure.h``):
 
 * ``IMU`` with an instance field ``I``; older logs ``IMU``, ``IMU2``, ``IMU3`` (instances 0-2).
 * ``GYR`` / ``ACC`` with ``I`` (older ``GYR1``.., ``ACC1``..): one raw sample per record, stamped
@@ -193,7 +193,7 @@ def _load_pymavlink(path: str, progress=None) -> _Log:
 
 
 def _factor(log: _Log, fmt: DataflashFormat, col: str, kind: str, warns: list) -> float:
-    """SI factor of a column from FMTU/UNIT/MULT, or the REFERENCE default."""
+    """SI factor of a column from FMTU/UNIT/MULT, or the default of docs/mavlink.md §2."""
     ids = log.fmtu.get(fmt.type)
     default = _TIME_FIELDS.get(col, _DEFAULT[kind]) if kind == "time" else _DEFAULT[kind]
     if ids is None or col not in fmt.columns:

@@ -6,7 +6,7 @@ microseconds since the UNIX epoch (pymavlink ``mavutil.mavfile.recv_msg``; the t
 pymavlink reads back as a link id, are cleared as it does).
 
 The vehicle is asked for its IMU messages (RAW_IMU 27, SCALED_IMU 26, HIGHRES_IMU 105: MAVLink
-``common.xml``, REFERENCE.md section 8) with MAV_CMD_SET_MESSAGE_INTERVAL (511), falling back to
+``common.xml``, docs/mavlink.md) with MAV_CMD_SET_MESSAGE_INTERVAL (511), falling back to
 the older REQUEST_DATA_STREAM (MAV_DATA_STREAM_RAW_SENSORS) when no COMMAND_ACK accepts it.
 """
 

@@ -1,6 +1,6 @@
 """IMU samples from MAVLink telemetry logs (.tlog) and ArduPilot DataFlash logs (.bin).
 
-Units (REFERENCE.md section 8, MAVLink ``common.xml``, ArduPilot ``LogStructure.h``):
+Units (docs/mavlink.md, MAVLink ``common.xml``, ArduPilot ``LogStructure.h``):
 
 * SCALED_IMU / SCALED_IMU2 / SCALED_IMU3: acceleration in mG, rate in mrad/s, time_boot_ms
   (uint32, unwrapped here), temperature in cdegC with 0 = "not provided".

@@ -2,7 +2,7 @@
 
 Register addresses, bit fields, scales, the DLPF table (all in :mod:`.registers`) and the
 sample-rate formula are from the Register Map RM-MPU-6000A-00 rev 4.2 and the Product
-Specification PS-MPU-6000A-00 rev 3.4 (see REFERENCE.md section 7). The driver reads accel +
+Specification PS-MPU-6000A-00 rev 3.4 (see docs/datasheet-mpu6050.md). The driver reads accel +
 temp + gyro (14 bytes a sample) through the FIFO so that no sample is lost between polls, and
 detects FIFO overflows.
 
@@ -380,7 +380,7 @@ class Mpu6050:
         )
 
     def _read_fifo_count(self) -> int:
-        # high byte first (REFERENCE 7 / RM 4.30); one 2-byte burst reads H then L
+        # high byte first (docs/datasheet-mpu6050.md §6; RM 4.30); one 2-byte burst reads H then L
         hi, lo = self._retry(lambda: self.bus.read_i2c_block_data(self.address, FIFO_COUNTH, 2))
         return (hi << 8) | lo
 

@@ -8,7 +8,7 @@ Try the recorder without hardware, and test the driver that runs on a real bus::
     summary = record_mpu6050(EmulatedMpu6050(clock=clock, seed=1), "static.csv",
                              duration_s=600, clock=clock)
 
-Register semantics follow the Register Map RM-MPU-6000A-00 rev 4.2 (REFERENCE.md section 7):
+Register semantics follow the Register Map RM-MPU-6000A-00 rev 4.2 (docs/datasheet-mpu6050.md):
 power-on PWR_MGMT_1 = 0x40 (asleep, no samples), WHO_AM_I = 0x68, sample rate = gyro output
 rate (8 kHz with DLPF_CFG 0 or 7, else 1 kHz) / (1 + SMPLRT_DIV), FIFO of 1024 bytes filled in
 register order (accel xyz, temp, gyro xyz as enabled in FIFO_EN), an overflow drops the OLDEST

@@ -1,7 +1,7 @@
 """MPU6050 register map: addresses, bit fields, FIFO sizes, DLPF and full-scale tables, rates.
 
 Values are from the Register Map RM-MPU-6000A-00 rev 4.2 and the Product Specification
-PS-MPU-6000A-00 rev 3.4 (see REFERENCE.md section 7). Shared by the driver
+PS-MPU-6000A-00 rev 3.4 (see docs/datasheet-mpu6050.md). Shared by the driver
 (:mod:`inskit.io.mpu6050.driver`) and the emulator.
 """
 
