@@ -13,6 +13,7 @@ clock are 12,000 frames: seconds over loopback.
 
 from __future__ import annotations
 
+import select
 import socket
 import subprocess
 import sys
@@ -57,6 +58,8 @@ def mavlink_log(truth, tmp_path_factory):
                                str(RATE_HZ), "--seed", "7", "--max-s", "60"],
                               stdout=subprocess.PIPE, text=True)
     try:
+        # bounded: a sender that hangs before printing must not stall the run
+        assert select.select([sender.stdout], [], [], 30.0)[0], "the sender did not start"
         assert sender.stdout.readline().strip() == "READY"
         rec = subprocess.run([sys.executable, "-m", "inskit", "record", "mavlink", "--connect",
                               f"tcp:127.0.0.1:{port}", "--out", str(out), "--duration-s", "60",
