@@ -26,6 +26,7 @@ from scipy.optimize import minimize_scalar, nnls
 from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), light to import
 
 from ..allan.terms import AVAR_BASIS, BI_FACTOR, RATE_UNITS, TERM_UNITS
+from .._frozen import ValueEquality
 from ..errors import ConfigError, InputError
 from .discrete import error_model_matrices, van_loan
 
@@ -104,8 +105,8 @@ BASIS_CODES = ("white_fit", "white_graphical", "no_white", "random_walk_fit", "r
                "gm_bank", "bias_unmatched", "no_curve")
 
 
-@dataclass(frozen=True)
-class ErrorModel:
+@dataclass(frozen=True, eq=False)
+class ErrorModel(ValueEquality):
     """The per-channel error model for a filter: white + Gauss-Markov biases + random walk.
 
     Names ending in ``_si`` are in the channel's SI rate unit ``rate_unit`` (rad/s for a gyro,
@@ -132,6 +133,9 @@ class ErrorModel:
     tau_min_s, tau_max_s : float
         The tau range [s] of the curve the model was derived from; outside it the model is an
         extrapolation (NaN when unknown).
+
+    Models are values: ``==`` compares every field (NaN tau bounds equal) and equal models hash
+    alike.
     """
 
     kind: str
@@ -144,20 +148,6 @@ class ErrorModel:
     basis_codes: tuple[str, ...] = ()
     tau_min_s: float = math.nan
     tau_max_s: float = math.nan
-
-    def __eq__(self, other: object) -> bool:  # NaN tau bounds must not make a model unequal to itself
-        if type(other) is not type(self):
-            return NotImplemented
-        return self._key() == other._key()
-
-    def __hash__(self) -> int:
-        return hash(self._key())
-
-    def _key(self) -> tuple:
-        nan = lambda x: "nan" if math.isnan(x) else x  # noqa: E731
-        return (self.kind, self.rate_unit, self.white_si_per_sqrt_hz, self.gauss_markov,
-                self.random_walk_si_per_s_per_sqrt_hz, self.quantization_si_s, self.basis,
-                self.basis_codes, nan(self.tau_min_s), nan(self.tau_max_s))
 
     @property
     def units(self) -> dict:

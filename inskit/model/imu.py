@@ -16,6 +16,7 @@ from typing import Iterator, Mapping
 import numpy as np
 
 from .. import __version__
+from .._frozen import ValueEquality
 from ..docfile import read_document
 from ..errors import InputError
 from ..statistics import ChannelStats
@@ -32,8 +33,8 @@ def _ro(d) -> Mapping:
     return MappingProxyType(dict(d))
 
 
-@dataclass(frozen=True)
-class ImuErrorModel:
+@dataclass(frozen=True, eq=False)
+class ImuErrorModel(ValueEquality):
     """Error models of an IMU's channels and the facts about the recording they came from.
 
     Attributes
@@ -92,19 +93,6 @@ class ImuErrorModel:
 
     def __len__(self) -> int:
         return len(self._order)
-
-    def __eq__(self, other: object) -> bool:
-        if type(other) is not type(self):
-            return NotImplemented
-        return self._key() == other._key()
-
-    def __hash__(self) -> int:
-        return hash(self._key())
-
-    def _key(self) -> tuple:
-        return (tuple(self.channels.items()), tuple(sorted(self.statistics.items())), self.sample_rate_hz,
-                self.sensor, self.gyro_range_dps, self.accel_range_g, self.source_path,
-                self.report_path, self.inskit_version)
 
     @property
     def names(self) -> tuple[str, ...]:
