@@ -40,25 +40,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InskitError, ConfigError, FormatError, InputError, MissingFileError
+from ..errors import ConfigError, FormatError, InputError, MissingFileError
 from ..log import ImuLog, SourceInfo
 from ..quality import make_log
-
-def _named(path: str, build):
-    """Call the shared log builder, naming the file in its errors (it knows only the arrays)."""
-    try:
-        return build()
-    except InskitError as e:
-        if path in str(e):
-            raise
-        raise type(e)(f"{path}: {e}") from None
-
-
-def _brief(e: BaseException) -> str:
-    """A library's exception as one short line (some carry whole message definitions)."""
-    text = " ".join(str(e).split())
-    return f"{type(e).__name__}: {text[:160]}{'...' if len(text) > 160 else ''}"
-
+from ._errors import brief as _brief, named as _named
 
 __all__ = ["MIN_RATE_HZ", "ULOG_TOPICS", "UlogSource", "list_ulog_sources", "read_ulog"]
 

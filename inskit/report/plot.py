@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..allan.terms import AVAR_BASIS, BI_FACTOR
-from ..errors import OutputError
-from ..docfile import check_output_path
+from .._figures import check_plot_path, save_figure
 from ..units import DEG_PER_RAD
 
 __all__ = ["characterization_figure", "check_plot_path", "plot_characterization"]
@@ -23,14 +22,6 @@ def _fit_adev(terms, tau):
         if t.value is not None:
             avar += t.value**2 * AVAR_BASIS[t.name](tau)
     return np.sqrt(avar)
-
-
-def check_plot_path(path) -> Path:
-    """``path`` as a Path if a figure can be saved there (.png/.svg/.pdf, existing directory).
-
-    The CLI calls it before the analysis, so that a mistyped ``--plot`` fails at once.
-    """
-    return check_output_path(path, "plot", (".png", ".svg", ".pdf"))
 
 
 def characterization_figure(char, *, title: str | None = None):
@@ -142,8 +133,4 @@ def plot_characterization(char, path, *, title: str | None = None) -> Path:
     """
     path = check_plot_path(path)
     fig = characterization_figure(char, title=title)
-    try:
-        fig.savefig(path, dpi=130)
-    except OSError as exc:  # permission, a directory in the way, a full disk: not a missing file
-        raise OutputError(f"plot {path}: cannot write it ({exc.strerror or exc})") from None
-    return path
+    return save_figure(fig, path, dpi=130)

@@ -6,21 +6,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..docfile import check_output_path
-from ..errors import OutputError
+from .._figures import PLOT_SUFFIXES, check_plot_path, save_figure
 from ..units import DEG_PER_RAD
 from .drift import AXES
 
 __all__ = ["PLOT_SUFFIXES", "check_plot_path", "plot_drift"]
 
-PLOT_SUFFIXES = (".png", ".svg", ".pdf")
 _COLORS = {"white": "tab:blue", "gauss_markov": "tab:orange", "random_walk": "tab:red",
            "quantization": "tab:gray", "turn_on_bias": "tab:purple"}
-
-
-def check_plot_path(path) -> Path:
-    """``path`` if a plot can be written there (suffix .png, .svg or .pdf)."""
-    return check_output_path(path, "plot", PLOT_SUFFIXES)
 
 
 def plot_drift(result, path, *, title: str | None = None) -> Path:
@@ -83,10 +76,4 @@ def plot_drift(result, path, *, title: str | None = None) -> Path:
                  f"{st.get('sample_rate_hz', 0):.4g} Hz, calibration {st.get('calibration_s', 0):g} s, "
                  f"turn-on bias {'on' if st.get('turn_on_bias') else 'off'}", fontsize=10)
     fig.tight_layout()
-    try:
-        fig.savefig(path, dpi=120)
-    except OSError as exc:
-        raise OutputError(f"plot {path}: cannot write it ({exc.strerror or exc})") from None
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)

@@ -6,18 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..docfile import check_output_path
-from ..errors import OutputError
+from .._figures import PLOT_SUFFIXES, check_plot_path, save_figure
 from ..units import DEG_PER_RAD
 
-__all__ = ["check_plot_path", "plot_validation"]
-
-PLOT_SUFFIXES = (".png", ".svg", ".pdf")
-
-
-def check_plot_path(path) -> Path:
-    """``path`` as a Path if a figure can be saved there (checked before the work starts)."""
-    return check_output_path(path, "plot", PLOT_SUFFIXES)
+__all__ = ["PLOT_SUFFIXES", "check_plot_path", "plot_validation"]
 
 
 def plot_validation(result, path) -> Path:
@@ -63,10 +55,4 @@ def plot_validation(result, path) -> Path:
     fig.suptitle(f"drift validation: {result.verdict} (p = {result.p_value:.3g}, "
                  f"calibration {result.calibration_s:g} s)")
     fig.tight_layout()
-    try:
-        fig.savefig(path, dpi=110)
-    except OSError as exc:
-        raise OutputError(f"plot {path}: cannot write it ({exc.strerror or exc})") from None
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
