@@ -6,6 +6,8 @@ import argparse
 import sys
 import time
 
+from ..errors import ConfigError
+
 EXIT_OK, EXIT_FAULT, EXIT_INPUT = 0, 1, 2
 #: a failing verdict (``inskit validate``): the command ran, the check did not pass
 EXIT_VERDICT = 3
@@ -70,3 +72,56 @@ def positive_floats(text: str) -> list[float]:
 
 def int_auto(text: str) -> int:
     return int(text, 0)
+
+
+def add_reading_options(parser) -> None:
+    """The "reading options" group of every command that reads a log with :func:`inskit.load`
+    (characterize, validate): one definition, so the commands read a log the same way."""
+    g = parser.add_argument_group("reading options")
+    g.add_argument("--sample-rate-hz", type=float, help="sample rate when the log has no time column, 0.5 to 100000 Hz (a sensor preset's own range with --sensor)")
+    g.add_argument("--sensor", help="sensor preset for raw counts (e.g. mpu6050)")
+    g.add_argument("--gyro-range-dps", type=int, help="gyro full scale of raw counts (250/500/1000/2000)")
+    g.add_argument("--accel-range-g", type=int, help="accel full scale of raw counts (2/4/8/16)")
+    g.add_argument("--gyro-unit", choices=("rad/s", "deg/s", "lsb"), help="unit of a CSV's gyro columns (default: from the header, else detected)")
+    g.add_argument("--accel-unit", choices=("m/s^2", "g", "lsb"), help="unit of a CSV's accelerometer columns (default: from the header, else detected)")
+    g.add_argument("--temp-unit", help="temperature unit of a CSV column (e.g. degC)")
+    g.add_argument("--time-unit", choices=("s", "ms", "us"), help="unit of a CSV's time column (default: from the header, else detected)")
+    g.add_argument("--timestamps", choices=("host-arrival", "sample-clock", "ignore"),
+                   help="what a CSV's time column is (default: detected; 'ignore' uses --sample-rate-hz)")
+    g.add_argument("--delimiter", help="CSV delimiter (default: sniffed)")
+    g.add_argument("--columns", help="column map, e.g. t_s=time,gyro_x=GyroX,accel_x=AccX")
+    g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log (0, 1, 2...)")
+    g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log (e.g. RAW_IMU, IMU, GYR) "
+                   "or topic in a PX4 ULog (sensor_combined, vehicle_imu, sensor_gyro, sensor_gyro_fifo...)")
+    g.add_argument("--topic", help="sensor_msgs/Imu topic in a ROS bag (e.g. /imu0)")
+    g.add_argument("--raw-imu-units", choices=("ardupilot", "raw"),
+                   help="what a tlog's RAW_IMU holds: ArduPilot's mG and mrad/s (its default), or "
+                   "sensor counts (MPU6050 +-250 deg/s, +-2 g scales)")
+
+
+def column_map(text: str | None) -> dict | None:
+    """``--columns`` text (NAME=COLUMN,...) as a dict; ConfigError on a malformed pair."""
+    if not text:
+        return None
+    out = {}
+    for item in text.split(","):
+        if "=" not in item:
+            raise ConfigError(f"--columns: expected NAME=COLUMN pairs like gyro_x=GyroX, got {item!r}")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def load_options(args) -> dict:
+    """The keyword arguments of :func:`inskit.load` from the options :func:`add_reading_options` added."""
+    opts = {}
+    for name in ("sample_rate_hz", "sensor", "gyro_range_dps", "accel_range_g", "gyro_unit",
+                 "accel_unit", "temp_unit", "time_unit", "timestamps", "delimiter", "imu", "message", "topic",
+                 "raw_imu_units"):
+        v = getattr(args, name, None)
+        if v is not None:
+            opts[name] = v
+    cols = column_map(getattr(args, "columns", None))
+    if cols:
+        opts["columns"] = cols
+    return opts

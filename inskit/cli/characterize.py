@@ -7,8 +7,7 @@ import time
 from pathlib import Path
 
 from ..allan.confidence import ONE_SIGMA
-from ..errors import ConfigError
-from ._common import EXIT_OK, positive_floats, progress_bar
+from ._common import EXIT_OK, add_reading_options, load_options, positive_floats, progress_bar
 
 
 def register(sub) -> None:
@@ -22,12 +21,13 @@ def register(sub) -> None:
     c.add_argument("--plot", type=Path, help="write the Allan deviation plot to FILE.png|.svg|.pdf")
     c.add_argument("--paper", action="store_true",
                    help="print the reference paper's table (slope and region, N, B with tau1, K)")
-    c.add_argument("--sensors", choices=("all", "gyro", "accel"), default="all")
+    c.add_argument("--sensors", choices=("all", "gyro", "accel"), default="all",
+                   help="which sensors to analyse: all (default), the gyro axes only or the accelerometer axes only")
     c.add_argument("--non-overlapping", action="store_true",
                    help="use the paper's non-overlapping estimator (its eq. 6) instead of the overlapping one")
     c.add_argument("--grid", choices=("log", "octave", "all"), default="log", help="tau grid (default log)")
     c.add_argument("--points-per-decade", type=int, default=10,
-                   help="log-grid density, 1 to 1000 (default 10)")
+                   help="taus per decade of the log grid (--grid log), an integer 1 to 1000 (default 10)")
     c.add_argument("--min-clusters", type=int, default=9,
                    help="largest tau keeps at least this many clusters, an integer >= 2 (paper eq. 8: 9)")
     c.add_argument("--tau-s", type=positive_floats, help="comma-separated averaging times [s] instead of a grid (each at least one sample period)")
@@ -41,56 +41,10 @@ def register(sub) -> None:
     c.add_argument("--allow-motion", action="store_true", help="analyse a moving log whole anyway")
     c.add_argument("--temperature-compensation", choices=("none", "linear", "quadratic"), default="none",
                    help="remove the fitted bias(temperature) before the Allan analysis")
-    g = c.add_argument_group("reading options")
-    g.add_argument("--sample-rate-hz", type=float, help="sample rate when the log has no time column, 0.5 to 100000 Hz (a sensor preset's own range with --sensor)")
-    g.add_argument("--sensor", help="sensor preset for raw counts (e.g. mpu6050)")
-    g.add_argument("--gyro-range-dps", type=int, help="gyro full scale of raw counts (250/500/1000/2000)")
-    g.add_argument("--accel-range-g", type=int, help="accel full scale of raw counts (2/4/8/16)")
-    g.add_argument("--gyro-unit", choices=("rad/s", "deg/s", "lsb"))
-    g.add_argument("--accel-unit", choices=("m/s^2", "g", "lsb"))
-    g.add_argument("--temp-unit", help="temperature unit of a CSV column (e.g. degC)")
-    g.add_argument("--time-unit", choices=("s", "ms", "us"))
-    g.add_argument("--timestamps", choices=("host-arrival", "sample-clock", "ignore"),
-                   help="what a CSV's time column is (default: detected; 'ignore' uses --sample-rate-hz)")
-    g.add_argument("--delimiter", help="CSV delimiter (default: sniffed)")
-    g.add_argument("--columns", help="column map, e.g. t_s=time,gyro_x=GyroX,accel_x=AccX")
-    g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log (0, 1, 2...)")
-    g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log (e.g. RAW_IMU, IMU, GYR) "
-                   "or topic in a PX4 ULog (sensor_combined, vehicle_imu, sensor_gyro, sensor_gyro_fifo...)")
-    g.add_argument("--topic", help="sensor_msgs/Imu topic in a ROS bag (e.g. /imu0)")
-    g.add_argument("--raw-imu-units", choices=("ardupilot", "raw"),
-                   help="what a tlog's RAW_IMU holds: ArduPilot's mG and mrad/s (its default), or "
-                   "sensor counts (MPU6050 +-250 deg/s, +-2 g scales)")
+    add_reading_options(c)
     c.add_argument("--timing", action="store_true", help="print how long each stage took")
     c.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no source summary")
     c.set_defaults(func=run)
-
-
-def _column_map(text: str | None) -> dict | None:
-    if not text:
-        return None
-    out = {}
-    for item in text.split(","):
-        if "=" not in item:
-            raise ConfigError(f"--columns: expected NAME=COLUMN pairs like gyro_x=GyroX, got {item!r}")
-        k, v = item.split("=", 1)
-        out[k.strip()] = v.strip()
-    return out
-
-
-def _load_options(args) -> dict:
-    opts = {}
-    for name in ("sample_rate_hz", "sensor", "gyro_range_dps", "accel_range_g", "gyro_unit",
-                 "accel_unit", "temp_unit", "time_unit", "timestamps", "delimiter", "imu", "message", "topic",
-                 "raw_imu_units"):
-        v = getattr(args, name, None)
-        if v is not None:
-            opts[name] = v
-    cols = _column_map(getattr(args, "columns", None))
-    if cols:
-        opts["columns"] = cols
-    return opts
-
 
 
 def run(args) -> int:
@@ -102,7 +56,7 @@ def run(args) -> int:
         print(f"no LOG given: analysing the bundled real MPU6050 log {path.name} "
               f"(7.5 min at rest, 100 Hz; see {path.parent.parent / 'PROVENANCE.md'})", file=sys.stderr)
     t0 = time.perf_counter()
-    log = load(path, **_load_options(args))
+    log = load(path, **load_options(args))
     t_read = time.perf_counter() - t0
     # the analysis modules load after the log so that bad input is reported at once
     from ..characterization import characterize

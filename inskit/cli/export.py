@@ -51,8 +51,15 @@ def register(sub) -> None:
     c.add_argument("--measurement-rate-hz", dest="measurement_rate_hz", type=float,
                    help="gravity-reference rate (default 1/dt)")
     c.add_argument("--rostopic", help="Kalibr/OpenVINS rostopic (default /imu0)")
-    c.add_argument("--vins-convention", dest="vins_convention", choices=_CHOICES["vins_convention"])
-    c.add_argument("--matlab-noise-type", dest="matlab_noise_type", choices=_CHOICES["matlab_noise_type"])
+    c.add_argument("--vins-convention", dest="vins_convention", choices=_CHOICES["vins_convention"],
+                   help="VINS acc_n/gyr_n/acc_w/gyr_w: per-sample stds at the IMU step, gyr_n = N sqrt(2 f) "
+                   "and gyr_w = K sqrt(f) (discrete, default), or the densities N and K unchanged (density)")
+    c.add_argument("--matlab-noise-type", dest="matlab_noise_type", choices=_CHOICES["matlab_noise_type"],
+                   help="MATLAB gyroparams/accelparams NoiseType the values are converted for: "
+                   "single-sided (default; NoiseDensity = N, RandomWalk = K) or double-sided "
+                   "(sqrt(2) N, K/sqrt(2))")
+    c.add_argument("-q", "--quiet", action="store_true",
+                   help="no 'written to' line (warnings still go to standard error)")
     c.set_defaults(func=run)
 
 
@@ -73,6 +80,6 @@ def run(args) -> int:
         print(f"inskit: warning: {w}", file=sys.stderr)
     if written is None:
         sys.stdout.write(result.text)
-    else:
+    elif not args.quiet:
         print(f"{fmt} written to {written}", file=sys.stderr)
     return EXIT_OK

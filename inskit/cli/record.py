@@ -27,7 +27,7 @@ def register(sub) -> None:
     m.add_argument("--heartbeat-timeout-s", type=float, default=10.0,
                    help="wait this long for the vehicle, a positive number of seconds (default 10)")
     m.add_argument("--out", required=True, type=Path, help="output FILE.tlog")
-    m.add_argument("-q", "--quiet", action="store_true")
+    m.add_argument("-q", "--quiet", action="store_true", help="no live status line")
     m.set_defaults(func=run_mavlink)
     i = rsub.add_parser("mpu6050", help="record an MPU6050 on I2C to the canonical CSV",
                         description="Configure the chip, read it through its FIFO, and write the "
@@ -47,7 +47,7 @@ def register(sub) -> None:
     i.add_argument("--model", type=Path, metavar="REPORT",
                    help="with --emulate: draw the samples from this characterization report's error model "
                    "(and its recorded means), so the log has a known truth")
-    i.add_argument("-q", "--quiet", action="store_true")
+    i.add_argument("-q", "--quiet", action="store_true", help="no live status line")
     i.set_defaults(func=run_mpu6050)
 
 

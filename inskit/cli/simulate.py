@@ -48,7 +48,8 @@ def register(sub) -> None:
     s.add_argument("--cone-half-angle-deg", type=_non_negative, default=1.0, help="coning half-angle (default 1)")
     s.add_argument("--cone-rate-hz", type=_positive(float), default=1.0, help="coning rate (default 1)")
     s.add_argument("--sample-rate-hz", type=_positive(float), help="IMU rate (default: the report's)")
-    s.add_argument("--seed", type=int, default=1)
+    s.add_argument("--seed", type=int, default=1,
+                   help="random seed of the Monte Carlo runs, an integer (default 1; the same seed gives the same runs)")
     s.add_argument("--turn-on-bias", nargs="?", const="recorded", metavar="DEG_S",
                    help="add a turn-on bias per run of this 1-sigma size [deg/s]; alone: the |mean| the "
                    "recording showed on each axis")
@@ -58,7 +59,7 @@ def register(sub) -> None:
     s.add_argument("--analytic-only", action="store_true", help="skip the Monte Carlo")
     s.add_argument("-o", "--output", type=Path, help="write the drift document to FILE.json or FILE.yaml")
     s.add_argument("--plot", type=Path, help="write the drift plot to FILE.png|.svg|.pdf")
-    s.add_argument("-q", "--quiet", action="store_true")
+    s.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no sigma summary (warnings still go to standard error)")
     s.set_defaults(func=run)
 
 

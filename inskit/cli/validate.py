@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ._common import EXIT_OK, EXIT_VERDICT, positive_floats
+from ._common import EXIT_OK, EXIT_VERDICT, add_reading_options, load_options, positive_floats
 
 
 def register(sub) -> None:
@@ -14,7 +14,8 @@ def register(sub) -> None:
                        "log (bias estimated over --calibration-s, then the gyro integrated) and compare "
                        "the attitude errors with the model's predicted drift. Exit 0 on a pass, 3 on a "
                        "failing verdict, 2 on bad input.")
-    v.add_argument("log", type=Path, help="static log (CSV, .tlog, DataFlash .bin)")
+    v.add_argument("log", type=Path, help="static log: CSV, .tlog, DataFlash .bin, PX4 .ulg or ROS bag "
+                   "(.bag, .db3, .mcap, ROS 2 bag folder)")
     v.add_argument("--model", required=True, type=Path, help="characterization report (JSON/YAML)")
     v.add_argument("--calibration-s", type=float, default=60.0,
                    help="start-up bias estimate of each window [s] (default 60)")
@@ -35,22 +36,17 @@ def register(sub) -> None:
                    "over the log and test its NIS; the verdict then needs both")
     v.add_argument("-o", "--output", type=Path, help="write the report to FILE.json or FILE.yaml")
     v.add_argument("--plot", type=Path, help="write the figure to FILE.png|.svg|.pdf")
-    g = v.add_argument_group("reading options")
-    g.add_argument("--sample-rate-hz", type=float, help="sample rate when the log has no time column")
-    g.add_argument("--sensor", help="sensor preset for raw counts (e.g. mpu6050)")
-    g.add_argument("--gyro-range-dps", type=int, help="gyro full scale of raw counts")
-    g.add_argument("--timestamps", choices=("host-arrival", "sample-clock", "ignore"))
-    g.add_argument("--imu", type=int, help="IMU instance in a MAVLink/DataFlash log")
-    g.add_argument("--message", help="IMU message in a MAVLink/DataFlash log")
+    add_reading_options(v)
     v.add_argument("-q", "--quiet", action="store_true", help="print the verdict line only")
     v.set_defaults(func=run)
 
 
 def _format(result) -> str:
-    lines = [f"{'horizon [s]':>11} {'windows':>7} {'ratio':>7} {'interval':>17} {'p':>9}  ok"]
+    # the ratio of variances, not of sigmas: 1 is as the model predicts
+    lines = [f"{'horizon [s]':>11} {'windows':>7} {'measured/predicted var':>22} {'interval':>17} {'p':>9}  ok"]
     for h in result.horizons:
         t = h.test
-        lines.append(f"{h.horizon_s:11.3g} {h.windows:7d} {t.ratio:7.3f} "
+        lines.append(f"{h.horizon_s:11.3g} {h.windows:7d} {t.ratio:22.3f} "
                      f"[{t.low:6.3f}, {t.high:6.3f}] {t.p_value:9.2g}  {'yes' if h.accepted else 'NO'}")
     return "\n".join(lines) + "\n"
 
@@ -81,7 +77,6 @@ def run(args) -> int:
     from ..errors import ConfigError
     from ..io import load
     from ..model.imu import load_model
-    from .characterize import _load_options
 
     model = load_model(args.model)
     ekf_cfg = None
@@ -92,7 +87,7 @@ def run(args) -> int:
         if ekf_cfg.get("layout") != "attitude":  # the run below takes only that one
             raise ConfigError(f"--ekf-config {args.ekf_config}: layout {ekf_cfg.get('layout')!r}; validate "
                               "runs the attitude layout (export-ekf-config --format filterpy --layout attitude)")
-    log = load(args.log, **_load_options(args))
+    log = load(args.log, **load_options(args))
     from ..docfile import check_output_path
     from ..validate import validate_drift, write_validation
     from ..validate.document import overall_verdict

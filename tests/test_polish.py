@@ -1,0 +1,94 @@
+"""User-trial findings (help gaps, shared reading options, plot keys, exporter wording): each test
+fails on the code before its fix."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from inskit.cli import build_parser, main
+
+from validate_helpers import gyro_channel, static_log, write_csv
+
+
+def _subparser(*path):
+    p = build_parser()
+    for name in path:
+        sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+        p = sub.choices[name]
+    return p
+
+
+@pytest.mark.parametrize("path", [("characterize",), ("export-ekf-config",), ("validate",),
+                                  ("record", "mavlink"), ("simulate",)])
+def test_every_option_has_help(path):
+    p = _subparser(*path)
+    bare = [a.option_strings[0] for a in p._actions
+            if a.option_strings and a.help is None and not isinstance(a, argparse._HelpAction)]
+    assert not bare, f"{' '.join(path)}: options without help text: {bare}"
+
+
+def test_validate_help_names_every_format_and_the_reading_options():
+    text = _subparser("validate").format_help()
+    for word in ("CSV", ".tlog", ".bin", ".ulg", "ROS bag", "--accel-range-g", "--columns", "--topic",
+                 "--raw-imu-units", "--delimiter"):
+        assert word in text, word
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("polish")
+    chan = gyro_channel()
+    write_csv(static_log(chan, 900.0, seed=41), d / "characterized.csv")
+    assert main(["characterize", str(d / "characterized.csv"), "--sensors", "gyro", "-q",
+                 "-o", str(d / "report.json")]) == 0
+    log = static_log(chan, 600.0, seed=42)
+    # a CSV whose header inskit cannot map by itself: only --columns (+ units) reads it
+    np.savetxt(d / "renamed.csv", np.column_stack([log.t_s, log.gyro_rad_s]), delimiter=",",
+               header="time,GX,GY,GZ", comments="", fmt="%.9g")
+    return d
+
+
+def test_validate_reads_with_column_map(files, capsys):
+    rc = main(["validate", str(files / "renamed.csv"), "--model", str(files / "report.json"),
+               "--calibration-s", "20", "--columns", "t_s=time,gyro_x=GX,gyro_y=GY,gyro_z=GZ",
+               "--gyro-unit", "rad/s", "--time-unit", "s"])
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    assert "measured/predicted var" in out.splitlines()[0]
+
+
+def _full_report(path, gyro_k=(1e-5, 1e-5, 1e-5), gyro_gms=((), (), ())):
+    """A characterization report of all six axes from a known model, as characterize writes it."""
+    from inskit.model.errormodel import ErrorModel, GaussMarkov
+    from inskit.model.imu import ImuErrorModel
+    from inskit.statistics import ChannelStats
+
+    ch, st = {}, {}
+    for kind, unit, n, ks, gmss, mean in (("gyro", "rad/s", 2e-4, gyro_k, gyro_gms, 0.01),
+                                          ("accel", "m/s^2", 4e-3, (2e-4,) * 3, ((), (), ()), 3.2)):
+        for a, k, gms in zip("xyz", ks, gmss):
+            ch[f"{kind}_{a}"] = ErrorModel(kind=kind, rate_unit=unit, white_si_per_sqrt_hz=n,
+                                           gauss_markov=tuple(GaussMarkov(s, t) for s, t in gms),
+                                           random_walk_si_per_s_per_sqrt_hz=k, quantization_si_s=0.0,
+                                           tau_min_s=0.01, tau_max_s=100.0)
+            st[f"{kind}_{a}"] = ChannelStats(mean, 1e-3, -1.0, 10.0, 1000)
+    imu = ImuErrorModel(channels=ch, statistics=st, sample_rate_hz=100.0, sensor="mpu6050")
+    blocks = imu.to_dict()
+    doc = {"schema": "inskit.characterization/1", "inskit_version": "0.1.0",
+           "source": {"path": "x.csv", "sensor": "mpu6050", "sample_rate_hz": 100.0},
+           "channels": {n: {"kind": n.split("_")[0], **b} for n, b in blocks["channels"].items()}}
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def test_export_quiet_drops_the_written_line(tmp_path, capsys):
+    report, out = _full_report(tmp_path / "report.json"), tmp_path / "kalibr.yaml"
+    assert main(["export-ekf-config", str(report), "--format", "kalibr", "-o", str(out)]) == 0
+    assert "written to" in capsys.readouterr().err
+    out.unlink()
+    assert main(["export-ekf-config", str(report), "--format", "kalibr", "-o", str(out), "-q"]) == 0
+    assert out.exists() and "written to" not in capsys.readouterr().err
