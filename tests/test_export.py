@@ -152,9 +152,13 @@ def test_matlab_script(noise_type):
     assert g["NoiseType"] == noise_type == a["NoiseType"]
     np.testing.assert_allclose(g["NoiseDensity"], np.array(GN) * cn, rtol=1e-15)
     np.testing.assert_allclose(a["RandomWalk"], np.array(AK) * ck, rtol=1e-15)
-    # x: the GM is the bias instability and its unresolved K is 0 (the GM stands for it)
+    # x: the GM is the bias instability and its unresolved K the bound K_max = ADEV(tau_max) sqrt(3/tau_max),
+    # the GM's AVAR in closed form (sigma^2 (T/tau)^2 (2 tau/T - 3 + 4 e^-tau/T - e^-2tau/T)) plus N^2/tau
     assert g["BiasInstability"] == [sigma, 0.0, 0.0]
-    np.testing.assert_allclose(g["RandomWalk"], [0.0, 3e-6 * ck, 2e-6 * ck], rtol=1e-15)
+    tau, x = 100.0, 100.0 / t
+    avar = GN[0] ** 2 / tau + sigma**2 / x**2 * (2 * x - 3 + 4 * math.exp(-x) - math.exp(-2 * x))
+    k_max = math.sqrt(avar) * math.sqrt(3 / tau)
+    np.testing.assert_allclose(g["RandomWalk"], [k_max * ck, 3e-6 * ck, 2e-6 * ck], rtol=1e-9)
     phi = math.exp(-1 / (F_HZ * t))
     num = float(re.search(r"'Numerator', ([0-9.e-]+)", r.text).group(1))
     den = re.search(r"'Denominator', \[([^\]]*)\]", r.text).group(1).split()

@@ -14,8 +14,10 @@ sets NoiseType explicitly (option --matlab-noise-type) and converts for it.
 A Gauss-Markov bias (sigma, T) is BiasInstability = sigma with coefficients Numerator
 sqrt(1 - phi^2), Denominator [1 -phi], phi = exp(-1/(f T)) (the exact discrete GM at the sample
 rate, Maybeck eq. 4-114). One filter serves all axes: the T of the axis with the largest sigma
-(said in the file). Without a GM, BiasInstability is 0; RandomWalk takes K (or the stated
-substitute when K was not resolved and there is no GM either).
+(said in the file). Without a GM, BiasInstability is 0. RandomWalk takes K; when the recording
+resolved none, the upper bound K_max of :mod:`inskit.export._common` on every axis (with a GM too:
+the GM-equivalent random walk would count the GM twice), or, where several GMs were reduced to one,
+the random walk of that ``gm+rw`` reduction; never 0, each stated in the file.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from __future__ import annotations
 import math
 
 from ..model.reduce import reduce_bias
-from ._common import AXES, ExportOptions, ExportResult, fmt, header_lines, sensor_numbers, with_inflation
+from ._common import AXES, ExportOptions, _k_max_bound, ExportResult, fmt, header_lines, sensor_numbers, with_inflation
 
 __all__ = ["export_matlab"]
 
@@ -45,18 +47,36 @@ def export_matlab(imu, opts: ExportOptions) -> ExportResult:
         raw = sensor_numbers(imu, kind, opts)
         nums = with_inflation(raw, opts.inflate)
         models = imu.kind(kind)
-        gms = []
-        for ax, m in zip(AXES, models):
-            if m.gauss_markov:
+        gms, ks, k_src = [], list(nums.random_walk), list(raw.k_source)
+        for i, (ax, m) in enumerate(zip(AXES, models)):
+            name = f"{kind}_{ax}"
+            if not m.gauss_markov:
+                gms.append(None)  # K as every exporter chooses it (resolved, else K_max)
+                continue
+            if len(m.gauss_markov) == 1:
+                gm, k_red = m.gauss_markov[0], 0.0
+                head.append(f"{name} bias instability: its one Gauss-Markov term (sigma {gm.sigma_si:.3g} "
+                            f"{m.rate_unit}, T {gm.correlation_time_s:.3g} s), as fitted; nothing reduced")
+            else:  # one filter holds one GM: the rest becomes the random walk of the reduction
                 red, rep = reduce_bias(m, "gm+rw", opts.tau_range_s)
-                gms.append(red.gauss_markov[0])
-                head.append(f"{kind}_{ax} bias instability: {rep.description}")
+                gm, k_red = red.gauss_markov[0], float(red.random_walk_si_per_s_per_sqrt_hz)
+                head.append(f"{name} bias instability: {rep.description}")
+            gms.append(gm)
+            # the GM is in BiasInstability, so the GM-equivalent random walk of sensor_numbers would
+            # count it twice: K is the resolved one, the reduction's, else the bound K_max (never 0)
+            if m.random_walk_si_per_s_per_sqrt_hz > 0:
+                continue
+            if k_red > 0:
+                ks[i], k_src[i] = opts.inflate * k_red, "the gm+rw reduction above"
             else:
-                gms.append(None)
+                kb = _k_max_bound(m)
+                ks[i] = opts.inflate * kb
+                k_src[i] = (f"K not resolved; upper bound K_max = ADEV(tau_max) sqrt(3/tau_max) at tau_max = "
+                            f"{m.tau_max_s:.3g} s (a larger K would have shown in the curve)")
+                warns.append(f"{name}: no rate random walk K in the recording; RandomWalk is the upper bound "
+                             f"{kb:.3g} {raw.random_walk_unit} from tau_max = {m.tau_max_s:.3g} s, the "
+                             f"Gauss-Markov term in BiasInstability (record longer to resolve K)")
         sig = [opts.inflate * g.sigma_si if g else 0.0 for g in gms]
-        # K: the resolved one; with a GM standing for the bias, an unresolved K is 0 (the GM is it)
-        ks = [nums.random_walk[i] if (m.random_walk_si_per_s_per_sqrt_hz > 0 or gms[i] is None) else 0.0
-              for i, m in enumerate(models)]
         with_gm = {f"{kind}_{a}:" for a, g in zip(AXES, gms) if g is not None}
         warns += [w for w in raw.warnings if not any(w.startswith(p) for p in with_gm)]
         nd = [cn * n for n in nums.white]
@@ -76,7 +96,7 @@ def export_matlab(imu, opts: ExportOptions) -> ExportResult:
                          f"(largest sigma); phi = exp(-1/(fs T)); needs R2023b or later")
             lines.append(f"{var}.BiasInstabilityCoefficients = struct('Numerator', {fmt(num)}, "
                          f"'Denominator', {_vec(den)});")
-        head += [f"{kind}_{a}: RandomWalk from {s}" for a, s, g in zip(AXES, raw.k_source, gms) if g is None]
+        head += [f"{kind}_{a}: RandomWalk from {s}" for a, s in zip(AXES, k_src)]
     lines.append("imu = imuSensor('accel-gyro', 'SampleRate', fs, 'Gyroscope', gyro, 'Accelerometer', accel);")
     text = "".join(f"% {ln}\n" for ln in head + [f"WARNING: {w}" for w in warns]) + "\n".join(lines) + "\n"
     return ExportResult(text=text, suffix=".m", warnings=tuple(warns), values=vals)
