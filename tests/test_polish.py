@@ -129,3 +129,22 @@ def test_matlab_gm_only_axis_words_and_random_walk():
     assert "gm+rw" not in r.text
     assert "gyro_y bias instability: its one Gauss-Markov term" in r.text
     assert any(w.startswith("gyro_y:") and "upper bound" in w for w in r.warnings)
+
+
+def test_filterpy_yaml_writes_one_matrix_row_per_line(tmp_path):
+    """Each row of F, Qd, P0 ... is one flow-style line ``- [a, b, ...]`` (was one number per line),
+    and the text still loads back to the same document."""
+    import yaml
+
+    from inskit.export import ExportOptions, export
+    from inskit.model.imu import load_model
+
+    imu = load_model(_full_report(tmp_path / "report.json"))
+    r = export(imu, "filterpy", ExportOptions())
+    doc = r.values["config"]
+    assert yaml.safe_load(r.text) == yaml.safe_load(yaml.safe_dump(doc))
+    lines = r.text.splitlines()
+    for key in ("F", "Phi", "Qd", "P0"):
+        i = lines.index(f"{key}:")
+        rows = lines[i + 1:i + 1 + len(doc[key])]
+        assert [yaml.safe_load(ln[2:]) for ln in rows] == doc[key], key

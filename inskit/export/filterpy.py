@@ -131,10 +131,24 @@ def write_ekf_npz(config: dict, path) -> Path:
     return path
 
 
+def _yaml_rows(doc: dict) -> str:
+    """``doc`` as YAML with every list of numbers in flow style, so a matrix is one row per line
+    (``- [1.0, 0.01]``) and a vector one line, instead of one number per line."""
+    import yaml
+
+    class _Dumper(yaml.SafeDumper):
+        pass
+
+    def _list(dumper, data):
+        flat = bool(data) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in data)
+        return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flat)
+
+    _Dumper.add_representer(list, _list)
+    return yaml.dump(doc, Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=1 << 16)
+
+
 def export_filterpy(imu, opts: ExportOptions) -> ExportResult:
     """The ``inskit.ekf_config/1`` document (YAML text; JSON or NPZ by the output's suffix)."""
-    from ..docfile import dumps
-
     doc = build_ekf_config(imu, opts)
-    return ExportResult(text=dumps(doc, ".yaml"), suffix=".yaml", warnings=tuple(doc["warnings"]),
+    return ExportResult(text=_yaml_rows(doc), suffix=".yaml", warnings=tuple(doc["warnings"]),
                         values={"config": doc})
