@@ -148,3 +148,48 @@ def test_filterpy_yaml_writes_one_matrix_row_per_line(tmp_path):
         i = lines.index(f"{key}:")
         rows = lines[i + 1:i + 1 + len(doc[key])]
         assert [yaml.safe_load(ln[2:]) for ln in rows] == doc[key], key
+
+
+def _captured_figure(monkeypatch, module):
+    """Run a plot function with its save step replaced by capturing the figure."""
+    got = {}
+
+    def keep(fig, path, *, dpi):
+        got["fig"] = fig
+        return path
+
+    monkeypatch.setattr(module, "save_figure", keep)
+    return got
+
+
+def _legend_texts(ax):
+    leg = ax.get_legend()
+    return [t.get_text() for t in leg.get_texts()] if leg is not None else []
+
+
+def test_drift_plot_keys(files, tmp_path, monkeypatch):
+    import inskit.sim.plot as simplot
+
+    got = _captured_figure(monkeypatch, simplot)
+    assert main(["simulate", str(files / "report.json"), "--duration-s", "60", "--runs", "40", "-q",
+                 "--plot", str(tmp_path / "drift.png")]) == 0
+    texts = _legend_texts(got["fig"].axes[0])
+    assert "95.45th percentile of |error|" in texts
+    assert any("standard errors" in t for t in texts)  # the band is the Monte Carlo's own uncertainty
+    assert any(t.startswith("analytic, white") for t in texts)  # the per-term lines are keyed
+
+
+def test_validation_plot_keys_titles_and_no_band_from_zero(files, tmp_path, monkeypatch):
+    import inskit.validate.plot as valplot
+
+    got = _captured_figure(monkeypatch, valplot)
+    assert main(["validate", str(files / "renamed.csv"), "--model", str(files / "report.json"),
+                 "--calibration-s", "20", "--columns", "t_s=time,gyro_x=GX,gyro_y=GY,gyro_z=GZ",
+                 "--gyro-unit", "rad/s", "--time-unit", "s", "-q", "--plot", str(tmp_path / "v.png")]) == 0
+    fig = got["fig"]
+    texts = _legend_texts(fig.axes[0])
+    assert any("window" in t for t in texts) and any(t.startswith("predicted sigma") for t in texts), texts
+    assert [ax.get_title() for ax in fig.axes] == [f"attitude error about {a} (gyro_{a})" for a in "xyz"]
+    # nothing filled: a band from 0 on a log axis was the finding
+    assert not any(c.__class__.__name__ in ("PolyCollection", "FillBetweenPolyCollection")
+                   for ax in fig.axes for c in ax.collections)

@@ -19,8 +19,9 @@ _COLORS = {"white": "tab:blue", "gauss_markov": "tab:orange", "random_walk": "ta
 def plot_drift(result, path, *, title: str | None = None) -> Path:
     """Write the drift plot of a :class:`~inskit.sim.simulate.DriftResult` to ``path``.
 
-    Top row: roll, pitch, yaw error sigma [deg] vs time, Monte Carlo (with its +-2 sigma
-    uncertainty band and the 95.45th percentile of |error|) and analytic. Bottom row: the share of
+    Top row: roll, pitch, yaw error sigma [deg] vs time, Monte Carlo (with the band of its own
+    uncertainty of sigma, +-2 standard errors, and the 95.45th percentile of |error|), analytic,
+    and the analytic sigma of each noise term alone (thin lines, keyed by term). Bottom row: the share of
     each noise term in the analytic variance, stacked (the term on top of the stack at a time is
     the one that dominates then).
     """
@@ -38,15 +39,17 @@ def plot_drift(result, path, *, title: str | None = None) -> Path:
         if mc is not None:
             s = mc.sigma_rad[i] * DEG_PER_RAD
             u = 2 * mc.sigma_rel_uncertainty
+            # the band is the Monte Carlo's own uncertainty of sigma (finite runs), not an error bound
             ax.fill_between(t, s * (1 - u), s * (1 + u), color="k", alpha=0.15, lw=0,
-                            label="Monte Carlo +-2 sigma")
+                            label="Monte Carlo sigma +-2 standard errors (finite runs)")
             ax.plot(t, s, "k-", lw=1.2, label=f"Monte Carlo ({mc.runs} runs)")
             p95 = mc.percentiles_rad.get(95.45)
             if p95 is not None:
-                ax.plot(t, p95[i] * DEG_PER_RAD, "k:", lw=1, label="95.45 % of |error|")
+                ax.plot(t, p95[i] * DEG_PER_RAD, "k:", lw=1, label="95.45th percentile of |error|")
         ax.plot(t, an.sigma_rad[i] * DEG_PER_RAD, "C3--", lw=1.2, label="analytic")
         for term, c in an.contributions_rad.items():
-            ax.plot(t, c[i] * DEG_PER_RAD, color=_COLORS.get(term), lw=0.7, alpha=0.7)
+            ax.plot(t, c[i] * DEG_PER_RAD, color=_COLORS.get(term), lw=0.7, alpha=0.7,
+                    label=f"analytic, {term.replace('_', ' ')} only")
         ax.set_xscale("log")
         ax.set_yscale("log")
         top = float(np.nanmax(an.sigma_rad[i])) * DEG_PER_RAD
