@@ -4,13 +4,13 @@ fails on the code before its fix."""
 from __future__ import annotations
 
 import argparse
-import json
 
 import numpy as np
 import pytest
 
 from inskit.cli import build_parser, main
 
+from test_export_cli import report  # noqa: F401  (fixture: a six-axis report of a known model)
 from validate_helpers import gyro_channel, static_log, write_csv
 
 
@@ -61,32 +61,8 @@ def test_validate_reads_with_column_map(files, capsys):
     assert "measured/predicted var" in out.splitlines()[0]
 
 
-def _full_report(path, gyro_k=(1e-5, 1e-5, 1e-5), gyro_gms=((), (), ())):
-    """A characterization report of all six axes from a known model, as characterize writes it."""
-    from inskit.model.errormodel import ErrorModel, GaussMarkov
-    from inskit.model.imu import ImuErrorModel
-    from inskit.statistics import ChannelStats
-
-    ch, st = {}, {}
-    for kind, unit, n, ks, gmss, mean in (("gyro", "rad/s", 2e-4, gyro_k, gyro_gms, 0.01),
-                                          ("accel", "m/s^2", 4e-3, (2e-4,) * 3, ((), (), ()), 3.2)):
-        for a, k, gms in zip("xyz", ks, gmss):
-            ch[f"{kind}_{a}"] = ErrorModel(kind=kind, rate_unit=unit, white_si_per_sqrt_hz=n,
-                                           gauss_markov=tuple(GaussMarkov(s, t) for s, t in gms),
-                                           random_walk_si_per_s_per_sqrt_hz=k, quantization_si_s=0.0,
-                                           tau_min_s=0.01, tau_max_s=100.0)
-            st[f"{kind}_{a}"] = ChannelStats(mean, 1e-3, -1.0, 10.0, 1000)
-    imu = ImuErrorModel(channels=ch, statistics=st, sample_rate_hz=100.0, sensor="mpu6050")
-    blocks = imu.to_dict()
-    doc = {"schema": "inskit.characterization/1", "inskit_version": "0.1.0",
-           "source": {"path": "x.csv", "sensor": "mpu6050", "sample_rate_hz": 100.0},
-           "channels": {n: {"kind": n.split("_")[0], **b} for n, b in blocks["channels"].items()}}
-    path.write_text(json.dumps(doc))
-    return path
-
-
-def test_export_quiet_drops_the_written_line(tmp_path, capsys):
-    report, out = _full_report(tmp_path / "report.json"), tmp_path / "kalibr.yaml"
+def test_export_quiet_drops_the_written_line(report, tmp_path, capsys):
+    out = tmp_path / "kalibr.yaml"
     assert main(["export-ekf-config", str(report), "--format", "kalibr", "-o", str(out)]) == 0
     assert "written to" in capsys.readouterr().err
     out.unlink()
@@ -131,7 +107,7 @@ def test_matlab_gm_only_axis_words_and_random_walk():
     assert any(w.startswith("gyro_y:") and "upper bound" in w for w in r.warnings)
 
 
-def test_filterpy_yaml_writes_one_matrix_row_per_line(tmp_path):
+def test_filterpy_yaml_writes_one_matrix_row_per_line(report):
     """Each row of F, Qd, P0 ... is one flow-style line ``- [a, b, ...]`` (was one number per line),
     and the text still loads back to the same document."""
     import yaml
@@ -139,7 +115,7 @@ def test_filterpy_yaml_writes_one_matrix_row_per_line(tmp_path):
     from inskit.export import ExportOptions, export
     from inskit.model.imu import load_model
 
-    imu = load_model(_full_report(tmp_path / "report.json"))
+    imu = load_model(report)
     r = export(imu, "filterpy", ExportOptions())
     doc = r.values["config"]
     assert yaml.safe_load(r.text) == yaml.safe_load(yaml.safe_dump(doc))
