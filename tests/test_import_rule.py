@@ -16,7 +16,7 @@ PKG = Path(__file__).resolve().parents[1] / "inskit"
 #: stage of each top-level module or subpackage, bottom (0) to top; docs/architecture.md §2
 STAGES = {
     **dict.fromkeys(("errors", "units", "progress", "docfile", "_frozen", "_envelope",
-                     "_interrupt"), 0),
+                     "_interrupt", "_figures"), 0),
     **dict.fromkeys(("log", "timebase", "quality", "statistics", "motion", "temperature"), 1),
     "io": 2,
     "allan": 3,
