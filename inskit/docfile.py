@@ -9,16 +9,35 @@ newer major version, is refused with one line naming the file.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Sequence
 
+import numpy as np
 import yaml
 
 from .errors import FormatError, InputError, MissingFileError, OutputError
 
-__all__ = ["DOCUMENT_SUFFIXES", "check_output_path", "read_document", "write_document"]
+__all__ = ["DOCUMENT_SUFFIXES", "check_output_path", "json_number", "quantity", "read_document",
+           "write_document"]
 
 DOCUMENT_SUFFIXES = (".json", ".yaml", ".yml")
+
+
+def json_number(x) -> float | int | None:
+    """A number as a document holds it: ints stay ints, finite floats are floats, and None, NaN
+    or inf become None (JSON has no NaN; an absent value reads as null)."""
+    if x is None:
+        return None
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def quantity(value, unit: str) -> dict:
+    """``{"value": ..., "unit": ...}``: how every number with a unit sits in a document."""
+    return {"value": json_number(value), "unit": unit}
 
 
 def check_output_path(path, what: str, suffixes: Sequence[str] = DOCUMENT_SUFFIXES) -> Path:

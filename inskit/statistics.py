@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .docfile import quantity
+
 __all__ = ["ChannelStats", "channel_statistics"]
 
 
@@ -34,9 +36,9 @@ class ChannelStats:
     samples: int
 
     def to_dict(self, unit: str) -> dict:
-        q = lambda v: {"value": float(v) if math.isfinite(v) else None, "unit": unit}  # noqa: E731
-        return {"mean": q(self.mean_si), "std": q(self.std_si), "min": q(self.min_si),
-                "max": q(self.max_si), "samples": int(self.samples)}
+        return {"mean": quantity(self.mean_si, unit), "std": quantity(self.std_si, unit),
+                "min": quantity(self.min_si, unit), "max": quantity(self.max_si, unit),
+                "samples": int(self.samples)}
 
     @classmethod
     def from_dict(cls, d: dict) -> "ChannelStats":

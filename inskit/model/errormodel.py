@@ -27,6 +27,7 @@ from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), l
 
 from ..allan.terms import AVAR_BASIS, BI_FACTOR, RATE_UNITS, TERM_UNITS
 from .._frozen import ValueEquality
+from ..docfile import json_number as _num, quantity
 from ..errors import ConfigError, InputError
 from .discrete import error_model_matrices, van_loan
 
@@ -56,20 +57,12 @@ class GaussMarkov:
         return self.sigma_si * math.sqrt(2.0 / self.correlation_time_s)
 
     def to_dict(self, rate_unit: str) -> dict:
-        return {"sigma": {"value": _num(self.sigma_si), "unit": rate_unit},
+        return {"sigma": quantity(self.sigma_si, rate_unit),
                 "correlation_time_s": _num(self.correlation_time_s)}
 
     @classmethod
     def from_dict(cls, d: dict) -> "GaussMarkov":
         return cls(sigma_si=float(d["sigma"]["value"]), correlation_time_s=float(d["correlation_time_s"]))
-
-
-def _num(x):
-    """A finite float for a report, None for NaN/inf (JSON has no NaN)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def avar_gauss_markov(tau_s, sigma: float, correlation_time_s: float) -> np.ndarray:
@@ -164,11 +157,10 @@ class ErrorModel(ValueEquality):
             "rate_unit": self.rate_unit,
             "basis": self.basis,
             "basis_codes": list(self.basis_codes),
-            "white_density": {"value": _num(self.white_si_per_sqrt_hz), "unit": u["white"]},
+            "white_density": quantity(self.white_si_per_sqrt_hz, u["white"]),
             "gauss_markov": [gm.to_dict(self.rate_unit) for gm in self.gauss_markov],
-            "random_walk_density": {"value": _num(self.random_walk_si_per_s_per_sqrt_hz),
-                                    "unit": u["random_walk"]},
-            "quantization": {"value": _num(self.quantization_si_s), "unit": u["quantization"]},
+            "random_walk_density": quantity(self.random_walk_si_per_s_per_sqrt_hz, u["random_walk"]),
+            "quantization": quantity(self.quantization_si_s, u["quantization"]),
             "tau_min_s": _num(self.tau_min_s),
             "tau_max_s": _num(self.tau_max_s),
         }

@@ -13,7 +13,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..characterization import Characterization
-from ..docfile import check_output_path, dumps, read_document, write_text
+from ..docfile import (check_output_path, dumps, json_number as _num, quantity as _q, read_document,
+                       write_text)
 from ..errors import InputError
 from ..units import QUOTED_UNITS, STANDARD_GRAVITY_M_S2
 
@@ -25,19 +26,6 @@ __all__ = ["SCHEMA", "characterization_to_dict", "check_output_path", "check_rep
 
 SCHEMA = "inskit.characterization/1"
 _SUFFIXES = (".json", ".yaml", ".yml")
-
-
-def _num(x: Any) -> float | int | None:
-    if x is None:
-        return None
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _q(value: Any, unit: str) -> dict:
-    return {"value": _num(value), "unit": unit}
 
 
 def _array(a) -> list:
