@@ -13,8 +13,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..characterization import Characterization
-from ..docfile import (check_output_path, dumps, json_number as _num, quantity as _q, read_document,
-                       write_text)
+from ..docfile import (DOCUMENT_SUFFIXES, check_output_path, dumps, json_number as _num, quantity as _q,
+                       read_document, write_text)
 from ..errors import InputError
 from ..units import QUOTED_UNITS, STANDARD_GRAVITY_M_S2
 
@@ -25,7 +25,6 @@ __all__ = ["SCHEMA", "characterization_to_dict", "check_output_path", "check_rep
            "write_report"]
 
 SCHEMA = "inskit.characterization/1"
-_SUFFIXES = (".json", ".yaml", ".yml")
 
 
 def _array(a) -> list:
@@ -193,7 +192,7 @@ def check_report_path(path) -> Path:
 
     The CLI calls it before the analysis, so that a mistyped ``-o`` fails at once, not after it.
     """
-    return check_output_path(path, "report", _SUFFIXES)
+    return check_output_path(path, "report", DOCUMENT_SUFFIXES)
 
 
 def write_report(char, path) -> Path:
