@@ -16,6 +16,7 @@ from ..characterization import Characterization
 from ..docfile import (DOCUMENT_SUFFIXES, check_output_path, dumps, json_number as _num, quantity as _q,
                        read_document, write_text)
 from ..errors import InputError
+from ..model.imu import REPORT_SCHEMA
 from ..units import QUOTED_UNITS, STANDARD_GRAVITY_M_S2
 
 # a key that ends in one of these names its number's unit (tau_s, sample_rate_hz, temp_span_c ...)
@@ -24,7 +25,8 @@ UNIT_SUFFIXES = ("_s", "_hz", "_c", "_rad_s", "_m_s2", "_dps", "_g", "_us", "_ms
 __all__ = ["SCHEMA", "characterization_to_dict", "check_output_path", "check_report_path", "read_report",
            "write_report"]
 
-SCHEMA = "inskit.characterization/1"
+#: the schema the report is written in; the model seam that reads it owns the name
+SCHEMA = REPORT_SCHEMA
 
 
 def _array(a) -> list:
