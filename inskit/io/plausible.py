@@ -23,8 +23,8 @@ import numpy as np
 
 from ..errors import ConfigError, InputError, TimestampError
 
-__all__ = ["ACCEL_LIMIT_M_S2", "GYRO_LIMIT_RAD_S", "RATE_HZ", "check_nominal_rate",
-           "check_stamps", "check_values"]
+__all__ = ["ACCEL_LIMIT_M_S2", "GYRO_LIMIT_RAD_S", "RATE_HZ", "SPIKE_STEPS", "check_nominal_rate",
+           "check_stamps", "check_values", "stamp_spikes"]
 
 #: plausible output rate of an IMU with no sensor named [Hz]
 RATE_HZ = (0.5, 100_000.0)
@@ -139,3 +139,40 @@ def check_values(values: np.ndarray | None, limit: float, kind: str, where: str,
                          "damaged row or a wrong unit")
         err.sample_index = r
         raise err
+
+
+#: a stamp this many median steps away from where its two neighbours put it is damaged
+SPIKE_STEPS = 50.0
+
+
+def stamp_spikes(t_s: np.ndarray) -> np.ndarray:
+    """Mask of single records whose stamp is implausible against their neighbours.
+
+    Record ``i`` is a spike when its two neighbours agree with each other (they advance by at
+    most 4 median steps) but ``t[i]`` lies more than :data:`SPIKE_STEPS` median steps outside
+    the interval they span: one damaged stamp (a flipped bit), not a clock that runs backwards
+    or a real gap (the neighbours of a gap disagree). The first and last records are judged by
+    the two records next to them. Non-finite stamps are not spikes (dropped elsewhere).
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    n = t.size
+    out = np.zeros(n, dtype=bool)
+    if n < 5:
+        return out
+    with np.errstate(invalid="ignore"):
+        d = np.diff(t)
+        pos = d[np.isfinite(d) & (d > 0)]
+        if pos.size == 0:
+            return out
+        step = float(np.median(pos))
+        tol = SPIKE_STEPS * step
+        lo, hi = t[:-2], t[2:]
+        agree = (hi >= lo) & (hi - lo <= 4 * step)
+        mid = t[1:-1]
+        out[1:-1] = agree & ((mid < lo - tol) | (mid > hi + tol))
+        # ends: the next two (previous two) records agree and the end stamp is far from them
+        if 0 <= t[2] - t[1] <= 4 * step and not (t[1] - tol - 4 * step <= t[0] <= t[1] + tol):
+            out[0] = True
+        if 0 <= t[-2] - t[-3] <= 4 * step and not (t[-2] - tol <= t[-1] <= t[-2] + tol + 4 * step):
+            out[-1] = True
+    return out

@@ -40,10 +40,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError, FormatError, InputError, MissingFileError
+from ..errors import ConfigError, FormatError, InputError, MissingFileError, TimestampError
 from ..log import ImuLog, SourceInfo
 from ..quality import make_log
-from ._errors import brief as _brief, named as _named
+from ._errors import as_id, brief as _brief, named as _named
+from .plausible import ACCEL_LIMIT_M_S2, GYRO_LIMIT_RAD_S, stamp_spikes
 
 __all__ = ["MIN_RATE_HZ", "ULOG_TOPICS", "UlogSource", "list_ulog_sources", "read_ulog"]
 
@@ -104,9 +105,10 @@ def _open(path) -> tuple[str, object, list[str]]:
         raise FormatError(f"{path}: the ULog reader needs pyulog ({exc})") from None
     chatter = io.StringIO()
     try:
-        # pyulog prints its corruption notes; they become warnings instead of library output
-        with contextlib.redirect_stdout(chatter):
-            ulog = ULog(path, list(ULOG_TOPICS) + ["vehicle_imu_status"])
+        # pyulog prints its corruption notes; they become warnings instead of library output.
+        # Our own handle: pyulog leaves the file it opened unclosed when it raises.
+        with open(path, "rb") as f, contextlib.redirect_stdout(chatter):
+            ulog = ULog(f, list(ULOG_TOPICS) + ["vehicle_imu_status"])
     except Exception as e:  # pyulog raises bare struct/index/unicode errors on damaged files
         raise FormatError(f"{path}: cannot read as a ULog file ({_brief(e)})") from None
     warns = []
@@ -139,12 +141,15 @@ def _fifo(d: dict, path: str, topic: str):
         raise FormatError(f"{path}: {topic} 'samples' outside 0..{width}")
     xyz = np.stack([np.column_stack([np.asarray(d[f"{a}[{i}]"], dtype=np.float64) for i in range(width)])
                     for a in "xyz"], axis=-1)  # (messages, width, 3)
+    keep = ~stamp_spikes(ts)  # one damaged message stamp would misplace all its samples
+    ts, dt_us, scale, n, xyz = ts[keep], dt_us[keep], scale[keep], n[keep], xyz[keep]
     k = np.arange(width)
     valid = k[None, :] < n[:, None]
     t = (ts[:, None] - (n[:, None] - 1 - k[None, :]) * dt_us[:, None]) * _US
     vals = xyz * scale[:, None, None]
     return t[valid], vals[valid], {"fifo_dt_us": float(np.median(dt_us)) if dt_us.size else 0.0,
-                                   "fifo_scale": float(np.median(scale)) if scale.size else 0.0}
+                                   "fifo_scale": float(np.median(scale)) if scale.size else 0.0,
+                                   "damaged_messages": int((~keep).sum())}
 
 
 def _rate(t_s: np.ndarray) -> float:
@@ -233,7 +238,10 @@ def _sources(ulog, path: str) -> list[UlogSource]:
         if d.name not in _RANK:
             continue
         key = "timestamp" if d.name == "sensor_combined" else "timestamp_sample"
-        t = np.asarray(d.data.get(key, d.data["timestamp"]), dtype=np.float64) * _US
+        key = key if key in d.data else "timestamp"
+        if key not in d.data:  # a damaged format definition renamed the stamp field
+            raise FormatError(f"{path}: {d.name} has no timestamp field; it has {', '.join(sorted(d.data))}")
+        t = np.asarray(d.data[key], dtype=np.float64) * _US
         count = t.size
         if d.name.endswith("_fifo") and "samples" in d.data:
             count = int(np.asarray(d.data["samples"], dtype=np.int64).sum())
@@ -280,6 +288,54 @@ def _sensor_rates(ulog) -> dict:
     return rates
 
 
+def _out_of_place(t: np.ndarray) -> np.ndarray:
+    """Single samples outside the interval of their two neighbours, which are in order and close
+    (at most 4 median steps): a damaged stamp, even one too near to be a :func:`stamp_spikes`
+    spike. PX4 sample stamps of one topic instance never go back, so there is no jitter to spare."""
+    out = np.zeros(t.size, dtype=bool)
+    if t.size < 5:
+        return out
+    with np.errstate(invalid="ignore"):
+        d = np.diff(t)
+        pos = d[d > 0]
+        if pos.size == 0:
+            return out
+        lo, mid, hi = t[:-2], t[1:-1], t[2:]
+        agree = (hi >= lo) & (hi - lo <= 4 * float(np.median(pos)))
+        out[1:-1] = agree & ((mid < lo) | (mid > hi))
+    return out
+
+
+def _drop_damaged(path, chosen, t, gyro, accel, temp, details, warns):
+    """Drop samples a flipped bit damaged (ULog has no checksum): a stamp implausible against its
+    neighbours, a value beyond any sensor's range; refuse a clock that really goes back."""
+    fifo = chosen.message.endswith("_fifo")
+    bad = np.zeros(t.size, dtype=bool) if fifo else stamp_spikes(t) | _out_of_place(t)  # FIFO: per message
+    n_stamp = int(bad.sum()) + int(details.get("damaged_messages", 0))
+    with np.errstate(invalid="ignore"):
+        for a, limit in ((gyro, GYRO_LIMIT_RAD_S), (accel, ACCEL_LIMIT_M_S2)):
+            if a is not None:
+                bad |= np.any(np.abs(a) > limit, axis=1)
+    n_value = int(bad.sum()) - (n_stamp if not fifo else 0)
+    if n_stamp:
+        warns.append(f"{path}: {n_stamp} {chosen.message} {'message' if fifo else 'sample'}(s) with a "
+                     "time stamp implausible against its neighbours dropped as damaged")
+    if n_value:
+        warns.append(f"{path}: {n_value} {chosen.message} sample(s) with values beyond any sensor's "
+                     "range dropped as damaged")
+    if bad.any():
+        t, gyro, accel, temp = (None if a is None else a[~bad] for a in (t, gyro, accel, temp))
+    with np.errstate(invalid="ignore"):
+        back = np.flatnonzero(np.diff(t) < 0)
+    if back.size and not fifo:  # FIFO messages may overlap after a driver reset: sorted below
+        k = int(back[0]) + 1
+        raise FormatError(
+            f"{path}: {chosen.describe()} stamps go back {t[k - 1] - t[k]:.6g} s at sample index {k} "
+            f"(t = {t[k]:.6g} s; {back.size} such place(s)): the flight controller restarted or logs "
+            "were joined; split the file there")
+    return t, gyro, accel, temp
+
+
 def read_ulog(path, *, message: str | None = None, imu: int | None = None,
               min_rate_hz: float = MIN_RATE_HZ) -> ImuLog:
     """Read one IMU stream of a PX4 ULog file into an :class:`ImuLog` (SI units).
@@ -310,10 +366,19 @@ def read_ulog(path, *, message: str | None = None, imu: int | None = None,
     """
     if message is not None and message not in _RANK:
         raise ConfigError(f"--message {message!r} is not a ULog IMU topic; choose from {', '.join(ULOG_TOPICS)}")
+    imu = as_id(imu, "imu")
+    try:
+        rate_floor = float(min_rate_hz)
+    except (TypeError, ValueError):
+        rate_floor = float("nan")
+    if not 0 <= rate_floor < float("inf"):
+        raise ConfigError(f"min_rate_hz must be a finite number of Hz >= 0, got {min_rate_hz!r}")
+    min_rate_hz = rate_floor
     path, ulog, warns = _open(path)
     sources = _sources(ulog, path)
     if not sources:
-        have = _all_topics(path) or ["no logged topics"]
+        have = _all_topics(path) or [f"no samples of any topic (it ends after {os.path.getsize(path)} "
+                                     "bytes, before its data)"]
         raise FormatError(f"{path}: no IMU topic ({', '.join(ULOG_TOPICS)}); the file has: {', '.join(have)}")
     cand = [s for s in sources if (message is None or s.message == message) and (imu is None or s.instance == imu)]
     if not cand:
@@ -323,6 +388,9 @@ def read_ulog(path, *, message: str | None = None, imu: int | None = None,
     if len(cand) > 1:
         warns.append(f"several IMU streams match ({'; '.join(s.describe() for s in cand)}); using "
                      f"{chosen.describe()}; choose with --message/--imu")
+    if chosen.rate_hz == 0 and chosen.count > 1:
+        raise TimestampError(f"{path}: {chosen.describe()}: the sample stamps never advance (all equal); "
+                             "they cannot place the samples in time")
     if chosen.rate_hz < min_rate_hz:
         fast = [s.describe() for s in sources if s.rate_hz >= min_rate_hz]
         raise InputError(
@@ -333,6 +401,7 @@ def read_ulog(path, *, message: str | None = None, imu: int | None = None,
                                        "FIFO topics at full rate (PX4 SDLOG_PROFILE)"))
     t, gyro, accel, temp, details, more = _extract(ulog, path, chosen.message, chosen.instance)
     warns.extend(more)
+    t, gyro, accel, temp = _drop_damaged(path, chosen, t, gyro, accel, temp, details, warns)
     sensor_rate = _sensor_rates(ulog).get(details.get("device_id", 0))
     if sensor_rate and chosen.rate_hz < sensor_rate / 1.5:
         warns.append(f"{chosen.message} is logged at {chosen.rate_hz:.4g} Hz but the sensor runs at "

@@ -11,7 +11,8 @@ import numpy as np
 from ...errors import ConfigError, FormatError, MissingFileError
 from ...log import ImuLog, SourceInfo
 from ...quality import make_log
-from ..plausible import ACCEL_LIMIT_M_S2, GYRO_LIMIT_RAD_S
+from .._errors import as_id as _as_id
+from ..plausible import ACCEL_LIMIT_M_S2, GYRO_LIMIT_RAD_S, SPIKE_STEPS, stamp_spikes  # noqa: F401 (re-exported)
 from .messages import TLOG_IMU_MESSAGES
 
 __all__ = ["ImuSource", "check_path", "finish", "mean_rate", "select"]
@@ -70,17 +71,6 @@ def mean_rate(t_s: np.ndarray) -> float:
     return float((t_s.size - 1) / (t_s[-1] - t_s[0]))
 
 
-def _as_id(value, name: str) -> int | None:
-    """An instance/system/component id as an int ("1" and 1 mean the same instance)."""
-    if value is None:
-        return None
-    if isinstance(value, str) and value.strip().isdigit():
-        return int(value)
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ConfigError(f"{name} must be an integer such as 0 or 1, got {value!r}")
-    return int(value)
-
-
 def _as_name(message) -> str | None:
     if message is None:
         return None
@@ -124,43 +114,6 @@ def select(path: str, sources: list[ImuSource], rank: dict, message, imu, system
         warns.append(f"several IMU sources match ({listed}); using {chosen.describe()}; "
                      "choose with --message/--imu")
     return chosen, warns
-
-
-#: a stamp this many median steps away from where its two neighbours put it is damaged
-SPIKE_STEPS = 50.0
-
-
-def stamp_spikes(t_s: np.ndarray) -> np.ndarray:
-    """Mask of single records whose stamp is implausible against their neighbours.
-
-    Record ``i`` is a spike when its two neighbours agree with each other (they advance by at
-    most 4 median steps) but ``t[i]`` lies more than :data:`SPIKE_STEPS` median steps outside
-    the interval they span: one damaged stamp (a flipped bit), not a clock that runs backwards
-    or a real gap (the neighbours of a gap disagree). The first and last records are judged by
-    the two records next to them. Non-finite stamps are not spikes (dropped elsewhere).
-    """
-    t = np.asarray(t_s, dtype=np.float64)
-    n = t.size
-    out = np.zeros(n, dtype=bool)
-    if n < 5:
-        return out
-    with np.errstate(invalid="ignore"):
-        d = np.diff(t)
-        pos = d[np.isfinite(d) & (d > 0)]
-        if pos.size == 0:
-            return out
-        step = float(np.median(pos))
-        tol = SPIKE_STEPS * step
-        lo, hi = t[:-2], t[2:]
-        agree = (hi >= lo) & (hi - lo <= 4 * step)
-        mid = t[1:-1]
-        out[1:-1] = agree & ((mid < lo - tol) | (mid > hi + tol))
-        # ends: the next two (previous two) records agree and the end stamp is far from them
-        if 0 <= t[2] - t[1] <= 4 * step and not (t[1] - tol - 4 * step <= t[0] <= t[1] + tol):
-            out[0] = True
-        if 0 <= t[-2] - t[-3] <= 4 * step and not (t[-2] - tol <= t[-1] <= t[-2] + tol + 4 * step):
-            out[-1] = True
-    return out
 
 
 def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_rate_hz=None,
