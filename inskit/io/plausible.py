@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import ConfigError, InputError, TimestampError
 
 __all__ = ["ACCEL_LIMIT_M_S2", "GYRO_LIMIT_RAD_S", "RATE_HZ", "SPIKE_STEPS", "check_nominal_rate",
-           "check_stamps", "check_values", "stamp_spikes"]
+           "check_stamps", "check_values", "out_of_place", "stamp_spikes"]
 
 #: plausible output rate of an IMU with no sensor named [Hz]
 RATE_HZ = (0.5, 100_000.0)
@@ -175,4 +175,34 @@ def stamp_spikes(t_s: np.ndarray) -> np.ndarray:
             out[0] = True
         if 0 <= t[-2] - t[-3] <= 4 * step and not (t[-2] - tol <= t[-1] <= t[-2] + tol + 4 * step):
             out[-1] = True
+    return out
+
+
+def out_of_place(t_s: np.ndarray, swaps: bool = True) -> np.ndarray:
+    """Mask of single samples outside the interval of their two neighbours, which are in order
+    and close (at most 4 median steps): a damaged stamp, even one too near to be a
+    :func:`stamp_spikes` spike. With ``swaps``, two such samples side by side are taken for a
+    swapped pair (delivered out of order, both stamps right) and left to be put in order; a
+    source that never reorders (one PX4 topic instance) passes ``swaps=False``."""
+    t = np.asarray(t_s, dtype=np.float64)
+    out = np.zeros(t.size, dtype=bool)
+    if t.size < 5:
+        return out
+    with np.errstate(invalid="ignore"):
+        d = np.diff(t)
+        pos = d[d > 0]
+        if pos.size == 0:
+            return out
+        step = float(np.median(pos))
+        lo, mid, hi = t[:-2], t[1:-1], t[2:]
+        agree = (hi >= lo) & (hi - lo <= 4 * step)
+        out[1:-1] = agree & ((mid < lo) | (mid > hi))
+    pair = np.flatnonzero(out[:-1] & out[1:])
+    if swaps:
+        out[pair] = out[pair + 1] = False
+    else:  # one stamp of the pair is damaged: keep the one a step from its outer neighbour
+        for i in pair[(pair >= 1) & (pair + 2 < t.size)]:
+            first_off = abs(t[i] - (t[i - 1] + step))
+            second_off = abs(t[i + 1] - (t[i + 2] - step))
+            out[i + 1 if first_off > second_off else i] = False
     return out

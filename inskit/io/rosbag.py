@@ -28,6 +28,7 @@ from ..errors import ConfigError, FormatError, MissingFileError
 from ..log import ImuLog, SourceInfo
 from ..quality import make_log
 from ._errors import brief as _brief, named as _named
+from .plausible import out_of_place, stamp_spikes
 
 __all__ = ["IMU_MSGTYPE", "BagTopic", "list_bag_topics", "read_rosbag"]
 
@@ -98,7 +99,7 @@ class _Bag:
             self.reader = AnyReader([self.path], default_typestore=store)
             self.reader.open()
         except Exception as e:  # rosbags raises its own, sqlite3, struct, yaml... errors
-            raise FormatError(f"{self.path}: cannot read as a ROS bag ({_brief(e)})") from None
+            raise FormatError(f"{self.path}: cannot read as a ROS bag ({_brief(e)}){_repair_hint(self.path, e)}") from None
         return self
 
     def __exit__(self, *exc):
@@ -123,6 +124,21 @@ class _Bag:
         except Exception as e:
             raise FormatError(f"{self.path}: damaged ROS bag ({_brief(e)})") from None
         return out
+
+
+#: rosbags' words for a bag whose index or summary at the end is missing: a recording cut short
+_CUT_SHORT = ("Bag index looks damaged", "Header could not be read", "File end magic is invalid",
+              "database disk image is malformed")
+
+
+def _repair_hint(path: Path, e: BaseException) -> str:
+    """What to run when the bag looks cut short (its index is written last, so a recording that
+    was killed has none and rosbags reads nothing of it)."""
+    if not any(w in str(e) for w in _CUT_SHORT):
+        return ""
+    tool = {".bag": "`rosbag reindex`", ".mcap": "`mcap recover`"}.get(path.suffix.lower(),
+                                                                       "`ros2 bag reindex` or sqlite3 .recover")
+    return f"; it looks cut short (a recording stopped before its index was written) or damaged: repair it with {tool} and read the result"
 
 
 def list_bag_topics(path) -> list[BagTopic]:
@@ -177,6 +193,25 @@ def _agrees(fast, msg) -> bool:
             and np.array_equal(fast[1][0], [w.x, w.y, w.z]) and np.array_equal(fast[2][0], [a.x, a.y, a.z]))
 
 
+#: a header stamp going back more than this many median steps is a clock reset, not reordering
+_RESET_STEPS = 20
+
+
+def _refuse_clock_reset(p: Path, topic: str, t: np.ndarray) -> None:
+    """Messages a little out of stamp order are put in order; a clock that jumps back far (a
+    restarted driver or simulation, joined bags) would interleave two recordings: refused."""
+    d = np.diff(t)
+    pos = d[d > 0]
+    if pos.size == 0:
+        return
+    back = np.flatnonzero(d < -_RESET_STEPS * float(np.median(pos)))
+    if back.size:
+        k = int(back[0]) + 1
+        raise FormatError(f"{p}: the header stamps on {topic} go back {-d[k - 1]:.6g} s at message "
+                          f"index {k} ({back.size} such place(s)): the clock was reset or bags were "
+                          "joined; split the bag there")
+
+
 def read_rosbag(path, *, topic: str | None = None) -> ImuLog:
     """Read one ``sensor_msgs/Imu`` topic of a ROS 1 or ROS 2 bag into an :class:`ImuLog`.
 
@@ -215,7 +250,9 @@ def read_rosbag(path, *, topic: str | None = None) -> ImuLog:
         else:
             match = [t for t in imu if t.topic == topic]
             if not match:
-                raise FormatError(f"{p}: no IMU topic {topic!r}; the IMU topics are: {listed}")
+                other = [t for t in topics if t.topic == topic]
+                what = f"{topic!r} is {other[0].msgtype}, not {IMU_MSGTYPE}" if other else f"no IMU topic {topic!r}"
+                raise FormatError(f"{p}: {what}; the IMU topics are: {listed}")
             chosen = match[0]
         conns = [c for c in bag.reader.connections if c.topic == chosen.topic]
         n = chosen.count
@@ -266,6 +303,14 @@ def read_rosbag(path, *, topic: str | None = None) -> ImuLog:
         kind = "host-arrival"
         t0_ns = int(recv[0])
         t = (recv - t0_ns) * _NS
+    if kind == "sample-clock":  # no checksum on a header stamp: one flipped bit moves one message
+        spikes = stamp_spikes(t) | out_of_place(t)
+        if spikes.any():
+            warns.append(f"{p}: {int(spikes.sum())} message(s) on {chosen.topic} with a header stamp "
+                         "implausible against its neighbours dropped as damaged, first at message "
+                         f"index {int(np.flatnonzero(spikes)[0])}")
+            stamp, recv, gyro, accel, t = (a[~spikes] for a in (stamp, recv, gyro, accel, t))
+        _refuse_clock_reset(p, chosen.topic, t)
     if i > 1 and kind == "sample-clock" and np.any(np.diff(stamp) < 0):
         order = np.argsort(stamp, kind="stable")
         warns.append(f"{chosen.topic}: {int((np.diff(stamp) < 0).sum())} message(s) recorded out of "

@@ -44,7 +44,7 @@ from ..errors import ConfigError, FormatError, InputError, MissingFileError, Tim
 from ..log import ImuLog, SourceInfo
 from ..quality import make_log
 from ._errors import as_id, brief as _brief, named as _named
-from .plausible import ACCEL_LIMIT_M_S2, GYRO_LIMIT_RAD_S, stamp_spikes
+from .plausible import ACCEL_LIMIT_M_S2, GYRO_LIMIT_RAD_S, out_of_place, stamp_spikes
 
 __all__ = ["MIN_RATE_HZ", "ULOG_TOPICS", "UlogSource", "list_ulog_sources", "read_ulog"]
 
@@ -288,29 +288,11 @@ def _sensor_rates(ulog) -> dict:
     return rates
 
 
-def _out_of_place(t: np.ndarray) -> np.ndarray:
-    """Single samples outside the interval of their two neighbours, which are in order and close
-    (at most 4 median steps): a damaged stamp, even one too near to be a :func:`stamp_spikes`
-    spike. PX4 sample stamps of one topic instance never go back, so there is no jitter to spare."""
-    out = np.zeros(t.size, dtype=bool)
-    if t.size < 5:
-        return out
-    with np.errstate(invalid="ignore"):
-        d = np.diff(t)
-        pos = d[d > 0]
-        if pos.size == 0:
-            return out
-        lo, mid, hi = t[:-2], t[1:-1], t[2:]
-        agree = (hi >= lo) & (hi - lo <= 4 * float(np.median(pos)))
-        out[1:-1] = agree & ((mid < lo) | (mid > hi))
-    return out
-
-
 def _drop_damaged(path, chosen, t, gyro, accel, temp, details, warns):
     """Drop samples a flipped bit damaged (ULog has no checksum): a stamp implausible against its
     neighbours, a value beyond any sensor's range; refuse a clock that really goes back."""
     fifo = chosen.message.endswith("_fifo")
-    bad = np.zeros(t.size, dtype=bool) if fifo else stamp_spikes(t) | _out_of_place(t)  # FIFO: per message
+    bad = np.zeros(t.size, dtype=bool) if fifo else stamp_spikes(t) | out_of_place(t, swaps=False)  # FIFO: per message
     n_stamp = int(bad.sum()) + int(details.get("damaged_messages", 0))
     with np.errstate(invalid="ignore"):
         for a, limit in ((gyro, GYRO_LIMIT_RAD_S), (accel, ACCEL_LIMIT_M_S2)):
@@ -377,8 +359,8 @@ def read_ulog(path, *, message: str | None = None, imu: int | None = None,
     path, ulog, warns = _open(path)
     sources = _sources(ulog, path)
     if not sources:
-        have = _all_topics(path) or [f"no samples of any topic (it ends after {os.path.getsize(path)} "
-                                     "bytes, before its data)"]
+        have = _all_topics(path) or [f"no readable samples of any topic in its {os.path.getsize(path)} "
+                                     "bytes (cut before its data, or damaged definitions)"]
         raise FormatError(f"{path}: no IMU topic ({', '.join(ULOG_TOPICS)}); the file has: {', '.join(have)}")
     cand = [s for s in sources if (message is None or s.message == message) and (imu is None or s.instance == imu)]
     if not cand:
