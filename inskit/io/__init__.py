@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..errors import ConfigError, FormatError, InskitError, MissingFileError
 from ..log import ImuLog
-from .detect import log_kind
+from .detect import TEXT_SUFFIXES, log_kind
 
 __all__ = ["bundled_log_path", "load"]
 
@@ -64,7 +64,8 @@ def load(path, **options) -> ImuLog:
         The format cannot be recognised (the message lists the supported ones), or the
         reader found the file malformed.
     """
-    name = os.fspath(path)
+    name = _path_arg(path)
+    _check_common_options(options)
     p = Path(name)
     try:
         mode = os.stat(name).st_mode
@@ -74,6 +75,8 @@ def load(path, **options) -> ImuLog:
         raise MissingFileError(f"{name}: cannot be read ({exc.strerror or exc})") from None
     if stat.S_ISDIR(mode) and not (p / "metadata.yaml").is_file():
         raise MissingFileError(f"{name}: is a directory, not a log file (nor a ROS 2 bag folder)")
+    if stat.S_ISCHR(mode) and not _is_tty(name):  # /dev/zero, /dev/urandom: endless, never a log
+        raise FormatError(f"{name}: is a character device, not a log file")
     if not stat.S_ISREG(mode) and not stat.S_ISDIR(mode):  # a pipe, <(process substitution)
         return _load_stream(name, options)
     suffix = p.suffix.lower()
@@ -97,10 +100,54 @@ def load(path, **options) -> ImuLog:
             from .mavlink.dataflash import read_dataflash as reader
         return _call(reader, name, "MAVLink .tlog" if kind == "tlog" else "DataFlash .bin", options)
     raise FormatError(
-        f"{name}: unknown log format (suffix {suffix or 'none'!r}); supported: delimited text "
+        f"{name}: unknown log format (suffix {suffix or 'none'!r}){_content_hint(name)}; supported: delimited text "
         "(.csv, .txt, .tsv), MAVLink telemetry (.tlog), ArduPilot DataFlash (.bin), PX4 ULog (.ulg), "
         "ROS bags (.bag, .db3, .mcap, a ROS 2 bag folder)"
     )
+
+
+def _path_arg(path) -> str:
+    """The file name of ``path`` (str, bytes or os.PathLike); a ConfigError that says what to
+    pass for anything else (a list of paths, None, a number)."""
+    if isinstance(path, (list, tuple, set)):
+        raise ConfigError(f"load takes one path, got a {type(path).__name__} of {len(path)}: "
+                          "call inskit.load on each file")
+    if isinstance(path, bytes):
+        return os.fsdecode(path)
+    if not isinstance(path, (str, os.PathLike)):
+        raise ConfigError(f"path must be a file name (str or pathlib.Path), got {type(path).__name__} "
+                          f"{path!r}")
+    name = os.fspath(path)
+    if isinstance(name, bytes):
+        name = os.fsdecode(name)
+    if not name:
+        raise ConfigError("path is empty: give the log file's name")
+    return name
+
+
+def _check_common_options(options: dict) -> None:
+    """Options several readers take, checked once here so that a wrong type is a ConfigError
+    naming the option, not a TypeError from deep inside a reader."""
+    import numbers
+
+    progress = options.get("progress")
+    if progress is not None and not callable(progress):
+        raise ConfigError(f"progress must be None or a callable taking one inskit.progress.Progress, "
+                          f"got {progress!r}")
+    rate = options.get("sample_rate_hz")
+    if rate is not None and (isinstance(rate, bool) or not isinstance(rate, (numbers.Real, str))):
+        raise ConfigError(f"sample_rate_hz must be a number of Hz, got {rate!r}")
+
+
+def _is_tty(name: str) -> bool:
+    try:
+        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY)
+    except OSError:
+        return False
+    try:
+        return os.isatty(fd)
+    finally:
+        os.close(fd)
 
 
 def _load_stream(name: str, options: dict) -> ImuLog:
@@ -128,8 +175,42 @@ def _load_stream(name: str, options: dict) -> ImuLog:
     return dataclasses.replace(log, source=dataclasses.replace(log.source, path=name))
 
 
+#: what a file's first bytes say it is, for a hint when its name says otherwise
+_MAGICS = ((_ULOG_HEAD, "PX4 ULog", ".ulg"), (b"#ROSBAG V2.0", "ROS 1 bag", ".bag"),
+           (b"\x89MCAP", "ROS 2 mcap bag", ".mcap"), (b"SQLite format 3\x00", "ROS 2 sqlite3 bag", ".db3"),
+           (b"\x1f\x8b", "gzip-compressed file", None), (b"BZh", "bzip2-compressed file", None),
+           (b"PK\x03\x04", "zip archive", None), (b"\xfd7zXZ\x00", "xz-compressed file", None))
+_SNIFFED = {"tlog": ("MAVLink telemetry log", ".tlog"), "dataflash": ("ArduPilot DataFlash log", ".bin"),
+            "text": ("delimited text log", ".csv")}
+
+
+def _content_hint(name: str) -> str:
+    """'; its content is a MAVLink telemetry log: rename it .tlog' when the bytes say another
+    format than the name (a user's rename, a download that kept the wrong suffix), else ''."""
+    from .detect import sniff
+
+    try:
+        with open(name, "rb") as f:
+            head = f.read(16)
+        kind = next(((k, s) for m, k, s in _MAGICS if head.startswith(m)), None)
+        kind = kind or _SNIFFED.get(sniff(name) or "")
+    except (OSError, InskitError):
+        return ""
+    if kind is None:
+        return ""
+    label, suffix = kind
+    own = Path(name).suffix.lower()
+    if suffix == own or (suffix == ".csv" and own in TEXT_SUFFIXES):
+        return ""
+    article = "an" if label[0] in "AEIOU" else "a"
+    if suffix is None:
+        return f"; its content is {article} {label}: uncompress it first"
+    return f"; its content looks like {article} {label}: rename it {suffix}"
+
+
 def _call(reader, name: str, what: str, options: dict) -> ImuLog:
-    """Call a reader, turning options it does not take into a ConfigError (not a TypeError)."""
+    """Call a reader, turning options it does not take into a ConfigError (not a TypeError), and
+    adding what the content looks like to a format error from a reader chosen by the name."""
     params = inspect.signature(reader).parameters
     if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
         valid = [k for k, p in params.items() if p.kind is p.KEYWORD_ONLY]
@@ -139,7 +220,15 @@ def _call(reader, name: str, what: str, options: dict) -> ImuLog:
                 f"{name}: option(s) {', '.join(unknown)} do not apply to {what} logs; "
                 f"valid: {', '.join(valid) or 'none'}"
             )
-    return reader(name, **options)
+    try:
+        return reader(name, **options)
+    except FormatError as exc:
+        hint = _content_hint(name)
+        if not hint or not os.path.isfile(name):
+            raise
+        err = FormatError(f"{str(exc).strip().splitlines()[0]}{hint}")
+        err.sample_index = exc.sample_index
+        raise err from None
 
 
 def bundled_log_path() -> Path:

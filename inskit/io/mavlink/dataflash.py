@@ -352,7 +352,12 @@ def _read(path, message, imu, fast, progress):
         if unusable:
             raise FormatError(f"{path}: no usable IMU data: {'; '.join(unusable)}")
         seen = ", ".join(sorted(log.formats)[:30])
-        raise FormatError(f"{path}: no IMU messages (IMU, IMU2, IMU3, GYR, ACC, ISBH/ISBD); the file has: {seen}")
+        lost = log.skipped_bytes - log.padding[1]
+        hole = (f"; {lost} bytes ({100 * lost / max(os.path.getsize(path), 1):.0f} % of the file) are "
+                "not inside any defined record: a FMT definition may be missing or damaged") \
+            if lost > 0.1 * os.path.getsize(path) else ""
+        raise FormatError(f"{path}: no IMU messages (IMU, IMU2, IMU3, GYR, ACC, ISBH/ISBD); the file "
+                          f"has: {seen}{hole}")
     message, implied = _normalize(message)
     if implied is not None:
         if imu is not None and imu != implied:

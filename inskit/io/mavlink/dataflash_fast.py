@@ -362,11 +362,30 @@ def _formats(b: np.ndarray, fmt_offsets: np.ndarray) -> dict:
             continue
         r = b[p + 3:p + FMT_LENGTH].view(fmt_dt)[0]
         cols = _cstr(r["columns"])
-        formats[int(r["type"])] = DataflashFormat(
+        new = DataflashFormat(
             type=int(r["type"]), name=_cstr(r["name"]), length=int(r["length"]),
             format=_cstr(r["format"]), columns=tuple(cols.split(",")) if cols else (),
         )
+        old = formats.get(new.type)
+        if old is not None and old != new:
+            if not _decodable(new) and _decodable(old):
+                continue  # a damaged repeat of a good definition (no CRC on FMT either)
+            if new.columns != old.columns or new.format != old.format:
+                raise FormatError(
+                    f"DataFlash message type {new.type} is defined twice with different layouts "
+                    f"({old.name} {old.format} {','.join(old.columns)[:40]}; then at byte {p}: "
+                    f"{new.name} {new.format} {','.join(new.columns)[:40]}): records before and "
+                    "after cannot both be decoded with one of them")
+        formats[new.type] = new
     return formats
+
+
+def _decodable(fmt: DataflashFormat) -> bool:
+    try:
+        fmt.dtype()
+        return True
+    except FormatError:
+        return False
 
 
 def _unit_tables(b, offsets, formats):

@@ -11,7 +11,7 @@ import numpy as np
 from ...errors import ConfigError, FormatError, MissingFileError
 from ...log import ImuLog, SourceInfo
 from ...quality import make_log
-from .._errors import as_id as _as_id
+from .._errors import as_id as _as_id, named
 from ..plausible import ACCEL_LIMIT_M_S2, GYRO_LIMIT_RAD_S, SPIKE_STEPS, stamp_spikes  # noqa: F401 (re-exported)
 from .messages import TLOG_IMU_MESSAGES
 
@@ -158,9 +158,8 @@ def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_
         temp = temp[ok] if temp is not None else None
         host_t_s = host_t_s[ok] if host_t_s is not None else None
     src = SourceInfo(path=path, format=fmt, sensor="unknown", details=details)
-    return make_log(gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t_s,
-                    sample_rate_hz=sample_rate_hz, rate_source=rate_source,
-                    timestamp_kind="sample-clock", source=src, gyro_full_scale_rad_s=gyro_fs,
-                    accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
-                    extra_warnings=warnings, non_finite_dropped=n_nonfinite,
-                    host_t_s=host_t_s)
+    return named(path, lambda: make_log(
+        gyro_rad_s=gyro, accel_m_s2=accel, temp_c=temp, t_s=t_s, sample_rate_hz=sample_rate_hz,
+        rate_source=rate_source, timestamp_kind="sample-clock", source=src,
+        gyro_full_scale_rad_s=gyro_fs, accel_full_scale_m_s2=accel_fs, packet_loss=packet_loss,
+        extra_warnings=warnings, non_finite_dropped=n_nonfinite, host_t_s=host_t_s))
