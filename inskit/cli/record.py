@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from ..errors import ConfigError
-from ._common import EXIT_OK, Parser, int_auto, status_line
+from ._common import EXIT_INPUT, EXIT_OK, Parser, int_auto, status_line
 
 
 def register(sub) -> None:
@@ -22,7 +22,7 @@ def register(sub) -> None:
                    help="udpin:0.0.0.0:14550, udpout:HOST:PORT, tcp:HOST:PORT, or a serial device")
     m.add_argument("--baud", type=int, default=57600, help="serial baud rate, a positive integer (default 57600)")
     m.add_argument("--duration-s", type=float,
-                   help="stop after this many seconds, a positive number (default: until Ctrl-C)")
+                   help="stop after this many seconds, more than 0 and up to 2592000 (30 days) (default: until Ctrl-C)")
     m.add_argument("--imu-rate-hz", type=float, default=200.0, help="IMU message rate to ask for, a positive number of Hz (default 200)")
     m.add_argument("--heartbeat-timeout-s", type=float, default=10.0,
                    help="wait this long for the vehicle, a positive number of seconds (default 10)")
@@ -40,7 +40,7 @@ def register(sub) -> None:
     i.add_argument("--accel-range-g", type=int, default=2, choices=(2, 4, 8, 16))
     i.add_argument("--dlpf-hz", type=int, default=42, help="gyro digital low-pass bandwidth in Hz: 256 (DLPF off, 8 kHz), 188, 98, 42, 20, 10, 5 (default 42)")
     i.add_argument("--duration-s", type=float,
-                   help="stop after this many seconds, a positive number (default: until Ctrl-C)")
+                   help="stop after this many seconds, more than 0 and up to 2592000 (30 days) (default: until Ctrl-C)")
     i.add_argument("--out", required=True, type=Path, help="output FILE.csv")
     i.add_argument("--emulate", action="store_true",
                    help="record from the built-in emulated MPU6050 on a virtual clock (a dry run; needs --duration-s)")
@@ -106,6 +106,10 @@ def _run_mavlink(args) -> int:
         )
     finally:
         done()
+    if summary.frames == 0:  # interrupted before the vehicle said anything: no file was left
+        print(f"inskit: error: interrupted before any MAVLink frame arrived on {args.connect}; "
+              "nothing recorded, no file written", file=sys.stderr)
+        return EXIT_INPUT
     how = "interrupted; kept" if summary.interrupted else "recorded"
     imu = ", ".join(f"{k} {v}" for k, v in summary.imu_messages.items()) or "no IMU messages"
     print(f"{how} {summary.frames} frames in {summary.duration_s:.1f} s to {summary.out_path} "

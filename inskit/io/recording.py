@@ -8,7 +8,14 @@ from typing import Mapping
 from .._frozen import ValueEquality, freeze_mapping
 from ..errors import DeviceError
 
-__all__ = ["RecordSummary", "RecordingError"]
+__all__ = ["MAX_DURATION_S", "MAX_EMULATED_SAMPLES", "RecordSummary", "RecordingError"]
+
+
+#: longest recording asked for [s]: 30 days; beyond it a duration is a typo (1e300), not a plan
+MAX_DURATION_S = 30 * 86_400.0
+#: most samples an emulated (virtual-clock) recording makes: it runs as fast as the CPU allows,
+#: so its duration bounds the work and the file (about 1.5 GB of CSV), not the wall time
+MAX_EMULATED_SAMPLES = 20_000_000
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,7 +22,8 @@ from typing import Any
 from ..._interrupt import StopRequest
 from ...errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileError
 from ...progress import ProgressCallback, report
-from ..recording import RecordSummary
+from ..plausible import RATE_HZ
+from ..recording import MAX_DURATION_S, RecordSummary
 from .messages import LIVE_REQUESTED_IMU, RADIO_SOURCE, TLOG_IMU_MESSAGES
 
 __all__ = ["record_mavlink"]
@@ -410,10 +411,10 @@ def _record(stop: StopRequest, connect, out_path, baud, duration_s, imu_rate_hz,
             heartbeat_timeout_s, progress) -> RecordSummary:
     for name, value in (("imu_rate_hz", imu_rate_hz), ("heartbeat_timeout_s", heartbeat_timeout_s),
                         ("duration_s", 1.0 if duration_s is None else duration_s)):
-        if isinstance(value, bool) or not (isinstance(value, (int, float))
-                                           and 0 < value < float("inf")):
-            raise ConfigError(f"{name} must be a positive number of "
-                              f"{'Hz' if name.endswith('hz') else 'seconds'}, got {value!r}")
+        top = RATE_HZ[1] if name == "imu_rate_hz" else MAX_DURATION_S
+        if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 < value <= top):
+            unit = "Hz" if name == "imu_rate_hz" else "seconds"
+            raise ConfigError(f"{name} must be a positive number of {unit} up to {top:.0f}, got {value!r}")
     out = os.fspath(out_path)
     try:
         conn = _open(connect, baud)
@@ -438,8 +439,9 @@ def _record(stop: StopRequest, connect, out_path, baud, duration_s, imu_rate_hz,
         try:
             if writer is not None:
                 writer.close()
-                if no_heartbeat and rec is not None and rec.frames == 0:
-                    os.remove(out)  # do not leave an empty log behind a failed connection
+                if (no_heartbeat or interrupted or stop.requested) and rec is not None \
+                        and rec.frames == 0:
+                    os.remove(out)  # no empty log behind a silent link, timed out or interrupted
         finally:
             conn.close()
     interrupted = interrupted or stop.requested

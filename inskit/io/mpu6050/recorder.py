@@ -32,7 +32,7 @@ from ..._interrupt import StopRequest
 from ...errors import ConfigError, DeviceError
 from ...progress import ProgressCallback, report
 from ..csv.writer import CANONICAL_COLUMNS, CanonicalCsvWriter
-from ..recording import RecordingError, RecordSummary
+from ..recording import MAX_DURATION_S, MAX_EMULATED_SAMPLES, RecordingError, RecordSummary
 from .driver import Mpu6050
 from .emulator import EmulatedMpu6050
 from .registers import FIFO_SIZE_BYTES, SAMPLE_BYTES
@@ -139,14 +139,20 @@ def record_mpu6050(
     RecordingError
         The bus failed persistently mid-recording; the CSV holds everything read before.
     """
-    if duration_s is not None and not (isinstance(duration_s, (int, float))
-                                       and math.isfinite(duration_s) and duration_s > 0):
-        raise ConfigError(f"duration must be a positive number of seconds, got {duration_s!r}")
+    if duration_s is not None and not (isinstance(duration_s, (int, float)) and not isinstance(duration_s, bool)
+                                       and 0 < duration_s <= MAX_DURATION_S):
+        raise ConfigError(f"duration must be a positive number of seconds up to {MAX_DURATION_S:.0f} "
+                          f"(30 days), got {duration_s!r}")
     if emulate:
         if duration_s is None:
             raise ConfigError("the emulator runs on a virtual clock as fast as the CPU allows: "
                               "give a duration (--duration-s, duration_s=)")
         bus = EmulatedMpu6050(seed=0)
+    if isinstance(bus, EmulatedMpu6050) and duration_s is not None and \
+            isinstance(sample_rate_hz, (int, float)) and duration_s * sample_rate_hz > MAX_EMULATED_SAMPLES:
+        raise ConfigError(f"an emulated recording of {duration_s:g} s at {sample_rate_hz:g} Hz is "
+                          f"{duration_s * sample_rate_hz:.3g} samples; at most {MAX_EMULATED_SAMPLES:,} "
+                          "(it runs on a virtual clock as fast as the CPU allows): shorten --duration-s")
     if clock is None:
         clock = getattr(bus, "clock", None) or time
     owns_bus = isinstance(bus, (int, str)) and not isinstance(bus, bool)
