@@ -161,5 +161,5 @@ class CanonicalCsvWriter:
     def __del__(self) -> None:  # a forgotten writer still leaves its rows on disk
         try:
             self.close()
-        except Exception:
+        except BaseException:  # noqa: BLE001 - a Ctrl-C landing in a finalizer would print a traceback
             pass

@@ -1,7 +1,8 @@
 """IMU streams of an ArduPilot DataFlash log: discovery, unit handling, conversion to SI.
 
-Decoding is either the vectorized :mod:`inskit.io.mavlink.dataflash_fast` or pymavlink's ``DFReader``;
-both give the same column arrays (bitwise), and everything here works on those columns.
+Decoding is either the vectorized :mod:`inskit.io.mavlink.dataflash_fast` or pymavlink's ``DFReader``
+(:mod:`inskit.io.mavlink.dataflash_tables`); both give the same column arrays (bitwise), and
+everything here works on those columns.
 
 Sources (docs/mavlink.md, ArduPilot ``LogStructure.h``):
 
@@ -27,19 +28,18 @@ and ``Temp``); the report's source details say so (``units``).
 
 from __future__ import annotations
 
-import mmap
 import os
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..._frozen import ValueEquality
 from ...errors import FormatError, InskitError
 from ...log import ImuLog
-from ...progress import report
 from ...units import RAD_PER_DEG
-from .dataflash_fast import DataflashFormat, decode_records, scan_dataflash, zero_padding
+from .dataflash_fast import DataflashFormat
+from .dataflash_tables import OFFSET, LogTables, load_fast, load_pymavlink
 from .messages import DATAFLASH_NAME_RE as _NAME_RE
 from .messages import DATAFLASH_RANK as _RANK
 from .sources import ImuSource, check_path, check_progress, finish, mean_rate, select
@@ -67,132 +67,7 @@ def _time_col(base: str, cols) -> str | None:
     return None
 
 
-#: key of the record offsets [bytes from the start of the file] in a decoded column table
-OFFSET = "_offset"
-
-
-@dataclass
-class _Log:
-    """The decoded tables of a log, from either decoder."""
-
-    path: str
-    formats: dict  # name -> DataflashFormat
-    fmtu: dict  # type id -> (unit ids, mult ids)
-    units: dict
-    mults: dict
-    skipped_runs: int
-    skipped_bytes: int
-    truncated: int
-    decoder: object
-    padding: tuple = (0, 0, 0)  # zero padding: skipped runs, their bytes, a zero tail's bytes
-    cache: dict = field(default_factory=dict)
-
-    def columns(self, name: str) -> dict:
-        if name not in self.cache:
-            self.cache[name] = self.decoder(self.formats[name])
-        return self.cache[name]
-
-
-def _load_fast(path: str, progress=None) -> _Log:
-    with open(path, "rb") as f:
-        try:
-            buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
-        except ValueError:  # empty file
-            buf = b""
-    stage = f"reading {os.path.basename(path)}"
-    report(progress, 0, len(buf), "B", stage)
-    idx = scan_dataflash(buf, progress, stage)
-    report(progress, len(buf), len(buf), "B", stage)
-    formats = {f.name: f for t, f in idx.formats.items() if t in idx.offsets}
-
-    def dec(fmt: DataflashFormat) -> dict:
-        out = decode_records(buf, idx.offsets[fmt.type], fmt)
-        out[OFFSET] = np.asarray(idx.offsets[fmt.type], dtype=np.int64)
-        return out
-
-    return _Log(path, formats, idx.fmtu, idx.units, idx.mults, idx.skipped_runs,
-                idx.skipped_bytes, idx.truncated, dec,
-                padding=(idx.padding_runs, idx.padding_bytes, idx.tail_padding_bytes))
-
-
-def _load_pymavlink(path: str, progress=None) -> _Log:
-    from pymavlink import DFReader
-
-    size = os.path.getsize(path)
-    stage = f"reading {os.path.basename(path)}"
-
-    def percent(pct: int) -> None:  # DFReader reports whole percents of the file indexed
-        report(progress, size * pct / 100, size, "B", stage)
-
-    try:
-        r = DFReader.DFReader_binary(path, progress_callback=None if progress is None else percent)
-    except Exception as e:  # pymavlink raises bare exceptions on damaged FMT records
-        raise FormatError(f"{path}: pymavlink cannot read this DataFlash log ({e}); try fast=True") from None
-    formats = {}
-    for t, f in r.formats.items():
-        if t < len(r.counts) and r.counts[t] > 0:
-            formats[f.name] = DataflashFormat(t, f.name, f.len, f.format, tuple(f.columns))
-
-    def dec(fmt: DataflashFormat) -> dict:
-        try:
-            return _dec(fmt)
-        except FormatError:
-            raise
-        except Exception as e:  # pymavlink fails on some damaged records; report, never crash
-            raise FormatError(f"{path}: pymavlink failed decoding {fmt.name} ({e}); try fast=True") from None
-
-    def _dec(fmt: DataflashFormat) -> dict:
-        r.rewind()
-        rows, starts = [], []
-        while True:
-            m = r.recv_match(type=fmt.name)
-            if m is None:
-                break
-            rows.append([getattr(m, c) for c in fmt.columns])
-            starts.append(r.offset - fmt.length)  # DFReader leaves offset at the record's end
-        out = {OFFSET: np.array(starts, dtype=np.int64)}
-        for i, c in enumerate(fmt.columns):
-            col = [row[i] for row in rows]
-            if fmt.format[i] == "a":
-                out[c] = np.array([list(v) for v in col], dtype=np.int16).reshape(-1, 32)
-            elif fmt.format[i] in "fgdcCeEL":
-                out[c] = np.array(col, dtype=np.float64)
-            elif fmt.format[i] in "nNZ":
-                out[c] = np.array([str(v).encode() for v in col], dtype=object)
-            else:
-                out[c] = np.array(col, dtype=np.uint64 if fmt.format[i] == "Q" else np.int64)
-        return out
-
-    fmtu = {}
-    fmtu_cols = dec(formats["FMTU"]) if "FMTU" in formats else {}
-    if {"FmtType", "UnitIds", "MultIds"} <= fmtu_cols.keys():
-        for t, u, m in zip(*(fmtu_cols[k] for k in ("FmtType", "UnitIds", "MultIds"))):
-            fmtu[int(t)] = (u.decode() if isinstance(u, bytes) else str(u),
-                            m.decode() if isinstance(m, bytes) else str(m))
-    # skipped bytes: the holes between indexed records
-    offs, lens = [], []
-    for t in range(256):
-        if r.counts[t] and t in r.formats:
-            offs.extend(r.offsets[t])
-            lens.extend([r.formats[t].len] * len(r.offsets[t]))
-    order = np.argsort(offs, kind="stable")
-    o, ln = np.asarray(offs, dtype=np.int64)[order], np.asarray(lens, dtype=np.int64)[order]
-    gaps = np.diff(o) - ln[:-1] if o.size > 1 else np.zeros(0, dtype=np.int64)
-    lead = int(o[0]) if o.size else 0
-    truncated = int(o.size > 0 and o[-1] + ln[-1] > r.data_len)
-    r_units = dict(r.unit_lookup)
-    r_mults = dict(r.mult_lookup)
-    with open(path, "rb") as f:
-        try:
-            padding = zero_padding(np.frombuffer(mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ),
-                                                 dtype=np.uint8), o, ln)
-        except ValueError:  # empty file
-            padding = (0, 0, 0)
-    return _Log(path, formats, fmtu, r_units, r_mults, int((gaps > 0).sum()) + (lead > 0),
-                int(gaps[gaps > 0].sum()) + lead, truncated, dec, padding=padding)
-
-
-def _factor(log: _Log, fmt: DataflashFormat, col: str, kind: str, warns: list) -> float:
+def _factor(log: LogTables, fmt: DataflashFormat, col: str, kind: str, warns: list) -> float:
     """SI factor of a column from FMTU/UNIT/MULT, or the default of docs/mavlink.md §2."""
     ids = log.fmtu.get(fmt.type)
     default = _TIME_FIELDS.get(col, _DEFAULT[kind]) if kind == "time" else _DEFAULT[kind]
@@ -221,7 +96,7 @@ class _Spec(ValueEquality):
     rows: object  # boolean mask over the records (None = all)
 
 
-def _sources(log: _Log, unusable: list | None = None):
+def _sources(log: LogTables, unusable: list | None = None):
     """(ImuSource, _Spec) pairs; ``unusable`` collects why IMU-named messages were left out."""
     out = []
     unusable = [] if unusable is None else unusable
@@ -273,8 +148,8 @@ def _sources(log: _Log, unusable: list | None = None):
     return out
 
 
-def _open(path, fast, progress) -> _Log:
-    log = _load_fast(path, progress) if fast else _load_pymavlink(path, progress)
+def _open(path, fast, progress) -> LogTables:
+    log = load_fast(path, progress) if fast else load_pymavlink(path, progress)
     if not log.formats:
         raise FormatError(f"{path}: no DataFlash records found (not an ArduPilot .bin log?)")
     return log

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import logging
 import os
-import socket
 import struct
 import time
 from typing import Any
@@ -24,6 +23,8 @@ from ...errors import ConfigError, DeviceError, DeviceTimeoutError, MissingFileE
 from ...progress import ProgressCallback, report
 from ..plausible import RATE_HZ
 from ..recording import MAX_DURATION_S, RecordSummary
+from .link import LinkClosed as _LinkClosed  # noqa: F401 (tests raise it by this name)
+from .link import open_link as _open
 from .messages import LIVE_REQUESTED_IMU, RADIO_SOURCE, TLOG_IMU_MESSAGES
 
 __all__ = ["record_mavlink"]
@@ -93,66 +94,6 @@ def _frame_header(buf: bytes | bytearray) -> tuple[int, int, int] | None:
     if len(buf) >= 6 and buf[0] == 0xFE:
         return buf[2], buf[3], buf[4]
     return None
-
-
-_PREFIXES = ("tcp:", "tcpin:", "udp:", "udpin:", "udpout:", "udpbcast:", "uds:", "unix:",
-             "mcast:", "ws:", "wss:", "wsserver:")
-
-
-def _has_prefix(connect: str) -> bool:
-    return connect.startswith(_PREFIXES)
-
-
-def _is_serial(connect: str) -> bool:
-    return not _has_prefix(connect) and ":" not in connect
-
-
-def _open(connect: str, baud: int) -> Any:
-    """Open the connection with pymavlink; every failure becomes one DeviceError line."""
-    from pymavlink import mavutil
-
-    if _is_serial(connect):
-        device = connect.split(",")[0]
-        if not os.path.exists(device):
-            raise DeviceError(f"serial port {device} does not exist (check the cable and the "
-                              f"device name, e.g. /dev/ttyUSB0 or /dev/ttyACM0)")
-        if os.path.isfile(device):
-            raise ConfigError(f"{device} is a file, not a connection; read logs with "
-                              f"'inskit characterize', record from udpin:/tcp:/a serial port")
-        try:
-            import serial  # noqa: F401  (pymavlink imports it inside mavserial)
-        except ImportError:
-            raise DeviceError(f"recording from serial port {device} needs pyserial: "
-                              f"pip install pyserial") from None
-    try:
-        # retries=0: one connection attempt (pymavlink prints and sleeps between retries).
-        conn = mavutil.mavlink_connection(connect, baud=baud, retries=0, autoreconnect=False)
-    except ValueError as exc:
-        raise ConfigError(f"bad connection string {connect!r}: {exc} (use udpin:HOST:PORT, "
-                          f"tcp:HOST:PORT, tcpin:HOST:PORT or a serial device)") from None
-    except Exception as exc:  # serial.SerialException, socket errors, bad host names
-        reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
-        raise DeviceError(f"cannot open MAVLink connection {connect}: {reason}") from None
-
-    if connect.startswith(("udpin:", "udp:")) or (":" in connect and not _has_prefix(connect)):
-        # A bigger receive buffer rides out scheduling stalls at 100s of frames/s; the kernel
-        # caps it at net.core.rmem_max, which is fine.
-        try:
-            conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
-        except (AttributeError, OSError):
-            pass
-
-    def _closed(*_args: Any) -> None:
-        raise _LinkClosed
-
-    # pymavlink's TCP classes print and go on reading an EOF socket forever; stop instead.
-    conn.handle_eof = _closed
-    conn.handle_disconnect = _closed
-    return conn
-
-
-class _LinkClosed(Exception):
-    pass
 
 
 class _Meter:

@@ -22,7 +22,6 @@ Ending a recording:
 from __future__ import annotations
 
 import logging
-import math
 import os
 import time
 
