@@ -116,12 +116,13 @@ def test_ulog_stamps_that_never_advance_say_so(tmp_path):
 
 def test_damaged_ulog_leaves_no_file_open(tmp_path):
     (tmp_path / "h.ulg").write_bytes(b"ULog\x01\x12\x35\x01")  # header cut short: pyulog raises
+    gc.collect()  # handles other tests left behind warn now, not below
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         with pytest.raises(FormatError):
             inskit.load(tmp_path / "h.ulg")
         gc.collect()  # an unclosed handle warns when it is collected
-    assert not [w for w in seen if issubclass(w.category, ResourceWarning)]
+    assert not [w for w in seen if issubclass(w.category, ResourceWarning) and "h.ulg" in str(w.message)]
 
 
 # ---------------------------------------------------------------------------------------- bags
