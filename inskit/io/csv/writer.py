@@ -161,5 +161,7 @@ class CanonicalCsvWriter:
     def __del__(self) -> None:  # a forgotten writer still leaves its rows on disk
         try:
             self.close()
-        except Exception:
+        except BaseException:
+            # nothing raised here can reach a caller: Python would only print it to stderr as
+            # "Exception ignored in __del__" (a stop signal arriving during a collection, say)
             pass
