@@ -213,3 +213,17 @@ def test_an_emulated_recording_is_bounded_in_samples(tmp_path):
     with pytest.raises(ConfigError, match="at most 20,000,000"):
         record_mpu6050(None, tmp_path / "x.csv", duration_s=2e6, emulate=True)
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_the_pymavlink_decoder_leaves_no_file_open(tmp_path, dataflash):
+    import gc
+    import warnings
+
+    p = tmp_path / "peer.bin"
+    p.write_bytes(dataflash[0])
+    gc.collect()
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        inskit.load(p, fast=False)
+        gc.collect()  # DFReader's file, if left open, warns when collected
+    assert not [w for w in seen if issubclass(w.category, ResourceWarning) and "peer.bin" in str(w.message)]

@@ -11,6 +11,7 @@ change. Truth is the generators' own rows.
 from __future__ import annotations
 
 import contextlib
+import gc
 import io
 import warnings
 
@@ -67,6 +68,7 @@ def test_one_flipped_bit_never_moves_or_invents_a_sample(tmp_path, make):
         p = tmp_path / f"flip{case}{suffix}"
         p.write_bytes(bytes(b))
         out = io.StringIO()
+        gc.collect()  # other tests' leftovers warn now, not inside the check below
         with warnings.catch_warnings(record=True) as seen, contextlib.redirect_stdout(out):
             warnings.simplefilter("always")
             try:

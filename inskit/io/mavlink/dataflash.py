@@ -151,6 +151,7 @@ def _sources(log: LogTables, unusable: list | None = None):
 def _open(path, fast, progress) -> LogTables:
     log = load_fast(path, progress) if fast else load_pymavlink(path, progress)
     if not log.formats:
+        log.release()
         raise FormatError(f"{path}: no DataFlash records found (not an ArduPilot .bin log?)")
     return log
 
@@ -175,7 +176,8 @@ def dataflash_sources(path, fast: bool = True) -> list[ImuSource]:
     choice uses."""
     path = check_path(path)
     with _damage_is_format_error(path):
-        return [s for s, _ in _sources(_open(path, fast, None))]
+        with _open(path, fast, None) as log:
+            return [s for s, _ in _sources(log)]
 
 
 def _normalize(message):
@@ -220,7 +222,11 @@ def read_dataflash(path, *, message=None, imu=None, fast=True, progress=None) ->
 
 
 def _read(path, message, imu, fast, progress):
-    log = _open(path, fast, progress)
+    with _open(path, fast, progress) as log:
+        return _read_tables(log, path, message, imu, fast)
+
+
+def _read_tables(log: LogTables, path, message, imu, fast):
     unusable: list[str] = []
     pairs = _sources(log, unusable)
     if not pairs:

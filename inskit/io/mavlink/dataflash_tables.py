@@ -41,6 +41,19 @@ class LogTables:
     decoder: object
     padding: tuple = (0, 0, 0)  # zero padding: skipped runs, their bytes, a zero tail's bytes
     cache: dict = field(default_factory=dict)
+    closer: object = None  # closes what the decoder keeps open (DFReader's file), or None
+
+    def release(self) -> None:
+        """Close the decoder's file (idempotent); the tables decoded so far stay usable."""
+        if self.closer is not None:
+            closer, self.closer = self.closer, None
+            closer()
+
+    def __enter__(self) -> "LogTables":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
 
     def columns(self, name: str) -> dict:
         if name not in self.cache:
@@ -85,6 +98,24 @@ def load_pymavlink(path: str, progress=None) -> LogTables:
             r = DFReader.DFReader_binary(path, progress_callback=None if progress is None else percent)
     except Exception as e:  # pymavlink raises bare exceptions on damaged FMT records
         raise FormatError(f"{path}: pymavlink cannot read this DataFlash log ({e}); try fast=True") from None
+    try:
+        return _tables(path, r)
+    except BaseException:
+        _close(r)
+        raise
+
+
+def _close(r) -> None:
+    """Close DFReader's file; its mmap closes when nothing points into it any more (decoded rows
+    may still), so a BufferError there only leaves the mapping to the garbage collector."""
+    try:
+        r.data_map.close()
+    except BufferError:
+        pass
+    r.filehandle.close()
+
+
+def _tables(path: str, r) -> LogTables:
     formats = {}
     for t, f in r.formats.items():
         if t < len(r.counts) and r.counts[t] > 0:
@@ -147,4 +178,4 @@ def load_pymavlink(path: str, progress=None) -> LogTables:
         except ValueError:  # empty file
             padding = (0, 0, 0)
     return LogTables(path, formats, fmtu, r_units, r_mults, int((gaps > 0).sum()) + (lead > 0),
-                int(gaps[gaps > 0].sum()) + lead, truncated, dec, padding=padding)
+                     int(gaps[gaps > 0].sum()) + lead, truncated, dec, padding=padding, closer=lambda: _close(r))
