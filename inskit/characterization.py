@@ -155,6 +155,73 @@ def _sensor_blocks(log: ImuLog, sensors) -> list[tuple[str, np.ndarray, list[str
     return blocks
 
 
+def _stuck_channels(log: ImuLog, sensors) -> list[tuple[str, str, float, float, int]]:
+    """(kind, channel, lowest, highest value, samples) of each asked channel that never changes
+    inside any gap-free segment (only those samples are analysed)."""
+    stuck = []
+    n = sum(b - a for a, b in log.segments)
+    for kind, data, axes in _sensor_blocks(log, sensors):
+        for i, axis in enumerate(axes):
+            if all((data[a:b, i] == data[a, i]).all() for a, b in log.segments):
+                first = [float(data[a, i]) for a, _ in log.segments]
+                stuck.append((kind, f"{kind}_{axis}", min(first), max(first), n))
+    return stuck
+
+
+def _refuse_stuck(log: ImuLog, sensors) -> None:
+    """A constant channel has no noise to identify: its Allan deviation is 0 at every tau and its
+    model would tell a filter the sensor is perfect. Refused once here, naming the channel; the
+    Allan functions themselves still return absent terms for it (direct API use)."""
+    stuck = _stuck_channels(log, sensors)
+    if not stuck:
+        return
+    kind, name, lo, hi, n = stuck[0]
+    unit = RATE_UNITS[kind]
+    value = f"{lo:.6g} {unit}" if lo == hi else f"a constant within each gap-free segment ({lo:.6g} to {hi:.6g} {unit})"
+    others = [s[1] for s in stuck[1:]]
+    raise InputError(
+        f"{log.source.path or 'log'}: {name} is stuck: all {n} samples analysed read {value}"
+        + (f" (also stuck: {', '.join(others)})" if others else "")
+        + f"; a constant channel has no noise to characterize (a dead or disconnected "
+        f"sensor?); {_other_sensor_hint(log, {s[0] for s in stuck})}")
+
+
+def _other_sensor_hint(log: ImuLog, bad_kinds: set) -> str:
+    """How to analyse the sensor that is fine, when only one of the two is at fault."""
+    present = {k for k in ("gyro", "accel") if log.present_axes(k)[1] is not None}
+    healthy = sorted(present - bad_kinds)
+    if len(healthy) == 1:
+        return (f"to analyse the {'accelerometer' if healthy[0] == 'accel' else 'gyro'} alone, pass "
+                f"--sensors {healthy[0]} (sensors={healthy[0]!r})")
+    return "check the sensor and its wiring, and record again"
+
+
+def _empty_model(ch: ChannelResult) -> bool:
+    m = ch.model
+    return not (m.white_si_per_sqrt_hz > 0 or m.gauss_markov or m.random_walk_si_per_s_per_sqrt_hz > 0
+                or m.quantization_si_s > 0)
+
+
+def _refuse_empty_models(log: ImuLog, results: Sequence[ChannelResult]) -> None:
+    """A channel whose curve holds no noise term of a filter model (white, bias instability,
+    random walk, quantization), e.g. a noise-free drifting rate, would export as a model of zero
+    noise: a filter told that the sensor is perfect, a drift simulation of 0 deg. Refused."""
+    empty = [ch for ch in results if _empty_model(ch)]
+    if not empty:
+        return
+    ch = empty[0]
+    ramp = ch.fit.terms.ramp if ch.fit.terms.ramp.value is not None else ch.graphical.ramp
+    seen = (f"; its curve is a rate ramp R = {ramp.value:.3g} {ramp.unit}, which is a drift, not noise"
+            if ramp.value is not None else "")
+    raise InputError(
+        f"{log.source.path or 'log'}: {ch.name}: no noise term of a filter model (white, bias "
+        f"instability, random walk or quantization) in its Allan curve over "
+        f"{ch.curve.tau_s[0]:.3g}-{ch.curve.tau_s[-1]:.3g} s{seen}"
+        + (f" (also: {', '.join(c.name for c in empty[1:])})" if empty[1:] else "")
+        + "; its model would tell a filter the sensor has no noise (was the log filtered, resampled "
+        f"or made up?); {_other_sensor_hint(log, {c.kind for c in empty})}")
+
+
 def _check_tau_span(log: ImuLog, curves: AllanCurve, min_clusters: int) -> None:
     # Slope regions (and so every term) need at least a decade of tau; with less, any number
     # inskit printed would be a fit to noise.
@@ -335,6 +402,7 @@ def characterize(
     _refuse_saturation(log, allow_saturation)
     log, raw_log, stationarity, temperature, pre_warnings = _rest_and_temperature(
         log, static, allow_motion, temperature_compensation)
+    _refuse_stuck(raw_log if raw_log is not None else log, sensors)
     if raw_log is not None:  # the same analysis without compensation: the "without" terms and curves
         temperature["uncompensated"] = _uncompensated(characterize(
             raw_log, sensors=sensors, overlapping=overlapping, tau_s=tau_s, grid=grid,
@@ -359,6 +427,7 @@ def characterize(
         results.extend(characterize_channel(curves.channel(i), f"{kind}_{axis}", kind,
                                             channel_statistics(data[:, i]))
                        for i, axis in enumerate(axes))
+    _refuse_empty_models(log, results)
     warnings.extend(w for w in map(_misfit_warning, results) if w is not None)
     return Characterization(
         source=log.source,

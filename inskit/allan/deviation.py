@@ -173,6 +173,25 @@ def _check_sums_finite(adev: np.ndarray, n_terms: np.ndarray, x: np.ndarray, seg
             "the Allan sums (float64); the values are not a rate in SI units (check the scale)")
 
 
+#: a channel whose samples spread less than this (peak to peak) has squared second differences
+#: near float64's smallest normal number (2.2e-308), where they lose their digits or vanish
+_MIN_SPREAD = 1e-140
+
+
+def _check_sums_normal(adev: np.ndarray, n_terms: np.ndarray, x: np.ndarray, segs) -> None:
+    """Finite samples that differ by so little (below about 1e-140 in any unit) that their Allan
+    sums underflow would give a zero or digit-less ADEV: refused. A channel constant in every
+    segment keeps its exact zero (absent terms downstream): that is a measurement, not a failure."""
+    small = (adev < _MIN_SPREAD) & (n_terms > 0)[:, None]
+    for col in np.flatnonzero(small.any(axis=0)):
+        spread = max(float(np.ptp(x[a:b, col])) for a, b in segs)
+        if 0.0 < spread < _MIN_SPREAD:
+            raise InputError(
+                f"rate{f' channel {col}' if x.shape[1] > 1 else ''}: samples vary by only {spread:.3g} "
+                "(peak to peak), so small that the Allan sums underflow float64; the values are not "
+                "a rate in SI units (check the scale)")
+
+
 class _Progress:
     """Turns work done in (channel, segment, tau) units into Progress events in taus."""
 
@@ -361,6 +380,7 @@ def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: boo
         avar = sums / (2.0 * (m.astype(np.float64) ** 2)[:, None] * n_terms[:, None])
     adev = np.sqrt(avar)
     _check_sums_finite(adev, n_terms, x, segs)
+    _check_sums_normal(adev, n_terms, x, segs)
     edf = _edf(alpha_out, m, lengths, overlapping)
     low, high = chi2_interval(adev, edf, confidence)
 

@@ -367,10 +367,15 @@ def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
     rate_unit = RATE_UNITS[kind]
     tau, adev, _, _, s_log = _usable(curve)
     if len(tau) == 0:
+        # the taus the curve was computed at still bound the model: a NaN range would fail later
+        # in any code that evaluates the model at tau_max (export, simulate)
+        grid = np.asarray(curve.tau_s, dtype=float)
+        grid = grid[np.isfinite(grid) & (grid > 0)]
+        lo, hi = (float(grid.min()), float(grid.max())) if grid.size else (math.nan, math.nan)
         return ErrorModel(kind=kind, rate_unit=rate_unit, white_si_per_sqrt_hz=0.0, gauss_markov=(),
                           random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0,
                           basis="no usable Allan curve (constant or empty channel?): no model",
-                          basis_codes=("no_curve",))
+                          basis_codes=("no_curve",), tau_min_s=lo, tau_max_s=hi)
     n, n_src = _pick(fit.terms.white, graphical.white)
     k, k_src = _pick(fit.terms.random_walk, graphical.random_walk)
     q, q_src = _pick(fit.terms.quantization, graphical.quantization)

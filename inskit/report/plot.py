@@ -52,14 +52,20 @@ def characterization_figure(char, *, title: str | None = None):
     for ax, kind in zip(axes[0], kinds):
         scale = DEG_PER_RAD if kind == "gyro" else 1.0
         unit = "deg/s" if kind == "gyro" else "m/s$^2$"
+        drawn_any = False
         for ch in (c for c in char.channels if c.kind == kind):
-            _draw_channel(ax, ch, scale)
+            drawn_any |= _draw_channel(ax, ch, scale)
             if ch.name in uncomp:  # issue 9: the curve before temperature compensation
                 u = uncomp[ch.name]["allan"]
-                ax.loglog(u["tau_s"], np.asarray(u["adev"]) * scale, "-", color=_COLORS[ch.name[-1]],
-                          lw=0.7, alpha=0.45, label=f"{ch.name[-1]} without T compensation")
+                ax.plot(u["tau_s"], _positive(np.asarray(u["adev"], dtype=float) * scale), "-",
+                        color=_COLORS[ch.name[-1]], lw=0.7, alpha=0.45,
+                        label=f"{ch.name[-1]} without T compensation")
         ax.set_xscale("log")
-        ax.set_yscale("log")
+        if drawn_any:
+            ax.set_yscale("log")
+        else:  # a log axis cannot show zeros (matplotlib would warn): say why the panel is empty
+            ax.text(0.5, 0.5, "no positive Allan deviation to draw\n(constant channel?)",
+                    transform=ax.transAxes, ha="center", va="center", fontsize=9)
         ax.grid(True, which="both", lw=0.3, alpha=0.6)
         ax.set_xlabel("averaging time tau [s]")
         ax.set_ylabel(f"Allan deviation [{unit}]")
@@ -84,23 +90,36 @@ def characterization_figure(char, *, title: str | None = None):
     return fig
 
 
-def _draw_channel(ax, ch, scale: float) -> None:
+def _positive(y: np.ndarray) -> np.ndarray:
+    """``y`` with its zero, negative and non-finite values as NaN: gaps on a log axis rather
+    than points matplotlib cannot place (and warns about)."""
+    y = np.asarray(y, dtype=float)
+    return np.where(np.isfinite(y) & (y > 0), y, np.nan)
+
+
+def _draw_channel(ax, ch, scale: float) -> bool:
+    """Draw one channel; True when it had at least one positive value to draw on a log axis."""
     c = ch.curve
     axis = ch.name[-1]
     color = _COLORS[axis]
     tau = c.tau_s
-    y = c.adev * scale
-    yerr = np.vstack([y - c.adev_low * scale, c.adev_high * scale - y])
-    ax.errorbar(tau, y, yerr=yerr, fmt="o", ms=2.5, lw=0.8, capsize=1.5, color=color,
-                alpha=0.8, label=f"{axis} measured")
+    ok = np.isfinite(c.adev) & (c.adev > 0)  # a constant channel's curve is 0 at every tau
+    y = c.adev[ok] * scale
+    low = np.where(np.isfinite(c.adev_low[ok]), c.adev_low[ok] * scale, y)
+    high = np.where(np.isfinite(c.adev_high[ok]), c.adev_high[ok] * scale, y)
+    yerr = np.vstack([np.clip(y - low, 0, None), np.clip(high - y, 0, None)])
+    if ok.any():
+        ax.errorbar(tau[ok], y, yerr=yerr, fmt="o", ms=2.5, lw=0.8, capsize=1.5, color=color,
+                    alpha=0.8, label=f"{axis} measured")
     dense = np.logspace(np.log10(tau[0]), np.log10(tau[-1]), 200)
-    ax.loglog(dense, _fit_adev(ch.fit.terms, dense) * scale, "-", color=color, lw=1.2,
-              label=f"{axis} fit")
-    ax.loglog(dense, ch.model.adev(dense) * scale, ":", color=color, lw=1.2,
-              label=f"{axis} filter model")
+    fit, model = _positive(_fit_adev(ch.fit.terms, dense) * scale), _positive(ch.model.adev(dense) * scale)
+    if np.isfinite(fit).any():
+        ax.plot(dense, fit, "-", color=color, lw=1.2, label=f"{axis} fit")
+    if np.isfinite(model).any():  # an empty model (all terms absent) is 0: nothing to draw
+        ax.plot(dense, model, ":", color=color, lw=1.2, label=f"{axis} filter model")
     g = ch.graphical
     if g.white.value is not None:
-        ax.loglog(dense, g.white.value / np.sqrt(dense) * scale, "--", color=color, lw=0.6,
+        ax.plot(dense, g.white.value / np.sqrt(dense) * scale, "--", color=color, lw=0.6,
                   alpha=0.6, gid=f"{axis}:N-line")
         ax.plot([1.0], [g.white.value * scale], "s", mfc="none", mec=color, ms=8, gid=f"{axis}:N")
     if g.bias_instability.value is not None and g.bias_instability.tau_s:
@@ -108,6 +127,7 @@ def _draw_channel(ax, ch, scale: float) -> None:
                 "v", mfc="none", mec=color, ms=9, gid=f"{axis}:B")
     if g.random_walk.value is not None:
         ax.plot([3.0], [g.random_walk.value * scale], "^", mfc="none", mec=color, ms=9, gid=f"{axis}:K")
+    return bool(ok.any())
 
 
 def _motion_panel(ax, st) -> None:
