@@ -21,7 +21,7 @@ from .errors import InputError, TooShortError
 from .log import AXES, Gap, ImuLog, QualityReport, SourceInfo
 from .timebase import about_sample, split_segments, time_base
 
-__all__ = ["MIN_SAMPLES", "SATURATION_FRACTION", "make_log", "sample_index_label"]
+__all__ = ["MIN_SAMPLES", "SATURATION_FRACTION", "TEMP_RANGE_C", "make_log", "sample_index_label"]
 
 _log = logging.getLogger(__name__)
 
@@ -29,6 +29,9 @@ _log = logging.getLogger(__name__)
 MIN_SAMPLES = 9
 #: A sample at or beyond this fraction of full scale counts as saturated.
 SATURATION_FRACTION = 0.999
+#: Temperatures a sensor can report [deg C]: none below absolute zero, no MEMS part works above
+#: a few hundred deg C; beyond is a damaged value or a wrong unit (raw counts, centi-degrees).
+TEMP_RANGE_C = (-273.15, 1000.0)
 
 _KINDS = ("none", "sample-clock", "host-arrival")
 
@@ -61,6 +64,17 @@ def _check_finite(name: str, arr: np.ndarray, label: Callable[[int], str]) -> No
         raise about_sample(InputError(
             f"{name} has {rows.size} non-finite (NaN or inf) sample(s), first at {label(i)}; "
             "remove or repair those samples"
+        ), i)
+
+
+def _check_temperature(temp: np.ndarray, label: Callable[[int], str]) -> None:
+    lo, hi = TEMP_RANGE_C
+    bad = (temp < lo) | (temp > hi)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise about_sample(InputError(
+            f"temp_c has {int(bad.sum())} sample(s) outside {lo:g}..{hi:g} degC, first {temp[i]:.6g} "
+            f"degC at {label(i)}: no sensor reads that (a damaged value or a wrong temperature unit)"
         ), i)
 
 
@@ -188,7 +202,8 @@ def make_log(
     Raises
     ------
     InputError
-        Bad shapes, no channels, NaN or infinite values (the sample index is named).
+        Bad shapes, no channels, NaN or infinite values, a temperature outside
+        :data:`TEMP_RANGE_C` (the sample index is named).
     TooShortError
         Fewer than :data:`MIN_SAMPLES` samples.
     TimestampError
@@ -203,6 +218,8 @@ def make_log(
                       ("accel_m_s2", _present(accel, absent["accel"])), ("temp_c", temp)):
         if arr is not None:
             _check_finite(name, arr, label)
+    if temp is not None:
+        _check_temperature(temp, label)
     sample_rate_hz = _rate(sample_rate_hz)
     h = _stamps(timestamp_kind, t_s, sample_rate_hz, n, label)
     # absent axes hold the reader's placeholder until here: the repeat test of the time base
@@ -300,7 +317,7 @@ def _report(tb, gaps, timestamp_kind, gyro, accel, temp, absent, gyro_fs, accel_
         duplicated=tb.duplicated,
         non_finite=int(non_finite_dropped),
         saturated=saturated,
-        temp_span_c=float(temp.max() - temp.min()) if temp is not None else None,
+        temp_span_c=float(temp.max()) - float(temp.min()) if temp is not None else None,
         policy=tb.policy,
         packet_loss=packet_loss,
         warnings=tuple(warnings),

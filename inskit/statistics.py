@@ -57,6 +57,19 @@ def channel_statistics(values) -> ChannelStats:
     x = x[np.isfinite(x)]
     if x.size == 0:
         return ChannelStats(math.nan, math.nan, math.nan, math.nan, 0)
-    std = float(np.std(x, ddof=1)) if x.size > 1 else math.nan
-    return ChannelStats(mean_si=float(np.mean(x)), std_si=std, min_si=float(np.min(x)),
-                        max_si=float(np.max(x)), samples=int(x.size))
+    lo, hi = float(np.min(x)), float(np.max(x))
+    # sums and squares in units of a power of two near the largest |value| (exact), so that
+    # values near float64's limits (1e154 squared, 1e308 summed) give the mean and std they have
+    # rather than an overflow; ordinary values are scaled by 1
+    e = math.frexp(max(abs(lo), abs(hi)))[1] if max(abs(lo), abs(hi)) > 2.0**500 else 0
+    xs = np.ldexp(x, -e) if e else x
+    std = _unscaled(float(np.std(xs, ddof=1)), e) if x.size > 1 else math.nan
+    return ChannelStats(mean_si=_unscaled(float(np.mean(xs)), e), std_si=std, min_si=lo, max_si=hi,
+                        samples=int(x.size))
+
+
+def _unscaled(v: float, e: int) -> float:
+    try:
+        return math.ldexp(v, e)
+    except OverflowError:  # a std of values spread over all of float64 (+-1.7e308) is beyond it
+        return math.copysign(math.inf, v)

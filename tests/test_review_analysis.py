@@ -87,18 +87,25 @@ def test_write_report_onto_a_directory_is_bad_input(tmp_path):
 
 def test_terms_table_of_a_constant_channel_prints_no_nan(tmp_path):
     # a stuck gyro axis (every sample the same) has ADEV 0 at every tau: no point to check the
-    # model against, which the table says in words instead of "ratio nan at tau nan s"
-    from inskit.characterization import characterize
+    # model against, which the table says in words instead of "ratio nan at tau nan s".
+    # characterize refuses such a log (test_fuzz_pipeline.py); the API still builds the channel
+    import dataclasses
+
+    from inskit.allan.deviation import allan_deviation
+    from inskit.characterization import characterize, characterize_channel
     from inskit.io import load
     from inskit.report.tables import format_terms_table
 
     rng = np.random.default_rng(3)
     n = 6000
-    x, z = rng.normal(0, 1e-3, n), rng.normal(0, 1e-3, n)
-    rows = "".join(f"{i / 100:.2f},{x[i]:.6g},0.01,{z[i]:.6g}\n" for i in range(n))
+    x, y, z = rng.normal(0, 1e-3, n), rng.normal(0, 1e-3, n), rng.normal(0, 1e-3, n)
+    rows = "".join(f"{i / 100:.2f},{x[i]:.6g},{y[i]:.6g},{z[i]:.6g}\n" for i in range(n))
     path = tmp_path / "stuck.csv"
     path.write_text("t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s\n" + rows)
-    table = format_terms_table(characterize(load(path)))
+    char = characterize(load(path))
+    stuck = characterize_channel(allan_deviation(np.full(n, 0.01), 100.0), "gyro_y", "gyro")
+    char = dataclasses.replace(char, channels=(char.channels[0], stuck, char.channels[2]))
+    table = format_terms_table(char)
     block = table.split("gyro_y")[1].split("gyro_z")[0]
     assert "model not checked" in block
     assert "nan" not in table

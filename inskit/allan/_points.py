@@ -6,11 +6,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.optimize import lsq_linear, nnls
 from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), light to import
 
 from ..errors import InputError
 
-__all__ = ["correlation_inflation", "curve_points", "wls_line"]
+__all__ = ["correlation_inflation", "curve_points", "nonnegative_lstsq", "wls_line"]
 
 
 def curve_points(curve):
@@ -70,3 +71,17 @@ def wls_line(x, y, s):
     if det <= 0:
         return float("nan"), float("nan")
     return float((sw * sxy - sx * sy) / det), float(math.sqrt(sw / det))
+
+
+def nonnegative_lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """argmin ||a x - b|| subject to x >= 0.
+
+    scipy's Lawson-Hanson ``nnls`` stops with a RuntimeError after 3 n iterations, which a
+    nearly rank-deficient design reaches: a noise-free ramp, fitted exactly by one term while the
+    others sit at rounding level (condition ~1e10), needs more. It gets 50 n; should that too run
+    out, the bounded-variable least squares of ``lsq_linear`` (which always returns) is used.
+    """
+    try:
+        return nnls(a, b, maxiter=50 * a.shape[1])[0]
+    except RuntimeError:
+        return lsq_linear(a, b, bounds=(0.0, np.inf), method="bvls").x

@@ -21,7 +21,7 @@ import numpy as np
 # the 0.5 s that importing scipy.stats adds to every run
 from scipy.special import gammaincinv
 
-from ..errors import ConfigError
+from ..errors import ConfigError, InputError
 
 __all__ = [
     "ALPHAS",
@@ -194,8 +194,11 @@ def chi2_interval(dev: np.ndarray, edf: np.ndarray, confidence: float
     tail = (1.0 - confidence) / 2.0
     ok = edf > 0
     e = np.where(ok, edf, 1.0)
-    low = dev * np.sqrt(e / (2.0 * gammaincinv(e / 2.0, 1.0 - tail)))
-    high = dev * np.sqrt(e / (2.0 * gammaincinv(e / 2.0, tail)))
+    # as edf -> 0 the lower chi-squared quantile underflows to 0: the upper bound is then +inf,
+    # the right limit (next to no degrees of freedom bound nothing), not a fault to warn about
+    with np.errstate(divide="ignore", over="ignore"):
+        low = dev * np.sqrt(e / (2.0 * gammaincinv(e / 2.0, 1.0 - tail)))
+        high = dev * np.sqrt(e / (2.0 * gammaincinv(e / 2.0, tail)))
     return np.where(ok, low, np.nan), np.where(ok, high, np.nan)
 
 
@@ -235,7 +238,10 @@ def noise_alpha_acf(cluster_avg: np.ndarray, dmax: int = 2) -> int:
         alpha, clipped to 2..-2. Riley & Greenhall (2004): linear detrend, then difference until
         rho = r1 / (1 + r1) < 0.25; alpha = -round(2 rho) - 2 d for frequency data.
     """
-    x = _detrend_linear(np.asarray(cluster_avg, dtype=np.float64))
+    x = _finite_scaled(cluster_avg, "cluster_avg")
+    if x.size < 3:  # no lag-1 correlation to measure: white rate, the usual default
+        return 0
+    x = _detrend_linear(x)
     d = 0
     while True:
         r1 = _lag1_acf(x)
@@ -245,6 +251,17 @@ def noise_alpha_acf(cluster_avg: np.ndarray, dmax: int = 2) -> int:
             return int(min(2, max(-2, alpha)))
         x = np.diff(x)
         d += 1
+
+
+def _finite_scaled(values, name: str) -> np.ndarray:
+    """``values`` as float64 divided by a power of two near their largest magnitude: the ACF and
+    the B1 ratio do not depend on the scale, and their squares then neither overflow (|x| above
+    1e154) nor vanish (below 1e-154)."""
+    x = np.asarray(values, dtype=np.float64).ravel()
+    if not np.isfinite(x).all():
+        raise InputError(f"{name} holds non-finite values; give finite cluster averages")
+    peak = float(np.max(np.abs(x))) if x.size else 0.0
+    return np.ldexp(x, -math.frexp(peak)[1]) if peak > 0 else x
 
 
 def _b1_theory(n: int, mu: int) -> float:
@@ -261,10 +278,10 @@ def noise_alpha_b1(cluster_avg: np.ndarray, previous_alpha: int | None = None) -
     white (alpha 2) from flicker (alpha 1) angle noise; that case keeps ``previous_alpha`` when it
     is one of the two, else takes 1, the smaller edf (the wider, conservative interval).
     """
-    y = np.asarray(cluster_avg, dtype=np.float64)
+    y = _finite_scaled(cluster_avg, "cluster_avg")
     n = y.size
-    avar = 0.5 * float(np.mean(np.diff(y) ** 2))
-    if n < 3 or avar <= 0:
+    avar = 0.5 * float(np.mean(np.diff(y) ** 2)) if n >= 3 else 0.0
+    if avar <= 0:
         return 0 if previous_alpha is None else int(previous_alpha)
     ratio = float(np.var(y, ddof=1)) / avar
     # candidates ordered by mu = -2 (alpha 2/1), -1 (0), 0 (-1), 1 (-2); B1 grows with mu
@@ -290,14 +307,21 @@ def identify_alpha(theta: np.ndarray, m: int, previous: int | None) -> int:
     noisy B1 on a handful of points never narrows an interval.
     """
     k = (theta.shape[0] - 1) // m
-    if k >= _ACF_MIN_CLUSTERS:
-        use = min(k, _ACF_MAX_CLUSTERS)
-        first = ((k - use) // 2) * m  # a central stretch: the log's ends may hold warm-up
-        return noise_alpha_acf(np.diff(theta[first:first + (use + 1) * m:m]))
-    if k >= _B1_MIN_CLUSTERS:
-        b1 = noise_alpha_b1(np.diff(theta[:(k + 1) * m:m]), previous)
-        return b1 if previous is None else min(previous, b1)
-    return 0 if previous is None else previous
+    keep = 0 if previous is None else previous
+    # a phase that overflowed float64 (inf - inf here) gives non-finite cluster sums: the alpha
+    # helpers refuse them, the previous alpha is kept, and allan_deviation refuses the data next
+    try:
+        with np.errstate(invalid="ignore", over="ignore"):
+            if k >= _ACF_MIN_CLUSTERS:
+                use = min(k, _ACF_MAX_CLUSTERS)
+                first = ((k - use) // 2) * m  # a central stretch: the log's ends may hold warm-up
+                return noise_alpha_acf(np.diff(theta[first:first + (use + 1) * m:m]))
+            if k >= _B1_MIN_CLUSTERS:
+                b1 = noise_alpha_b1(np.diff(theta[:(k + 1) * m:m]), previous)
+                return b1 if previous is None else min(previous, b1)
+    except InputError:
+        return keep
+    return keep
 
 
 def check_alpha(alpha, n_tau: int, n_ch: int) -> np.ndarray | None:

@@ -11,9 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import nnls
-
-from ._points import correlation_inflation, curve_points
+from ._points import correlation_inflation, curve_points, nonnegative_lstsq
 from .terms import (AVAR_BASIS, NO_POINTS, TERM_NAMES, DroppedTerm, FitResult, NoiseTerms, TermEstimate,
                     absent_term, term_units)
 
@@ -21,8 +19,7 @@ __all__ = ["fit_terms"]
 
 
 def _wnnls(design, v, sigma_v):
-    coef, _ = nnls(design / sigma_v[:, None], v / sigma_v)
-    return coef
+    return nonnegative_lstsq(design / sigma_v[:, None], v / sigma_v)
 
 
 def fit_terms(curve, kind: str) -> FitResult:
@@ -66,7 +63,10 @@ def fit_terms(curve, kind: str) -> FitResult:
         return FitResult(terms=NoiseTerms(method="fit", **terms), chi2=float("nan"), dof=0,
                          reduced_chi2=float("nan"), tau_from_s=float("nan"), tau_to_s=float("nan"),
                          dropped=tuple(DroppedTerm(n, code, why) for n in TERM_NAMES))
-    v = np.exp(2.0 * y)
+    # AVAR is linear in the squared coefficients, so the fit runs in units of the curve's median
+    # ADEV: exp(2 ln ADEV) would overflow above 1e154 and lose digits below 1e-154 (any unit)
+    shift = float(np.median(y))
+    v = np.exp(2.0 * (y - shift))
     # relative std of AVAR = 2 * relative std of ADEV = sqrt(2/edf)
     rel_v = 2.0 * s
     full = np.column_stack([AVAR_BASIS[n](tau) for n in TERM_NAMES])
@@ -119,7 +119,7 @@ def fit_terms(curve, kind: str) -> FitResult:
     if active:
         for a, c, sg in zip(active, coef, sig):
             val = math.sqrt(c)
-            values[TERM_NAMES[a]] = (val, float(sg / (2.0 * val)))
+            values[TERM_NAMES[a]] = (val * math.exp(shift), float(sg / (2.0 * val)) * math.exp(shift))
     else:
         chi2, dof = float(np.sum((v / sigma_v) ** 2)), len(tau)
     why_dropped = {d.term: d for d in dropped}

@@ -22,9 +22,10 @@ from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import minimize_scalar, nnls
+from scipy.optimize import minimize_scalar
 from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), light to import
 
+from ..allan._points import nonnegative_lstsq
 from ..allan.terms import AVAR_BASIS, BI_FACTOR, RATE_UNITS, TERM_UNITS
 from .._frozen import ValueEquality
 from ..docfile import json_number as _num, quantity
@@ -333,7 +334,7 @@ def _gm_bank(tau, avar, s_log, fixed_avar):
     coef = np.zeros(len(ts))
     for _ in range(6):
         sig = 2 * s_log * np.maximum(model, 1e-300)
-        coef, _ = nnls(design / sig[:, None], (avar - fixed_avar) / sig)
+        coef = nonnegative_lstsq(design / sig[:, None], (avar - fixed_avar) / sig)
         model = fixed_avar + design @ coef
     return tuple(GaussMarkov(sigma_si=float(math.sqrt(c)), correlation_time_s=float(t))
                  for c, t in zip(coef, ts) if c > 0)
