@@ -210,6 +210,11 @@ def _refuse_empty_models(log: ImuLog, results: Sequence[ChannelResult]) -> None:
     if not empty:
         return
     ch = empty[0]
+    taus = len(ch.curve.tau_s)
+    if taus < 3:  # a user grid: three points make the shortest slope region
+        raise InputError(f"{log.source.path or 'log'}: {taus} tau(s) cannot identify noise terms (a "
+                         "slope region needs three points); give at least three taus over a decade "
+                         "or more (--tau-s, tau_s=) or use the default grid")
     ramp = ch.fit.terms.ramp if ch.fit.terms.ramp.value is not None else ch.graphical.ramp
     seen = (f"; its curve is a rate ramp R = {ramp.value:.3g} {ramp.unit}, which is a drift, not noise"
             if ramp.value is not None else "")

@@ -146,6 +146,29 @@ def _raw_counts(rng):
     return np.column_stack([d[:, 0], g, a])
 
 
+def _with_constant_temperature(rng):
+    d = _base(2000, 100.0, rng)
+    return np.column_stack([d, np.full(2000, 25.0)]), HEADER + ("temp_c",)
+
+
+def _no_gyro_z(rng):
+    return _base(2000, 100.0, rng)[:, :3], HEADER[:3]
+
+
+def _stuck_accel(rng):
+    d = _base(2000, 100.0, rng)
+    d[:, 4:7] = [0.0, 0.0, 9.81]
+    return d
+
+
+def _gaps(rng):
+    """Eleven gaps of 0.5 s, one every 3 s: twelve segments analysed separately."""
+    d = _base(4200, 100.0, rng)
+    keep = np.ones(4200, bool)
+    keep[np.arange(300, 4200, 350)[:, None] + np.arange(50)] = False
+    return d[keep]
+
+
 _RAW_HEADER = ("t_s", "gyro_x_lsb", "gyro_y_lsb", "gyro_z_lsb", "accel_x_lsb", "accel_y_lsb",
                "accel_z_lsb")
 
@@ -185,6 +208,15 @@ CASES = {
     "accel_only": (_two_level, ["--sensors", "accel"], {}, dict(sensors=("accel",)), None, None),
     "one_hz": (_one_hz, [], {}, ALL, None, None),
     "eight_khz": (_eight_khz, [], {}, ALL, None, (SIGMA_G, 8000.0)),
+    "user_grid_one_tau": (_two_level, ["--tau-s", "0.1"], {}, dict(tau_s=[0.1]),
+                          r"1 tau\(s\) cannot identify noise terms", None),
+    "stuck_accel": (_stuck_accel, [], {}, ALL,
+                    r"accel_x is stuck: all 2000 samples analysed read 0 m/s\^2 \(also stuck: accel_y, accel_z\)"
+                    r".*--sensors gyro", None),
+    "no_gyro_z": (_no_gyro_z, [], {}, ALL, None, None),
+    "constant_temperature": (_with_constant_temperature, [], {}, ALL, None, (SIGMA_G, 100.0)),
+    "gaps_non_overlapping": (_gaps, ["--non-overlapping"], {}, dict(overlapping=False), None,
+                             (SIGMA_G, 100.0)),
     "raw_counts_mpu6050": (_raw_counts, ["--sensor", "mpu6050"], {"sensor": "mpu6050"},
                            ALL, None, None),
 }
@@ -193,8 +225,8 @@ CASES = {
 def _write(path: Path, name: str, rng) -> Path:
     builder = CASES[name][0]
     d = builder(rng)
-    header = _RAW_HEADER if builder is _raw_counts else HEADER
-    fmt = ["%.17g"] + (["%d"] * 6 if builder is _raw_counts else ["%.17g"] * 6)
+    d, header = d if isinstance(d, tuple) else (d, _RAW_HEADER if builder is _raw_counts else HEADER)
+    fmt = ["%.17g"] + (["%d"] if builder is _raw_counts else ["%.17g"]) * (d.shape[1] - 1)
     np.savetxt(path, d, delimiter=",", header=",".join(header), comments="", fmt=fmt)
     return path
 
@@ -305,12 +337,11 @@ def _model_stages_api(imu, log, tmp_path, sensors):
             assert str(exc).strip() and "\n" not in str(exc).strip(), exc
             continue
         _check_document(written)
-    if "gyro" not in sensors:
-        return
+    gyro = {"gyro_x", "gyro_y", "gyro_z"} <= set(imu.names)
     try:
         res = simulate_drift(imu, duration_s=10.0, runs=4, times=20)  # the analytic one as well
     except InskitError as exc:
-        assert str(exc).strip(), exc
+        assert not gyro and "gyro" in str(exc), exc  # a model of the three gyro axes simulates
     else:
         for stats in (res.analytic, res.monte_carlo):
             sigma = np.asarray(stats.sigma_rad)
@@ -329,6 +360,7 @@ def _calibration_s(duration_s: float) -> float:
 
 
 def _model_stages_cli(cli, rep, csv, tmp_path, extra, sensors, duration_s):
+    channels, gyros = set(json.loads(rep.read_text())["channels"]), {"gyro_x", "gyro_y", "gyro_z"}
     for fmt, suffix in FORMATS.items():
         out = tmp_path / f"cli_{fmt}{suffix}"
         rc, err = cli("export-ekf-config", rep, "--format", fmt, "-o", out, "-q")
@@ -343,7 +375,7 @@ def _model_stages_cli(cli, rep, csv, tmp_path, extra, sensors, duration_s):
         out = tmp_path / "drift.json"
         rc, err = cli("simulate", rep, *opts, "-q", "-o", out)
         if rc != 0:
-            assert "gyro" not in sensors, err  # a gyro model always simulates
+            assert not gyros <= channels, err  # a model of the three gyro axes always simulates
             _one_line(rc, err, r"gyro")
             continue
         doc = _check_document(out)

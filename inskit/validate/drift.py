@@ -117,11 +117,18 @@ def _gyro_axes(log, model) -> tuple[list[int], dict]:
     if not present:
         raise InputError(f"{_where(log)}: the log has no gyro samples (all gyro axes absent); drift "
                          "validation integrates the gyro")
+    if len(present) < 3:  # the attitude is integrated from all three rates (rotation_vectors)
+        raise InputError(f"{_where(log)}: the log has no {', '.join(sorted(f'gyro_{a}' for a in AXES if f'gyro_{a}' in absent))}; "
+                         "drift validation integrates the attitude from all three gyro axes")
     names = set(model.names)
     axes = [i for i in present if f"gyro_{AXES[i]}" in names]
     if not axes:
         raise InputError(f"the model ({model.report_path or 'in memory'}) has no gyro channel for the "
                          f"log's axes {[f'gyro_{AXES[i]}' for i in present]}")
+    if len(axes) < 3:
+        raise InputError(f"the model ({model.report_path or 'in memory'}) has no "
+                         f"{', '.join(f'gyro_{AXES[i]}' for i in present if i not in axes)}; drift "
+                         "validation integrates the attitude from all three gyro axes")
     return axes, {i: model[f"gyro_{AXES[i]}"] for i in axes}
 
 
