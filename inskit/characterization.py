@@ -196,17 +196,11 @@ def _other_sensor_hint(log: ImuLog, bad_kinds: set) -> str:
     return "check the sensor and its wiring, and record again"
 
 
-def _empty_model(ch: ChannelResult) -> bool:
-    m = ch.model
-    return not (m.white_si_per_sqrt_hz > 0 or m.gauss_markov or m.random_walk_si_per_s_per_sqrt_hz > 0
-                or m.quantization_si_s > 0)
-
-
 def _refuse_empty_models(log: ImuLog, results: Sequence[ChannelResult]) -> None:
     """A channel whose curve holds no noise term of a filter model (white, bias instability,
     random walk, quantization), e.g. a noise-free drifting rate, would export as a model of zero
     noise: a filter told that the sensor is perfect, a drift simulation of 0 deg. Refused."""
-    empty = [ch for ch in results if _empty_model(ch)]
+    empty = [ch for ch in results if ch.model.noise_free]
     if not empty:
         return
     ch = empty[0]

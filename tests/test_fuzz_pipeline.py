@@ -468,3 +468,49 @@ def test_degenerate_characterization_plots_without_warnings(tmp_path):
     gyro_ax, accel_ax = characterization_figure(char).axes
     assert "no positive Allan deviation" in " ".join(t.get_text() for t in gyro_ax.texts)
     assert accel_ax.get_yscale() == "log" and len(accel_ax.get_lines()) > 0
+
+
+@pytest.mark.parametrize("dead", [("gyro_x",), ("accel_x", "accel_y", "accel_z")])
+def test_a_report_with_noise_free_channels_is_refused_downstream(dead, tmp_path, cli):
+    """A report whose models hold no noise term (built through the API from a stuck channel, or
+    written before characterize refused those): every export, the drift simulation and the
+    validation refuse it in one line naming the channels, instead of a filter that trusts the
+    sensor as perfect (filterpy: K_max = 0, or a ZeroDivisionError), 0 deg of drift, or a rest
+    test against a noise floor of 0 rad/s."""
+    import dataclasses
+
+    import inskit
+    from inskit.characterization import characterize_channel
+    from inskit.errors import InskitError
+    from inskit.export import export
+
+    d = _two_level(np.random.default_rng(7))
+    csv = tmp_path / "log.csv"
+    np.savetxt(csv, d, delimiter=",", header=",".join(HEADER), comments="", fmt="%.17g")
+    char = inskit.characterize(inskit.load(csv))
+    flat = inskit.allan_deviation(np.zeros(2000), 100.0)
+    chans = tuple(characterize_channel(flat, ch.name, ch.kind, ch.statistics) if ch.name in dead else ch
+                  for ch in char.channels)
+    rep = tmp_path / "report.json"
+    inskit.write_report(dataclasses.replace(char, channels=chans), rep)
+    imu = inskit.load_model(rep)
+    names = ", ".join(dead)
+    for fmt, suffix in FORMATS.items():
+        with pytest.raises(InskitError):
+            export(imu, fmt)
+        rc, err = cli("export-ekf-config", rep, "--format", fmt, "-o", tmp_path / f"x{suffix}", "-q")
+        _one_line(rc, err, names if fmt == "filterpy" else dead[0])
+    gyro_dead = dead[0].startswith("gyro")
+    rc, err = cli("simulate", rep, "--analytic-only", "--duration-s", "60", "--times", "20", "-q")
+    if gyro_dead:
+        _one_line(rc, err, rf"no noise term for {names} .*predicts no drift")
+        rc, err = cli("simulate", rep, "--analytic-only", "--duration-s", "60", "--times", "20", "-q",
+                      "--turn-on-bias", "0.1")  # a turn-on bias alone drifts: a real prediction
+        assert rc == 0, err
+    else:
+        assert rc == 0, err  # the accelerometers play no part in the attitude drift
+    rc, err = cli("validate", csv, "--model", rep, "--calibration-s", "1", "-q")
+    if gyro_dead:
+        _one_line(rc, err, rf"predicts no drift for {names} \(no noise term\)")
+    else:
+        assert rc in (0, 3), err

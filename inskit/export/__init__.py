@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import importlib
 
-from ..errors import ConfigError
+from ..errors import ConfigError, InputError
 
 __all__ = ["FORMATS", "ExportOptions", "ExportResult", "export"]
 
@@ -47,6 +47,11 @@ def export(imu, fmt: str, opts=None):
 
     opts = opts or ExportOptions()
     _check_steps(imu, fmt, opts)
+    silent = [n for n in imu.names if imu[n].noise_free]
+    if silent:  # e.g. a report written before characterize refused stuck channels
+        raise InputError(f"{', '.join(silent)}: the model has no noise term (white, Gauss-Markov, "
+                         "random walk or quantization); a filter given it would trust the sensor "
+                         "as perfect: characterize the log again")
     mod, fn = FORMATS[fmt]
     func = getattr(importlib.import_module(f"{__name__}.{mod}"), fn)
     return func(imu, opts)

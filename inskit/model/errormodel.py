@@ -144,6 +144,13 @@ class ErrorModel(ValueEquality):
     tau_max_s: float = math.nan
 
     @property
+    def noise_free(self) -> bool:
+        """True when no term is left (no white, Gauss-Markov, random walk or quantization): a
+        filter or a drift simulation given this model would treat the sensor as perfect."""
+        return not (self.white_si_per_sqrt_hz > 0 or self.gauss_markov
+                    or self.random_walk_si_per_s_per_sqrt_hz > 0 or self.quantization_si_s > 0)
+
+    @property
     def units(self) -> dict:
         """Unit of each coefficient: white, gauss_markov sigma, random_walk, quantization."""
         u = TERM_UNITS[self.kind]

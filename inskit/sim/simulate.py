@@ -125,6 +125,12 @@ def simulate_drift(model: ImuErrorModel, *, duration_s: float, runs: int = 1000,
         Refuse a Monte Carlo needing more (default half the free memory).
     """
     models = model_by_axis(model.channels, "gyro")
+    silent = [f"gyro_{a}" for a, m, b in zip("xyz", models, turn_on_bias_si or (0.0,) * 3)
+              if m.noise_free and not b]
+    if silent:  # its drift would print as 0 deg: a number, but not what the sensor does
+        raise InputError(f"the model ({model.report_path or 'in memory'}) has no noise term for "
+                         f"{', '.join(silent)} and no turn-on bias is asked: it predicts no drift; "
+                         "characterize the log again")
     traj = trajectory if trajectory is not None else Static()
     f = float(sample_rate_hz if sample_rate_hz is not None else model.sample_rate_hz)
     if getattr(traj, "sample_rate_hz", None):

@@ -198,6 +198,10 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
     if min_windows < 1:
         raise ConfigError(f"min_windows must be at least 1, got {min_windows}")
     axes, models = _gyro_axes(log, model)
+    silent = [f"gyro_{AXES[i]}" for i in axes if models[i].noise_free]
+    if silent:  # before the rest test, whose noise floor would be 0 rad/s
+        raise InputError(f"the model ({model.report_path or 'in memory'}) predicts no drift for "
+                         f"{', '.join(silent)} (no noise term): there is nothing to validate")
     fs = float(log.sample_rate_hz)
     cal_n = int(round(calibration_s * fs))
     longest = max(b - a for a, b in log.segments)
