@@ -188,7 +188,10 @@ def _ols(A: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     n, p = A.shape
     s2 = float(res @ res) / max(n - p, 1)
     cov = s2 * np.linalg.pinv(A.T @ A)
-    r = float(np.corrcoef(res[:-1], res[1:])[0, 1]) if n > 3 and res.std() > 0 else 0.0
+    # lag-1 correlation by hand: np.corrcoef warns (0/0) when one of the two halves is constant
+    a, b = res[:-1] - res[:-1].mean(), res[1:] - res[1:].mean()
+    den = math.sqrt(float(a @ a) * float(b @ b)) if n > 3 else 0.0
+    r = float(a @ b) / den if den > 0 else 0.0
     r = min(max(r if math.isfinite(r) else 0.0, 0.0), 0.99)
     n_eff = n * (1 - r) / (1 + r)
     return coef, np.sqrt(np.diag(cov) * n / max(n_eff, 1.0)), float(n_eff)

@@ -130,3 +130,15 @@ def test_an_impossible_temperature_is_refused_with_its_sample(bad, index):
     with pytest.raises(InputError, match=rf"temp_c .*outside -273.15..1000 degC.*sample index {index}"):
         make_log(gyro_rad_s=np.zeros((100, 3)), temp_c=temp, sample_rate_hz=FS, rate_source="option",
                  timestamp_kind="none", source=SourceInfo())
+
+
+def test_temperature_fit_residuals_with_a_constant_half_have_no_correlation_warning():
+    """Residuals [1, 1, 1, -3] (orthogonal to the design below) have a constant first half:
+    np.corrcoef divided 0 by 0 there (a RuntimeWarning); no correlation can be measured there, and
+    the least squares is the closed form (the design's columns are orthogonal to y: coef 0)."""
+    from inskit.temperature import _ols
+
+    design = np.array([[1.0, 0.0], [1.0, 1.0], [1.0, 2.0], [1.0, 1.0]])
+    coef, stderr, n_eff = _ols(design, np.array([1.0, 1.0, 1.0, -3.0]))
+    np.testing.assert_allclose(coef, 0.0, atol=1e-12)
+    assert 0.0 < n_eff <= 4.0 and np.isfinite(stderr).all()
