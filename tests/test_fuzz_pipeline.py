@@ -14,6 +14,7 @@ density of i.i.d. samples of std sigma at rate f is N = sigma / sqrt(f) (docs/th
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import re
@@ -339,7 +340,8 @@ def _model_stages_api(imu, log, tmp_path, sensors):
         _check_document(written)
     gyro = {"gyro_x", "gyro_y", "gyro_z"} <= set(imu.names)
     try:
-        res = simulate_drift(imu, duration_s=10.0, runs=4, times=20)  # the analytic one as well
+        # the analytic prediction as well; at most 20 000 steps a run (8 kHz: 2.5 s)
+        res = simulate_drift(imu, duration_s=_mc_duration_s(imu.sample_rate_hz), runs=4, times=20)
     except InskitError as exc:
         assert not gyro and "gyro" in str(exc), exc  # a model of the three gyro axes simulates
     else:
@@ -352,6 +354,11 @@ def _model_stages_api(imu, log, tmp_path, sensors):
         assert str(exc).strip() and "\n" not in str(exc).strip(), exc
     else:
         assert v.verdict in ("pass", "fail"), v.verdict
+
+
+def _mc_duration_s(rate_hz: float) -> float:
+    """A tiny Monte Carlo: 10 s, or 20 000 steps at a high rate."""
+    return min(10.0, 20_000 / rate_hz)
 
 
 def _calibration_s(duration_s: float) -> float:
@@ -369,8 +376,9 @@ def _model_stages_cli(cli, rep, csv, tmp_path, extra, sensors, duration_s):
             continue
         assert "Traceback" not in err and "Warning" not in err, err
         _check_document(out)
+    rate_hz = json.loads(rep.read_text())["source"]["sample_rate_hz"]
     sims = (["--analytic-only", "--duration-s", "60", "--times", "20"],
-            ["--runs", "4", "--duration-s", "10", "--times", "20"])
+            ["--runs", "4", "--duration-s", f"{_mc_duration_s(rate_hz):g}", "--times", "20"])
     for opts in sims:
         out = tmp_path / "drift.json"
         rc, err = cli("simulate", rep, *opts, "-q", "-o", out)
@@ -451,7 +459,7 @@ def test_degenerate_characterization_plots_without_warnings(tmp_path):
 
     import inskit
     from inskit.characterization import characterize_channel
-    from inskit.report.plot import plot_characterization
+    from inskit.report.plot import characterization_figure
 
     d = _two_level(np.random.default_rng(7))
     log = inskit.ImuLog(t_s=d[:, 0], sample_rate_hz=100.0, gyro_rad_s=d[:, 1:4], accel_m_s2=d[:, 4:7])
@@ -461,13 +469,11 @@ def test_degenerate_characterization_plots_without_warnings(tmp_path):
     assert all(ch.model.basis_codes == ("no_curve",) for ch in gyros)  # what the API returns
     assert all(0 < ch.model.tau_min_s < ch.model.tau_max_s for ch in gyros)  # never a NaN range
     char = dataclasses.replace(char, channels=gyros + char.channels[3:])
-    png = plot_characterization(char, tmp_path / "dead.png")
-    assert png.read_bytes()[:4] == b"\x89PNG"
-    from inskit.report.plot import characterization_figure
-
-    gyro_ax, accel_ax = characterization_figure(char).axes
+    fig = characterization_figure(char)
+    gyro_ax, accel_ax = fig.axes
     assert "no positive Allan deviation" in " ".join(t.get_text() for t in gyro_ax.texts)
     assert accel_ax.get_yscale() == "log" and len(accel_ax.get_lines()) > 0
+    fig.savefig(io.BytesIO(), format="png", dpi=40)  # a full draw: where log axes autoscale
 
 
 @pytest.mark.parametrize("dead", [("gyro_x",), ("accel_x", "accel_y", "accel_z")])
