@@ -117,11 +117,18 @@ def _gyro_axes(log, model) -> tuple[list[int], dict]:
     if not present:
         raise InputError(f"{_where(log)}: the log has no gyro samples (all gyro axes absent); drift "
                          "validation integrates the gyro")
+    if len(present) < 3:  # the attitude is integrated from all three rates (rotation_vectors)
+        raise InputError(f"{_where(log)}: the log has no {', '.join(sorted(f'gyro_{a}' for a in AXES if f'gyro_{a}' in absent))}; "
+                         "drift validation integrates the attitude from all three gyro axes")
     names = set(model.names)
     axes = [i for i in present if f"gyro_{AXES[i]}" in names]
     if not axes:
         raise InputError(f"the model ({model.report_path or 'in memory'}) has no gyro channel for the "
                          f"log's axes {[f'gyro_{AXES[i]}' for i in present]}")
+    if len(axes) < 3:
+        raise InputError(f"the model ({model.report_path or 'in memory'}) has no "
+                         f"{', '.join(f'gyro_{AXES[i]}' for i in present if i not in axes)}; drift "
+                         "validation integrates the attitude from all three gyro axes")
     return axes, {i: model[f"gyro_{AXES[i]}"] for i in axes}
 
 
@@ -191,6 +198,10 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
     if min_windows < 1:
         raise ConfigError(f"min_windows must be at least 1, got {min_windows}")
     axes, models = _gyro_axes(log, model)
+    silent = [f"gyro_{AXES[i]}" for i in axes if models[i].noise_free]
+    if silent:  # before the rest test, whose noise floor would be 0 rad/s
+        raise InputError(f"the model ({model.report_path or 'in memory'}) predicts no drift for "
+                         f"{', '.join(silent)} (no noise term): there is nothing to validate")
     fs = float(log.sample_rate_hz)
     cal_n = int(round(calibration_s * fs))
     longest = max(b - a for a, b in log.segments)
