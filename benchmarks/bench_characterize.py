@@ -41,6 +41,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hours", type=float, default=8.0)
     ap.add_argument("--rate-hz", type=float, default=50.0)
+    ap.add_argument("--timeout-s", type=float, default=900.0,
+                    help="bound on the whole-CLI run (a hung run ends the benchmark, not the machine)")
     a = ap.parse_args()
     path = HERE / "_data" / f"static_{a.hours:g}h_{a.rate_hz:g}hz.csv"
     if not path.exists():
@@ -75,9 +77,14 @@ def main() -> None:
     print(f"report    {t4 - t3:7.2f} s")
     print(f"plot      {t5 - t4:7.2f} s")
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "inskit", "characterize", str(path), "-q",
-                    "-o", str(out / "report_cli.json"), "--plot", str(out / "adev_cli.png")],
-                   check=True, stdout=subprocess.DEVNULL)
+    try:
+        run = subprocess.run([sys.executable, "-m", "inskit", "characterize", str(path), "-q",
+                              "-o", str(out / "report_cli.json"), "--plot", str(out / "adev_cli.png")],
+                             stdout=subprocess.DEVNULL, timeout=a.timeout_s)
+    except subprocess.TimeoutExpired:  # run() has killed the child
+        sys.exit(f"whole CLI run: no result after {a.timeout_s:g} s (--timeout-s)")
+    if run.returncode != 0:
+        sys.exit(f"whole CLI run failed (exit {run.returncode})")
     print(f"whole CLI run {time.perf_counter() - t:7.2f} s")
 
 

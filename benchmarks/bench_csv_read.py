@@ -10,13 +10,17 @@ and imports included) is its own:
 * ``inskit``: :func:`inskit.io.csv.read_csv` (the whole reader: parse, checks, time base, log),
   with the progress callback counting events;
 * ``inskit-parse``: its streaming parse alone (:class:`inskit.io.csv.stream.TextLog`), to
-  compare with the parse-only peers;
-* ``old-inskit``: what the reader did before (whole file in memory, decoded, one
+  compare with the parse-only peers; plain pieces go to ``pyarrow.csv`` (a core dependency);
+* ``inskit-numpy``: the same parse with every piece on the numpy path (one
+  :func:`numpy.loadtxt` pass per piece), the path a piece pyarrow refuses takes;
+* ``old-inskit``: what the reader did before streaming (whole file in memory, decoded, one
   ``numpy.fromstring`` pass), the parse alone;
 * ``numpy.loadtxt``: the parse alone (numpy's C reader);
 * ``pandas.read_csv``: the parse alone, when pandas is installed.
 
-Wall times on a shared machine move with its load; CPU time (user + system) is printed too.
+Wall times on a shared machine move with its load; CPU time (user + system) is printed too, and
+the load average before the run. pyarrow parses on several threads, so its CPU time can exceed
+its wall time.
 The last line is ``ratio NNx``: the old reader's wall time over inskit's (whole reader). Not a test: run
 ``python benchmarks/bench_csv_read.py [--hours 8] [--rate-hz 200]``.
 """
@@ -82,8 +86,11 @@ if which == "inskit":
     log = read_csv(path, progress=events.append)
     rows = int(log.gyro_rad_s.shape[0])
     first = [e.done for e in events[:2]]
-elif which == "inskit-parse":
+elif which in ("inskit-parse", "inskit-numpy"):
+    from inskit.io.csv import stream
     from inskit.io.csv.stream import TextLog
+    if which == "inskit-numpy":
+        stream._parse_arrow = lambda *a, **k: None  # as if pyarrow refused every piece
     text = TextLog(path, progress=events.append)
     rows = int(text.numbers(text.head(None))[0].shape[0])
     first = [e.done for e in events[:2]]
@@ -124,6 +131,7 @@ def main() -> None:
     ap.add_argument("--hours", type=float, default=8.0)
     ap.add_argument("--rate-hz", type=float, default=200.0)
     ap.add_argument("--timeout-s", type=float, default=600.0, help="per reader")
+    ap.add_argument("--only", help="comma-separated readers to run (default: all)")
     a = ap.parse_args()
     n = int(round(a.hours * 3600 * a.rate_hz))
     os.makedirs(DATA, exist_ok=True)
@@ -134,17 +142,18 @@ def main() -> None:
         print(f"generated {path} in {time.perf_counter() - t0:.1f} s")
     size_mb = os.path.getsize(path) / 2**20
     print(f"file: {path}, {n} rows, {size_mb:.0f} MiB")
-    try:
-        import pyarrow  # noqa: F401
-        print("pyarrow installed: inskit parses plain pieces with pyarrow.csv")
-    except ImportError:
-        print("pyarrow not installed: inskit parses with numpy (pip install 'inskit[fast]')")
-    readers = ["inskit", "inskit-parse", "old-inskit", "numpy.loadtxt"]
+    import pyarrow
+
+    print(f"numpy {np.__version__}, pyarrow {pyarrow.__version__}, {os.cpu_count()} CPUs, "
+          f"load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
+    readers = ["inskit", "inskit-parse", "inskit-numpy", "old-inskit", "numpy.loadtxt"]
     try:
         import pandas  # noqa: F401
         readers.append("pandas")
     except ImportError:
         print("pandas not installed: pandas.read_csv skipped")
+    if a.only:
+        readers = [r for r in readers if r in a.only.split(",")]
     res = {}
     print(f"{'reader':16s} {'wall s':>8s} {'cpu s':>8s} {'peak MiB':>9s} {'x file':>7s}  rows")
     for which in readers:
@@ -162,7 +171,7 @@ def main() -> None:
     print(f"target (issue 10): under 8 s -> {'met' if ins['wall_s'] < 8 else 'NOT met'} "
           f"(wall {ins['wall_s']:.2f} s, cpu {ins['cpu_s']:.2f} s); under 2x the file -> "
           f"{'met' if ins['maxrss_mb'] < 2 * size_mb else 'NOT met'} ({ins['maxrss_mb'] / size_mb:.2f}x)")
-    for peer in readers[2:]:
+    for peer in ("old-inskit", "numpy.loadtxt", "pandas"):
         if peer in res:
             print(f"{peer}: wall {res[peer]['wall_s'] / ins['wall_s']:.2f}x inskit, "
                   f"memory {res[peer]['maxrss_mb'] / ins['maxrss_mb']:.2f}x inskit")

@@ -97,10 +97,12 @@ def test_bad_reports(capsys, tmp_path, report):
 
 
 def test_run_configurations_and_overrides(capsys, report):
-    for cfg in sorted((ROOT / "configs").glob("*.yaml")):
+    cfgs = sorted((ROOT / "inskit" / "export" / "configs").glob("*.yaml"))
+    assert len(cfgs) >= 5
+    for cfg in cfgs:
         code, out, err = _run(capsys, report, "--config", cfg)
         assert code == 0 and out, cfg.name
-    code, out, _ = _run(capsys, report, "--config", ROOT / "configs" / "px4-mpu6050-250dps.yaml",
+    code, out, _ = _run(capsys, report, "--config", "px4-mpu6050-250dps",
                         "--autopilot-dt-s", "0.02")
     rows = dict(line.split("\t")[2:4] for line in out.splitlines() if line and not line.startswith("#"))
     assert rows["EKF2_PREDICT_US"] == "20000"

@@ -81,14 +81,12 @@ def test_progress_starts_at_the_first_byte_and_ends_at_the_size(tmp_path):
     assert [ev.done for ev in events] == sorted(ev.done for ev in events)
 
 
-def test_optional_pyarrow_parse_gives_numpys_values_bit_for_bit(monkeypatch):
-    pytest.importorskip("pyarrow")
+def test_pyarrow_parse_gives_numpys_values_bit_for_bit():
     from inskit.io.csv import parse
 
     rng = np.random.default_rng(3)
     v = rng.normal(0.0, 1.0, (5000, 7)) * 10.0 ** rng.integers(-12, 12, (5000, 7))
     block = "\n".join(",".join(map(repr, r)) for r in v.tolist())
-    fast = parse._parse_fast(block, 7, ",")
-    monkeypatch.setattr(parse, "_parse_arrow", lambda *a: None)
+    fast = parse._parse_arrow(block.encode(), 7, ",")
     plain = parse._parse_fast(block, 7, ",")
     assert fast.tobytes() == plain.tobytes() == v.tobytes()  # repr round-trips exactly

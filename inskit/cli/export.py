@@ -31,7 +31,10 @@ def register(sub) -> None:
     c.add_argument("report", type=Path, help="characterization report (inskit characterize -o FILE)")
     c.add_argument("--format", choices=tuple(FORMATS), help="target format")
     c.add_argument("-o", "--output", type=Path, help="write to FILE (default: standard output)")
-    c.add_argument("--config", type=Path, help="run configuration (configs/*.yaml); options given here override it")
+    c.add_argument("--config", type=Path,
+                   help="run configuration: a YAML/JSON file or the name of a shipped one (kalibr, "
+                        "px4-mpu6050-250dps, ardupilot-ekf3, ekf-attitude, ekf-ins); options given "
+                        "here override it")
     c.add_argument("--dt-s", type=float, dest="dt_s", help="filterpy filter step [s] (default 0.01; not the IMU period)")
     c.add_argument("--layout", choices=_CHOICES["layout"], help="filterpy state layout (default attitude)")
     c.add_argument("--bias-model", dest="bias_model", choices=_CHOICES["bias_model"],

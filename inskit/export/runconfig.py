@@ -1,23 +1,31 @@
-"""Run configurations (top-level ``configs/``) and the one call the CLI makes.
+"""Run configurations (``inskit/export/configs/``, package data) and the one call the CLI makes.
 
 A run configuration is a YAML/JSON mapping, schema ``inskit.export_run/1``, whose keys are the
 options of ``inskit export-ekf-config`` with underscores (``format``, ``dt_s``, ``layout``,
 ``bias_model``, ``inflate``, ``axis``, ``autopilot_dt_s``, ``loop_rate_hz``, ``ekf``,
 ``tau_range_s``, ``p0_source``, ``vibration_factor``, ``measurement_rate_hz``, ``rostopic``,
 ``vins_convention``, ``matlab_noise_type``). Options given on the command line override the file.
+
+The shipped configurations are package data, found with :mod:`importlib.resources` in a wheel as
+in a clone: ``--config kalibr`` names one; ``--config configs/kalibr.yaml``, the path they had at
+the top of a clone, still finds it when no such file exists.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
+from contextlib import nullcontext
+from importlib import resources
 from pathlib import Path
 
 from ..docfile import check_output_path, read_document, write_text
-from ..errors import ConfigError
+from ..errors import ConfigError, MissingFileError
 from . import FORMATS, export
 from ._common import ExportOptions, ExportResult
 
-__all__ = ["OUTPUT_SUFFIXES", "RUN_SCHEMA", "export_report", "load_run_config", "merge_options"]
+__all__ = ["OUTPUT_SUFFIXES", "RUN_SCHEMA", "export_report", "load_run_config", "merge_options",
+           "shipped_run_configs"]
 
 RUN_SCHEMA = "inskit.export_run/1"
 _OPTION_KEYS = tuple(f.name for f in dataclasses.fields(ExportOptions))
@@ -28,9 +36,42 @@ OUTPUT_SUFFIXES = {"filterpy": (".yaml", ".yml", ".json", ".npz"), "kalibr": (".
                    "basalt": (".json",), "ros": (".yaml", ".yml")}
 
 
+def _shipped_dir():
+    return resources.files("inskit.export") / "configs"
+
+
+def shipped_run_configs() -> list[str]:
+    """Names of the run configurations shipped with inskit (``kalibr``, ``px4-mpu6050-250dps``...)."""
+    return sorted(p.name[:-len(".yaml")] for p in _shipped_dir().iterdir() if p.name.endswith(".yaml"))
+
+
+def _shipped(path: Path):
+    """The shipped configuration ``path`` names, or None: a bare name (``kalibr``,
+    ``kalibr.yaml``) or the clone's old ``configs/kalibr.yaml``, and only when no such file exists
+    (a user's own file always wins)."""
+    if os.path.exists(path) or path.parent not in (Path("."), Path("configs")) or path.suffix not in ("", ".yaml"):
+        return None
+    name = path.stem
+    if name in shipped_run_configs():
+        return _shipped_dir() / f"{name}.yaml"
+    if path.parent == Path(".") and not path.suffix:  # a name, neither a file nor shipped
+        raise MissingFileError(f"run configuration {path}: no such file, and no shipped configuration "
+                               f"of that name (shipped: {', '.join(shipped_run_configs())})")
+    return None
+
+
 def load_run_config(path) -> dict:
-    """The option mapping of a run configuration file (keys checked, ``format`` included)."""
-    data = read_document(Path(path), "run configuration", RUN_SCHEMA)
+    """The option mapping of a run configuration (keys checked, ``format`` included).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A JSON/YAML file, or the name of a shipped configuration (:func:`shipped_run_configs`).
+    """
+    shipped = _shipped(Path(path))
+    # a wheel unpacked on disk gives a real path; a zipped one, a temporary copy
+    with resources.as_file(shipped) if shipped is not None else nullcontext(Path(path)) as file:
+        data = read_document(file, "run configuration", RUN_SCHEMA)
     out = {}
     for key, value in data.items():
         if key in ("schema", "description"):

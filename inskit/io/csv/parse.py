@@ -1,16 +1,20 @@
 """Low-level parsing of delimited-text IMU logs for :mod:`inskit.io.csv.reader`.
 
 Delimiter sniffing, the header and its preamble, the column plan (which column holds what,
-in which unit), the one-pass numeric parse with :func:`numpy.fromstring` and, when that
-fails, the line walk that names the first bad line.
+in which unit), the one-pass numeric parse of a data block (:func:`_parse_arrow` with
+``pyarrow.csv`` for plain blocks, :func:`_parse_fast` with :func:`numpy.loadtxt` for the others)
+and, when that fails, the line walk that names the first bad line.
 """
 
 from __future__ import annotations
 
+import io
 import re
 import warnings as _warnings
 
 import numpy as np
+import pyarrow as _pa
+import pyarrow.csv as _pacsv
 
 from ...errors import ConfigError, FormatError
 
@@ -22,7 +26,6 @@ _ACCEL_UNITS = {"m_s2": "m/s^2", "m/s^2": "m/s^2", "m/s2": "m/s^2", "mps2": "m/s
                 "mg": "mg", "lsb": "lsb"}
 _MAX_PREAMBLE = 64
 _SHOW = 60  # characters of an offending line shown in a message
-_WS = re.compile(r"[ \t\f\v]+")
 
 _CANON = re.compile(
     r"^(?:(?P<t>t|time|timestamp)_(?P<tu>s|ms|us|ns)"
@@ -167,109 +170,106 @@ def _plan_columns(names: list[str], columns, gyro_unit, accel_unit, time_unit, t
     return plan
 
 
-def _layout_ok(b: np.ndarray, d: str | None, ncols: int) -> bool:
-    """Byte-level checks of a data block before the one-pass parse.
+#: pyarrow.csv options per (columns, delimiter): one set for every piece of every file
+_ARROW_OPTIONS: dict = {}
 
-    No comment or blank lines, no empty field, and every line with ``ncols - 1`` delimiters
-    (``d`` given); chunk by chunk so a 100 MB log needs little extra memory.
+
+def _arrow_options(ncols: int, d: str):
+    key = (ncols, d)
+    if key not in _ARROW_OPTIONS:
+        names = [f"c{j}" for j in range(ncols)]
+        _ARROW_OPTIONS[key] = (
+            # 4 MB blocks: a 16 MB piece is parsed by several threads
+            _pacsv.ReadOptions(column_names=names, block_size=4 << 20),
+            # a quote, a blank line or a wrong field count is refused, not interpreted
+            _pacsv.ParseOptions(delimiter=d, quote_char=False, ignore_empty_lines=False),
+            # every field a double, an empty one an error (never a null)
+            _pacsv.ConvertOptions(column_types={n: _pa.float64() for n in names}, null_values=[],
+                                  strings_can_be_null=False, quoted_strings_can_be_null=False),
+        )
+    return _ARROW_OPTIONS[key]
+
+
+def _parse_arrow(raw, ncols: int, d: str, nlines: int | None = None,
+                 out: np.ndarray | None = None) -> np.ndarray | None:
+    """A data block parsed by ``pyarrow.csv``; None when it does not take the block cleanly.
+
+    The fast path for plain blocks (one-character delimiter, LF line ends, no quotes): pyarrow
+    parses in C++ on several threads and rounds every decimal string to the nearest double
+    (fast_float), as numpy and Python's ``float`` do, so the values are the same bit for bit.
+    Anything else (a comment or blank line, an empty field, a wrong field count, a word) makes
+    it refuse the block, and :func:`_parse_fast` / :func:`_parse_slow` decide, naming the bad
+    line.
+
+    Parameters
+    ----------
+    raw : bytes-like
+        The block as ASCII/UTF-8 bytes, no line end after the last row (a memoryview is not
+        copied).
+    ncols : int
+        Fields per row.
+    d : str
+        The delimiter, one character.
+    nlines : int, optional
+        Lines in ``raw`` when the caller has counted them.
+    out : numpy.ndarray, optional
+        ``(ncols, >= nlines)`` float64 to write the columns into (one copy from pyarrow's
+        buffers, none through a temporary); untouched when None is returned.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        ``(rows, ncols)`` float64, the transpose of a column-major ``(ncols, rows)`` array
+        (``out`` when given): the readers take whole columns.
     """
-    n = b.size
-    dch = ord(d) if d is not None else -1
-    carry = 0  # delimiters seen on the line still open at a chunk's end
-    last_nl = -1
-    step = 1 << 23
-    for s in range(0, n, step):
-        c = b[s : s + step]
-        if (c == 35).any():  # '#'
-            return False
-        nl = np.flatnonzero(c == 10) + s
-        if nl.size:
-            gaps = np.diff(nl, prepend=last_nl)
-            if (gaps == 1).any():  # a blank line (or one at the very start)
-                return False
-            last_nl = int(nl[-1])
-        if d is None:
-            continue
-        dpos = np.flatnonzero(c == dch) + s
-        if dpos.size:
-            if dpos[0] == 0 or dpos[-1] == n - 1:
-                return False
-            nxt = b[dpos[dpos + 1 < n] + 1]
-            prv = b[dpos[dpos > 0] - 1]
-            if ((nxt == dch) | (nxt == 10)).any() or (prv == 10).any():
-                return False  # an empty field
-        upto = np.searchsorted(dpos, nl)
-        if nl.size:
-            per = np.diff(upto, prepend=0)
-            per[0] += carry
-            if (per != ncols - 1).any():
-                return False
-            carry = int(dpos.size - upto[-1])
-        else:
-            carry += int(dpos.size)
-    return d is None or carry == ncols - 1
+    read, parse, convert = _arrow_options(ncols, d)
+    try:
+        table = _pacsv.read_csv(
+            _pa.BufferReader(_pa.py_buffer(raw)),  # no copy of the block
+            read_options=read, parse_options=parse, convert_options=convert,
+            # malloc, not arrow's own pool: what a piece used goes back for numpy to reuse
+            memory_pool=_pa.system_memory_pool(),
+        )
+    except (_pa.ArrowInvalid, _pa.ArrowNotImplementedError):
+        return None
+    if nlines is None:
+        nlines = int(np.count_nonzero(np.frombuffer(raw, dtype=np.uint8) == 10)) + 1
+    if table.num_rows != nlines or table.num_columns != ncols or any(c.null_count for c in table.columns):
+        return None
+    out = np.empty((ncols, nlines)) if out is None else out[:, :nlines]
+    for j, col in enumerate(table.columns):
+        at = 0
+        for chunk in col.chunks:  # one per 4 MB block: copied straight to its place
+            k = len(chunk)
+            out[j, at:at + k] = chunk.to_numpy(zero_copy_only=True)
+            at += k
+    return out.T
 
 
 def _parse_fast(block: str, ncols: int, d):
-    """Parse the data block in one pass; None when anything looks off (then walk it)."""
+    """Parse a data block in one pass with :func:`numpy.loadtxt`; None when anything is off.
+
+    The numpy path, for blocks pyarrow does not take (whitespace-separated, quotes removed,
+    decimal commas turned to points) and for the chunks of :func:`_parse_slow`. ``loadtxt``
+    (numpy's C reader, values by Python's correctly rounded ``float`` parse) refuses an empty
+    field, a word, ``#``, ``1_0`` and a changing field count, and skips blank lines, which the
+    row count then catches; the caller walks any refused block to name its bad line.
+    """
     if not block:
         return np.empty((0, ncols))
     raw = block.encode("utf-8", "replace")
     nlines = raw.count(b"\n") + 1
-    if d is not None and (b" " in raw or b"\t" in raw or b"\f" in raw or b"\v" in raw):
-        # spaces around delimiters: judge the layout without them
-        check = _WS.sub("", block).encode("utf-8", "replace")
-    else:
-        check = raw
-    if not _layout_ok(np.frombuffer(check, dtype=np.uint8), d, ncols):
-        return None
-    if d is None:
-        counts = np.fromiter((len(x.split()) for x in block.split("\n")), dtype=np.int64,
-                             count=nlines)
-        if (counts != ncols).any():
-            return None
-    if d is not None and len(d) == 1:
-        flat = _parse_arrow(raw, ncols, d)
-        if flat is not None and flat.shape[0] == nlines:
-            return flat
-    work = raw.replace(d.encode(), b" ") if d is not None else raw
     with _warnings.catch_warnings():
         _warnings.simplefilter("error")
         try:
-            flat = np.fromstring(work, dtype=np.float64, sep=" ")
-        except (ValueError, DeprecationWarning):
+            # latin-1 decodes any byte: a non-ASCII one is then a field that is no number
+            flat = np.loadtxt(io.BytesIO(raw), dtype=np.float64, delimiter=d, comments=None,
+                              ndmin=2, encoding="latin-1")
+        except (ValueError, TypeError, Warning):
             return None
-    if flat.size != nlines * ncols:
+    if flat.shape != (nlines, ncols):
         return None
-    return flat.reshape(nlines, ncols)
-
-
-def _parse_arrow(raw: bytes, ncols: int, d: str) -> np.ndarray | None:
-    """The same block through pyarrow's CSV parser when it is installed (optional: about twice
-    numpy's speed, multi-threaded); None without pyarrow or when it refuses anything, and numpy
-    then parses. Both round every decimal string to the nearest double (pyarrow's fast_float,
-    numpy's strtod), so the values are the same bit for bit; the layout was checked before."""
-    try:
-        import pyarrow as pa
-        import pyarrow.csv as pacsv
-    except ImportError:
-        return None
-    names = [f"c{i}" for i in range(ncols)]
-    try:
-        table = pacsv.read_csv(
-            pa.py_buffer(raw),
-            read_options=pacsv.ReadOptions(column_names=names),
-            parse_options=pacsv.ParseOptions(delimiter=d, quote_char=False),
-            convert_options=pacsv.ConvertOptions(column_types={n: pa.float64() for n in names},
-                                                 strings_can_be_null=False, null_values=[]))
-    except (pa.ArrowException, ValueError, TypeError):
-        return None
-    if table.num_columns != ncols or any(c.null_count for c in table.columns):
-        return None
-    out = np.empty((table.num_rows, ncols))
-    for i, col in enumerate(table.columns):
-        out[:, i] = col.to_numpy()
-    return out
+    return flat
 
 
 def _parse_slow(lines: list[str], first_line: int, ncols: int, d, where: str):

@@ -14,8 +14,8 @@ Raw counts (``lsb``) are scaled with a sensor preset (:mod:`inskit.io.presets`) 
 full-scale ranges (default the power-on ``+-250 deg/s`` and ``+-2 g``); saturation is then
 judged against the 16-bit limits. The file is read, checked and parsed in bounded pieces
 (:mod:`inskit.io.csv.stream`): binary content is refused where it is met, with its byte offset
-and line; each piece is parsed in one pass (pyarrow's CSV parser when installed, else
-:func:`numpy.fromstring`) and only when that fails is it walked line by line, to name the first
+and line; each piece is parsed in one pass (pyarrow's CSV parser for plain pieces, else
+:func:`numpy.loadtxt`) and only when that fails is it walked line by line, to name the first
 bad line.
 
 An axis the layout lacks (no ``gyro_z`` column) is absent: NaN in the log and listed in

@@ -8,12 +8,12 @@ for NUL bytes and UTF-8 as it arrives (refused with the byte offset and line), c
 line end, parsed on its own and copied into one growing array, and a progress event in bytes
 follows every block.
 
-The parse of a piece is the one of :mod:`inskit.io.csv.parse` (numpy one-pass, then the line walk
-that names the first bad line). When pyarrow is installed, a plain piece (one-character
-delimiter, no quotes, no decimal comma, no trailing delimiter) is first given to
-``pyarrow.csv`` (correctly rounded float parsing, so values equal numpy's ``strtod`` bit for
-bit); anything it does not take cleanly (a comment, an empty field, a wrong field count, a
-blank line) falls back to the numpy path, which owns every error message.
+The parse of a piece is the one of :mod:`inskit.io.csv.parse`: a plain piece (one-character
+delimiter, no quotes, no decimal comma, no trailing delimiter) goes to ``pyarrow.csv``
+(correctly rounded float parsing, so values equal Python's and numpy's bit for bit); a piece it
+does not take cleanly (a comment, an empty field, a wrong field count, a blank line) and every
+other piece go to the numpy path (one :func:`numpy.loadtxt` pass, then the line walk), which
+owns every error message.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ import numpy as np
 
 from ...errors import FormatError, MissingFileError
 from ...progress import ProgressCallback, report
-from .parse import _MAX_PREAMBLE, _fields, _parse_fast, _parse_slow, _preamble, _show
+from .parse import _MAX_PREAMBLE, _fields, _parse_arrow, _parse_fast, _parse_slow, _preamble, _show
 
 __all__ = ["CHUNK_BYTES", "TextLog"]
 
@@ -37,12 +37,6 @@ CHUNK_BYTES = 16 << 20
 MAX_LINE_BYTES = 16 << 20
 _HEAD_BLOCK = 1 << 16
 _TERMINATOR = re.compile(rb"\r\n|\r|\n")
-
-try:  # optional fast parser; the numpy path gives the same values without it
-    import pyarrow as _pa
-    import pyarrow.csv as _pacsv
-except ImportError:  # pragma: no cover - depends on the installation
-    _pa = _pacsv = None
 
 
 @dataclass(frozen=True)
@@ -230,9 +224,9 @@ class TextLog:
                     same = len(raw) == len(text) and b"\r" not in raw
                     # lines of the block: counted once already when the piece was taken
                     nlines = self._line - line if same and not last else None
-                    data, line_no = _parse_piece(block, line, head, self.where, state,
-                                                 raw if same else None, nlines)
-                    rows.add(data, line_no, self._buf_at)
+                    rows.read_bytes = self._buf_at
+                    _parse_piece(block, line, head, self.where, state, rows,
+                                 raw if same else None, nlines)
         finally:
             self._close()
         report(self._progress, self._buf_at, self.size, "B", self._stage)
@@ -249,8 +243,10 @@ class _Decimal:
         self.comma: bool | None = None
 
 
-def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _Decimal,
-                 raw: bytes | None = None, nlines: int | None = None):
+def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _Decimal, rows: "_Rows",
+                 raw: bytes | None = None, nlines: int | None = None) -> None:
+    """Parse one piece of the data block into ``rows``: pyarrow for a plain piece, else (or when
+    pyarrow refuses it) the numpy path, which names the first bad line."""
     d = head.delimiter
     if head.trailing:
         block = re.sub(rf"{re.escape(d)}[ \t]*$", "", block, flags=re.M)
@@ -271,74 +267,61 @@ def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _De
             block = block.replace(",", ".")
     ncols = len(head.names)
     if d is not None and not (quoted or comma or head.trailing):
-        data = _parse_arrow(block, ncols, d, raw, nlines)
-        if data is not None:
-            return data, np.arange(data.shape[0], dtype=np.int64) + first_line
+        # the piece's bytes serve when they are the block as ASCII (with trailing white space)
+        data = memoryview(raw)[:len(block)] if raw is not None else block.encode()
+        if nlines is None:
+            nlines = int(np.count_nonzero(np.frombuffer(data, dtype=np.uint8) == 10)) + 1
+        # written straight into the rows' own buffer: no copy of the piece's values between
+        if _parse_arrow(data, ncols, d, nlines, out=rows.reserve(nlines)) is not None:
+            rows.commit(nlines, first_line)
+            return
     data = _parse_fast(block, ncols, d)
     if data is not None:
-        return data, np.arange(data.shape[0], dtype=np.int64) + first_line
-    return _parse_slow(block.split("\n"), first_line, ncols, d, where)
-
-
-def _parse_arrow(block: str, ncols: int, d: str, raw: bytes | None = None,
-                 nlines: int | None = None):
-    """``block`` parsed by pyarrow.csv, or None when pyarrow is absent or does not take it
-    cleanly (the numpy path then decides, and names the bad line). ``raw``: the piece's bytes
-    when they are ``block`` as ASCII (with trailing white space), saving an encode."""
-    if _pacsv is None:
-        return None
-    raw = block.encode() if raw is None else memoryview(raw)[:len(block)]
-    names = [f"c{j}" for j in range(ncols)]
-    try:
-        table = _pacsv.read_csv(
-            _pa.BufferReader(_pa.py_buffer(raw)),  # no copy of the piece
-            read_options=_pacsv.ReadOptions(column_names=names, block_size=4 << 20),
-            parse_options=_pacsv.ParseOptions(delimiter=d, quote_char=False, ignore_empty_lines=False),
-            convert_options=_pacsv.ConvertOptions(
-                column_types={n: _pa.float64() for n in names}, null_values=[],
-                strings_can_be_null=False, quoted_strings_can_be_null=False),
-            # malloc, not arrow's own pool: what a piece used goes back for numpy to reuse
-            memory_pool=_pa.system_memory_pool(),
-        )
-    except (_pa.ArrowInvalid, _pa.ArrowNotImplementedError):
-        return None
-    if nlines is None:
-        nlines = block.count("\n") + 1
-    if table.num_rows != nlines or any(c.null_count for c in table.columns):
-        return None
-    out = np.empty((ncols, nlines))  # column by column: contiguous copies here and in _Rows
-    for j, col in enumerate(table.columns):
-        out[j] = col.to_numpy()
-    return out.T
+        rows.add(data, np.arange(data.shape[0], dtype=np.int64) + first_line)
+        return
+    rows.add(*_parse_slow(block.split("\n"), first_line, ncols, d, where))
 
 
 class _Rows:
     """Rows of every piece in one array, grown by estimate so the total is copied rarely.
 
     Stored column by column (``(columns, rows)``) and handed out transposed: the readers take
-    whole columns (a channel, the stamps), which are then contiguous."""
+    whole columns (a channel, the stamps), which are then contiguous. A piece is either parsed
+    straight into :meth:`reserve`'s view and then :meth:`commit`-ted, or :meth:`add`-ed."""
 
     def __init__(self, ncols: int, size: int | None):
         self.ncols, self.size = ncols, size
         self.cols = np.empty((ncols, 0))
         self.line_no = np.empty(0, dtype=np.int64)
         self.n = 0
+        self.read_bytes = 0  # of the file so far: the growth estimate's rows per byte
 
-    def add(self, data: np.ndarray, line_no: np.ndarray, read_bytes: int) -> None:
-        need = self.n + data.shape[0]
+    def reserve(self, k: int) -> np.ndarray:
+        """The ``(columns, k)`` view where the next ``k`` rows go (not yet counted)."""
+        need = self.n + k
         if need > self.cols.shape[1]:
             # rows per byte so far times the bytes still to come, 5 % spare
             cap = need
-            if self.size and read_bytes:
-                cap = max(need, int(need * max(self.size, read_bytes) / read_bytes * 1.05) + 16)
+            if self.size and self.read_bytes:
+                cap = max(need, int(need * max(self.size, self.read_bytes) / self.read_bytes * 1.05) + 16)
             cap = max(cap, int(self.cols.shape[1] * 1.25))
             grown = np.empty((self.ncols, cap))
             grown[:, :self.n] = self.cols[:, :self.n]
             self.cols = grown
             self.line_no = _grown(self.line_no, self.n, cap)
-        self.cols[:, self.n:need] = data.T
-        self.line_no[self.n:need] = line_no
-        self.n = need
+        return self.cols[:, self.n:need]
+
+    def commit(self, k: int, first_line: int) -> None:
+        """Count the ``k`` rows written into :meth:`reserve`'s view: consecutive file lines."""
+        self.line_no[self.n:self.n + k] = np.arange(first_line, first_line + k, dtype=np.int64)
+        self.n += k
+
+    def add(self, data: np.ndarray, line_no: np.ndarray) -> None:
+        """Copy ``(rows, columns)`` values and their file line numbers in."""
+        k = data.shape[0]
+        self.reserve(k)[:] = data.T
+        self.line_no[self.n:self.n + k] = line_no
+        self.n += k
 
     def result(self) -> tuple[np.ndarray, np.ndarray]:
         if self.n != self.line_no.shape[0]:

@@ -1,5 +1,5 @@
 # Run configuration: ArduPilot EKF3 process noise (Mission Planner / MAVProxy .param).
-# Use:  inskit export-ekf-config report.json --config configs/ardupilot-ekf3.yaml -o ekf3.param
+# Use:  inskit export-ekf-config report.json --config ardupilot-ekf3 -o ekf3.param
 # The EKF3 step is EKF_TARGET_DT = 12 ms rounded to whole main-loop periods: 12.5 ms at 400 Hz.
 schema: inskit.export_run/1
 description: ArduPilot EKF3 EK3_*_P_NSE from the characterization, 400 Hz main loop

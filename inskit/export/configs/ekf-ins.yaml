@@ -1,6 +1,6 @@
 # Run configuration: filterpy EKF, 15-state INS layout (position, velocity, attitude, gyro and
 # accelerometer bias).
-# Use:  inskit export-ekf-config report.json --config configs/ekf-ins.yaml -o ins.yaml
+# Use:  inskit export-ekf-config report.json --config ekf-ins -o ins.yaml
 schema: inskit.export_run/1
 description: filterpy 15-state INS EKF, 10 ms prediction, random-walk biases
 format: filterpy

@@ -1,6 +1,6 @@
 # Run configuration: filterpy EKF, attitude layout (3 attitude error + gyro bias states; the
 # accelerometer as gravity reference for roll and pitch).
-# Use:  inskit export-ekf-config report.json --config configs/ekf-attitude.yaml -o ekf.yaml
+# Use:  inskit export-ekf-config report.json --config ekf-attitude -o ekf.yaml
 schema: inskit.export_run/1
 description: filterpy attitude EKF, 10 ms prediction, gravity reference at 1 Hz
 format: filterpy
