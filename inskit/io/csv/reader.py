@@ -323,8 +323,8 @@ def _channels(data, axes: dict, kind: str, preset, range_value, warns):
                 raise ConfigError(f"{option} must be a number, got {range_value!r}") from None
             details[option] = range_value
     for i, ax in enumerate(AXES):
-        if ax in axes:
-            out[:, i] = data[:, axes[ax][0]] * scale
+        if ax in axes:  # into place: no temporary column of the whole log
+            np.multiply(data[:, axes[ax][0]], scale, out=out[:, i])
     # ImuLog holds three axes per sensor; an absent one is NaN there and listed by name
     absent = [f"{kind}_{ax}" for ax in AXES if ax not in axes]
     if absent:

@@ -53,7 +53,9 @@ class Head:
 
 def _lines_in(raw: bytes) -> int:
     """Line ends in ``raw`` counted as the reader counts lines (CRLF, CR and LF each one)."""
-    n = raw.count(b"\n")
+    # numpy's vectorized compare counts a 16 MB piece about twice as fast as bytes.count
+    n = (int(np.count_nonzero(np.frombuffer(raw, dtype=np.uint8) == 10)) if len(raw) > 1 << 16
+         else raw.count(b"\n"))
     if b"\r" in raw:
         n += raw.count(b"\r") - raw.count(b"\r\n")
     return n
@@ -208,7 +210,7 @@ class TextLog:
             raw = self._take(cut)
             last = self._eof and not self._buf
             if raw or last:
-                yield self._decode(raw, at, line), raw, line, last
+                yield raw, at, line, last
             if last:
                 return
 
@@ -217,16 +219,20 @@ class TextLog:
         rows = _Rows(len(head.names), self.size)
         state = _Decimal()
         try:
-            for text, raw, line, last in self._pieces():
+            for raw, at, line, last in self._pieces():
+                rows.read_bytes = self._buf_at
+                # lines of the piece: counted once already when it was taken
+                done = None if last else _plain_piece(raw, self._line - line, line, head, state, rows)
+                if done:
+                    continue
+                text = self._decode(raw, at, line)
                 block = text.rstrip() if last else text[:-1] if text.endswith("\n") else text
                 if block:
                     # the undecoded bytes serve the arrow parse when they are the same text
                     same = len(raw) == len(text) and b"\r" not in raw
-                    # lines of the block: counted once already when the piece was taken
                     nlines = self._line - line if same and not last else None
-                    rows.read_bytes = self._buf_at
                     _parse_piece(block, line, head, self.where, state, rows,
-                                 raw if same else None, nlines)
+                                 raw if same else None, nlines, arrow=done is None)
         finally:
             self._close()
         report(self._progress, self._buf_at, self.size, "B", self._stage)
@@ -243,8 +249,35 @@ class _Decimal:
         self.comma: bool | None = None
 
 
+def _plain_piece(raw: bytes, nlines: int, first_line: int, head: Head, state: _Decimal,
+                 rows: "_Rows") -> bool | None:
+    """Parse a piece that ends with a line end straight from its bytes with pyarrow, when they
+    are the text (ASCII, LF line ends) and :func:`_parse_piece` would give it to pyarrow as it
+    is (no trailing delimiter, no quotes, no decimal comma). True when done; None when the piece
+    is not such a piece, False when pyarrow refused it (nothing is then changed, and the piece
+    goes through :func:`_parse_piece`, without a second pyarrow try). Saves decoding and copying
+    the text of every piece of a long plain log."""
+    d = head.delimiter
+    if (d is None or head.trailing or len(raw) < 2 or not raw.endswith(b"\n")
+            or b"\r" in raw or b'"' in raw or not raw.isascii()):
+        return None
+    if d == ";":
+        if b"." in raw:
+            if state.comma:
+                return None  # _parse_piece names the line
+        elif b"," in raw and state.comma is not False:
+            return None  # decimal commas
+    ncols = len(head.names)
+    if _parse_arrow(memoryview(raw)[:-1], ncols, d, nlines, out=rows.reserve(nlines)) is None:
+        return False
+    if d == ";" and b"." in raw:
+        state.comma = False  # as _parse_piece decides it
+    rows.commit(nlines, first_line)
+    return True
+
+
 def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _Decimal, rows: "_Rows",
-                 raw: bytes | None = None, nlines: int | None = None) -> None:
+                 raw: bytes | None = None, nlines: int | None = None, arrow: bool = True) -> None:
     """Parse one piece of the data block into ``rows``: pyarrow for a plain piece, else (or when
     pyarrow refuses it) the numpy path, which names the first bad line."""
     d = head.delimiter
@@ -266,7 +299,7 @@ def _parse_piece(block: str, first_line: int, head: Head, where: str, state: _De
             state.comma = comma = True
             block = block.replace(",", ".")
     ncols = len(head.names)
-    if d is not None and not (quoted or comma or head.trailing):
+    if arrow and d is not None and not (quoted or comma or head.trailing):
         # the piece's bytes serve when they are the block as ASCII (with trailing white space)
         data = memoryview(raw)[:len(block)] if raw is not None else block.encode()
         if nlines is None:
