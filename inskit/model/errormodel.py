@@ -22,9 +22,10 @@ from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import minimize_scalar, nnls
+from scipy.optimize import minimize_scalar
 from scipy.special import ndtri  # the normal quantile (scipy.stats.norm.ppf), light to import
 
+from ..allan._points import nonnegative_lstsq
 from ..allan.terms import AVAR_BASIS, BI_FACTOR, RATE_UNITS, TERM_UNITS
 from .._frozen import ValueEquality
 from ..docfile import json_number as _num, quantity
@@ -141,6 +142,13 @@ class ErrorModel(ValueEquality):
     basis_codes: tuple[str, ...] = ()
     tau_min_s: float = math.nan
     tau_max_s: float = math.nan
+
+    @property
+    def noise_free(self) -> bool:
+        """True when no term is left (no white, Gauss-Markov, random walk or quantization): a
+        filter or a drift simulation given this model would treat the sensor as perfect."""
+        return not (self.white_si_per_sqrt_hz > 0 or self.gauss_markov
+                    or self.random_walk_si_per_s_per_sqrt_hz > 0 or self.quantization_si_s > 0)
 
     @property
     def units(self) -> dict:
@@ -333,7 +341,7 @@ def _gm_bank(tau, avar, s_log, fixed_avar):
     coef = np.zeros(len(ts))
     for _ in range(6):
         sig = 2 * s_log * np.maximum(model, 1e-300)
-        coef, _ = nnls(design / sig[:, None], (avar - fixed_avar) / sig)
+        coef = nonnegative_lstsq(design / sig[:, None], (avar - fixed_avar) / sig)
         model = fixed_avar + design @ coef
     return tuple(GaussMarkov(sigma_si=float(math.sqrt(c)), correlation_time_s=float(t))
                  for c, t in zip(coef, ts) if c > 0)
@@ -367,10 +375,15 @@ def model_from_terms(graphical, fit, curve, kind: str) -> ErrorModel:
     rate_unit = RATE_UNITS[kind]
     tau, adev, _, _, s_log = _usable(curve)
     if len(tau) == 0:
+        # the taus the curve was computed at still bound the model: a NaN range would fail later
+        # in any code that evaluates the model at tau_max (export, simulate)
+        grid = np.asarray(curve.tau_s, dtype=float)
+        grid = grid[np.isfinite(grid) & (grid > 0)]
+        lo, hi = (float(grid.min()), float(grid.max())) if grid.size else (math.nan, math.nan)
         return ErrorModel(kind=kind, rate_unit=rate_unit, white_si_per_sqrt_hz=0.0, gauss_markov=(),
                           random_walk_si_per_s_per_sqrt_hz=0.0, quantization_si_s=0.0,
                           basis="no usable Allan curve (constant or empty channel?): no model",
-                          basis_codes=("no_curve",))
+                          basis_codes=("no_curve",), tau_min_s=lo, tau_max_s=hi)
     n, n_src = _pick(fit.terms.white, graphical.white)
     k, k_src = _pick(fit.terms.random_walk, graphical.random_walk)
     q, q_src = _pick(fit.terms.quantization, graphical.quantization)
