@@ -14,8 +14,8 @@ Raw counts (``lsb``) are scaled with a sensor preset (:mod:`inskit.io.presets`) 
 full-scale ranges (default the power-on ``+-250 deg/s`` and ``+-2 g``); saturation is then
 judged against the 16-bit limits. The file is read, checked and parsed in bounded pieces
 (:mod:`inskit.io.csv.stream`): binary content is refused where it is met, with its byte offset
-and line; each piece is parsed in one pass (pyarrow's CSV parser when installed, else
-:func:`numpy.fromstring`) and only when that fails is it walked line by line, to name the first
+and line; each piece is parsed in one pass (pyarrow's CSV parser for plain pieces, else
+:func:`numpy.loadtxt`) and only when that fails is it walked line by line, to name the first
 bad line.
 
 An axis the layout lacks (no ``gyro_z`` column) is absent: NaN in the log and listed in
@@ -323,8 +323,8 @@ def _channels(data, axes: dict, kind: str, preset, range_value, warns):
                 raise ConfigError(f"{option} must be a number, got {range_value!r}") from None
             details[option] = range_value
     for i, ax in enumerate(AXES):
-        if ax in axes:
-            out[:, i] = data[:, axes[ax][0]] * scale
+        if ax in axes:  # into place: no temporary column of the whole log
+            np.multiply(data[:, axes[ax][0]], scale, out=out[:, i])
     # ImuLog holds three axes per sensor; an absent one is NaN there and listed by name
     absent = [f"{kind}_{ax}" for ax in AXES if ax not in axes]
     if absent:
