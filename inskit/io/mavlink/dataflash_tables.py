@@ -83,9 +83,33 @@ def load_fast(path: str, progress=None) -> LogTables:
                 padding=(idx.padding_runs, idx.padding_bytes, idx.tail_padding_bytes))
 
 
-def load_pymavlink(path: str, progress=None) -> LogTables:
+def _forward_reader():
+    """``DFReader_binary`` whose sequential parse always moves forward.
+
+    ``DFReader_binary.__init__`` (``init_clock``) and ``recv_msg`` parse the file record by
+    record, and that parse takes in every FMT record it lands on, also one made of damaged bytes.
+    Such a FMT can define a type with length 0 and an empty format: a record of that type then
+    unpacks to nothing and leaves the offset where it was (``offset += 3`` then ``+= len - 3``),
+    so pymavlink 2.4.50 parses the same record for ever. Here a parse that did not move skips
+    one byte and resynchronises, as on any other damage: every later record is still read, and
+    each parse consumes at least one byte, so the work is linear in the file.
+    """
     from pymavlink import DFReader
 
+    class _ForwardReader(DFReader.DFReader_binary):
+        def _parse_next(self):
+            while True:
+                start = self.offset
+                m = super()._parse_next()
+                if m is None or self.offset > start:
+                    return m
+                self.offset = start + 1  # a zero-length record: no record, damage
+                self.remaining = self.data_len - self.offset
+
+    return _ForwardReader
+
+
+def load_pymavlink(path: str, progress=None) -> LogTables:
     size = os.path.getsize(path)
     stage = f"reading {os.path.basename(path)}"
 
@@ -95,7 +119,7 @@ def load_pymavlink(path: str, progress=None) -> LogTables:
     try:
         # DFReader prints a line per damaged record; library code writes nothing to stdout
         with contextlib.redirect_stdout(io.StringIO()):
-            r = DFReader.DFReader_binary(path, progress_callback=None if progress is None else percent)
+            r = _forward_reader()(path, progress_callback=None if progress is None else percent)
     except Exception as e:  # pymavlink raises bare exceptions on damaged FMT records
         raise FormatError(f"{path}: pymavlink cannot read this DataFlash log ({e}); try fast=True") from None
     try:
