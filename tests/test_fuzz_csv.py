@@ -2,6 +2,7 @@
 
 Three sources of input: random bytes, random mutations of real and synthetic valid files, and
 random valid canonical files that must round-trip exactly.
+Derandomized: every run tries the same examples, so a failure is reproducible.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from inskit.log import ImuLog
 
 DATA = Path(__file__).parent / "data"
 _DIR = tempfile.mkdtemp(prefix="inskit-fuzz-")
-_SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
+_SETTINGS = dict(deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 
 
 def _n(default: int) -> int:

@@ -3,7 +3,7 @@
 Hypothesis truncates generated .tlog and DataFlash .bin logs at random points and overwrites,
 inserts or deletes random bytes; every outcome other than an ``ImuLog`` or an ``InskitError``
 (a traceback from pymavlink, numpy, ...) fails. Files are small and examples few, so this runs in
-a few seconds.
+a few seconds; derandomized, so every run tries the same examples (a failure is reproducible).
 """
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ def _check(reader, data, suffix, **kw):
         os.unlink(path)
 
 
-_settings = settings(max_examples=25, deadline=None,
+_settings = settings(max_examples=25, deadline=None, derandomize=True,
                      suppress_health_check=[HealthCheck.too_slow])
 
 

@@ -145,7 +145,7 @@ def test_fit_recovers_white_plus_rrw_within_sigma():
     assert f.terms.ramp.value is None
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(st.floats(0.7, 1.4), st.floats(0.7, 1.4), st.floats(0.7, 1.4))
 def test_fit_on_noiseless_closed_form(fn, fb, fk):
     # a curve that is exactly N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 (docs/theory.md §3), each term
@@ -180,7 +180,7 @@ def _off_ties(s):
     return min(abs(s - b) for b in (-0.75, -0.25, 0.25, 0.75)) > 1e-6
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(st.floats(min_value=-1.2, max_value=1.2).filter(_off_ties))
 def test_find_regions_on_pure_power_law(slope):
     regions = find_regions(_power_curve(slope))
@@ -194,7 +194,7 @@ def test_find_regions_on_pure_power_law(slope):
 
 
 @given(st.floats(min_value=1.3, max_value=3.0))
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=10, deadline=None, derandomize=True)
 def test_no_region_for_slopes_beyond_one(slope):
     assert find_regions(_power_curve(slope)) == ()
 
