@@ -52,7 +52,9 @@ def test_a_pipe_reads_exactly_like_the_file(tmp_path, name):
 def test_errors_from_a_pipe_name_the_pipe(tmp_path):
     fifo = tmp_path / "63"
     os.mkfifo(fifo)
-    t = feed_fifo(fifo, DATA[:3000])  # cut mid-line
+    # a short line with a line end after it: refused (only an unended last line is a cut
+    # the reader drops, tests/test_csv_cut_tail.py)
+    t = feed_fifo(fifo, DATA[:3000] + b"\n")
     with pytest.raises(FormatError) as e:
         inskit.load(fifo)
     t.join(10)

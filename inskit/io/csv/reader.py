@@ -21,6 +21,11 @@ bad line.
 An axis the layout lacks (no ``gyro_z`` column) is absent: NaN in the log and listed in
 ``ImuLog.absent_channels``, never zeros.
 
+A last line cut short (a recorder killed mid-write, a disk full, a file still being written:
+no line end after it and too few fields, or a last field visibly cut) is dropped with a warning
+naming the file and line, and every row before it is kept (:mod:`inskit.io.csv.tail` says what
+counts as cut). A short line anywhere else, or one with a line end, is a FormatError.
+
 Rows that are *all* zero at the end of a stamped file (stamp and every value exactly 0, after
 real data) are the unwritten tail of a preallocated array, not samples (no MPU6050 at rest reads 0 on
 every axis and 0 deg C): they are dropped with a warning naming the lines.
@@ -115,7 +120,8 @@ def read_csv(
     Returns
     -------
     ImuLog
-        With the quality report of :func:`inskit.quality.make_log`.
+        With the quality report of :func:`inskit.quality.make_log`; its warnings include a
+        dropped cut last line (``"<file>: line N: last line cut short (...): dropped; ..."``).
 
     Raises
     ------
@@ -136,19 +142,21 @@ def read_csv(
     gyro_unit = _unit(_GYRO_UNITS, gyro_unit, "gyro_unit")
     accel_unit = _unit(_ACCEL_UNITS, accel_unit, "accel_unit")
     temp_unit = _unit(_TEMP_UNITS, temp_unit, "temp_unit")
-    text = TextLog(path, progress)  # read in pieces (inskit.io.csv.stream)
-    where = text.where
-    head = text.head(delimiter)
-    raw_layout = bool("fs" in {k.lower() for k in head.meta}
-                      and {"ax", "gx"} & {n.lower() for n in head.names})
-    plan = _plan_columns(head.names, columns, gyro_unit, accel_unit, time_unit, temp_unit,
-                         raw_layout, where)
-    data, line_no = text.numbers(head)
-    warns: list[str] = []
+    with TextLog(path, progress) as text:  # read in pieces (inskit.io.csv.stream); closed on errors
+        where = text.where
+        head = text.head(delimiter)
+        raw_layout = bool("fs" in {k.lower() for k in head.meta}
+                          and {"ax", "gx"} & {n.lower() for n in head.names})
+        plan = _plan_columns(head.names, columns, gyro_unit, accel_unit, time_unit, temp_unit,
+                             raw_layout, where)
+        data, line_no = text.numbers(head)
+    warns: list[str] = list(text.warnings)  # a cut last line, dropped
     details: dict = {"columns": head.names, "delimiter": head.delimiter if head.delimiter is not None
                      else "whitespace"}
     if head.meta:
         details["header"] = head.meta
+    if text.dropped_line is not None:
+        details["dropped_cut_line"] = text.dropped_line
     used = sorted({c for c, _ in plan.gyro.values()} | {c for c, _ in plan.accel.values()}
                   | ({plan.time[0]} if plan.time else set()) | ({plan.temp[0]} if plan.temp else set()))
     data, line_no = _drop_zero_tail(data, line_no, used, plan.time is not None, warns, details)

@@ -27,6 +27,7 @@ import numpy as np
 
 from ...errors import FormatError, MissingFileError
 from ...progress import ProgressCallback, report
+from . import tail as _tail
 from .parse import _MAX_PREAMBLE, _fields, _parse_arrow, _parse_fast, _parse_slow, _preamble, _show
 
 __all__ = ["CHUNK_BYTES", "TextLog"]
@@ -61,6 +62,15 @@ def _lines_in(raw: bytes) -> int:
     return n
 
 
+def _cut_in_a_character(raw: bytes) -> bool:
+    """``raw`` ends inside a multi-byte UTF-8 character (and is otherwise UTF-8)."""
+    try:
+        raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        return exc.end == len(raw) and exc.reason == "unexpected end of data"
+    return False
+
+
 class TextLog:
     """One delimited-text log being read: :meth:`head`, then :meth:`numbers`.
 
@@ -78,13 +88,30 @@ class TextLog:
         self._progress = progress
         self._stage = f"reading {os.path.basename(self.where)}"
         self._f = self._open()
-        st = os.fstat(self._f.fileno())
-        self.size = st.st_size if stat.S_ISREG(st.st_mode) else None
         self._buf = b""  # bytes read but not yet consumed
         self._buf_at = 0  # file offset of self._buf[0]
         self._eof = False
         self._line = 1  # file line number of the first line in self._buf
-        report(progress, 0, self.size, "B", self._stage)
+        self._tail = b""  # the end of the last piece parsed: the rows a cut last line follows
+        #: what the read found and mended (a cut last line), for the log's warnings
+        self.warnings: list[str] = []
+        #: file line of a cut last line that was dropped, else None
+        self.dropped_line: int | None = None
+        try:
+            st = os.fstat(self._f.fileno())
+            self.size = st.st_size if stat.S_ISREG(st.st_mode) else None
+            report(progress, 0, self.size, "B", self._stage)  # a caller's callback may raise
+        except BaseException:
+            self._close()
+            raise
+
+    def __enter__(self) -> "TextLog":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        # the caller's own checks between head() and numbers() may raise (a column map naming
+        # no column): the file is closed then too, not left to the garbage collector
+        self._close()
 
     # ------------------------------------------------------------------ reading and checks
 
@@ -159,6 +186,8 @@ class TextLog:
         ends = [m.end() for m in _TERMINATOR.finditer(self._buf)]
         if self._eof or not ends:
             upto = len(self._buf)
+            if ends and ends[-1] < upto and _cut_in_a_character(self._buf[ends[-1]:]):
+                upto = ends[-1]  # a last line cut in a character: the data block's to judge
         else:  # whole lines only: a block may end inside a multi-byte character
             upto = ends[min(want, len(ends)) - 1]
         text = self._decode(self._buf[:upto], 0, 1, "utf-8-sig")
@@ -221,6 +250,12 @@ class TextLog:
         try:
             for raw, at, line, last in self._pieces():
                 rows.read_bytes = self._buf_at
+                if last:
+                    raw = self._mend_last(raw, line, head)
+                else:
+                    # a line the slice cuts at its start is left out of the judging
+                    self._tail = raw[-_tail.TAIL_BYTES:].split(b"\n", 1)[-1] if (
+                        len(raw) > _tail.TAIL_BYTES) else raw
                 # lines of the piece: counted once already when it was taken
                 done = None if last else _plain_piece(raw, self._line - line, line, head, state, rows)
                 if done:
@@ -238,8 +273,46 @@ class TextLog:
         report(self._progress, self._buf_at, self.size, "B", self._stage)
         data, line_no = rows.result()
         if data.shape[0] == 0:
+            if self.dropped_line is not None:
+                raise FormatError(f"{self.where}: header but no complete data row: line "
+                                  f"{self.dropped_line}, the only one, is cut short")
             raise FormatError(f"{self.where}: header but no data rows")
         return data, line_no
+
+    def _mend_last(self, raw: bytes, line: int, head: Head) -> bytes:
+        """The last piece (``raw``, from file line ``line``) without its last line when that line
+        has no line end and is cut short (:mod:`inskit.io.csv.tail`), with a warning."""
+        end = raw.rstrip(b" \t")
+        if not end or end.endswith((b"\n", b"\r")):
+            return raw  # the file ends with a line end: nothing was cut
+        k = max(end.rfind(b"\n"), end.rfind(b"\r")) + 1
+        try:
+            last = end[k:].decode("utf-8")
+        except UnicodeDecodeError as exc:
+            if not _cut_in_a_character(end[k:]):
+                return raw  # a bad byte, not a cut: the decode names it
+            # dropped only when what precedes the cut character is the start of a row (not a
+            # comment, not words); otherwise the decode names the line
+            start = end[k:k + exc.start].decode("utf-8")
+            if start.lstrip().startswith("#"):
+                return raw[:k]  # a comment cut short: skipped as any comment, no row lost
+            if _tail.cut_reason(start, [], head.lines[head.row], head.row, len(head.names),
+                                head.delimiter, head.trailing) is None:
+                return raw
+            reason = "no line end, a character cut in two"
+        else:
+            context = (self._tail + end[:k]).decode("utf-8", "replace")
+            before = [b for b in context.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+                      if b.strip() and not b.lstrip().startswith("#")]
+            reason = _tail.cut_reason(last, before, head.lines[head.row], head.row, len(head.names),
+                                      head.delimiter, head.trailing)
+        if reason is None:
+            return raw
+        at = line + _lines_in(raw[:k])
+        self.dropped_line = at
+        self.warnings.append(f"{self.where}: line {at}: last line cut short ({reason}): dropped; "
+                             "the rows before it are kept")
+        return raw[:k]
 
 
 class _Decimal:

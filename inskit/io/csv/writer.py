@@ -51,7 +51,10 @@ class CanonicalCsvWriter:
     Notes
     -----
     Rows are written with one ``os.write`` call per flush of whole lines, so a reader never sees
-    half a row unless the operating system splits a write. Use as a context manager: leaving the
+    half a row unless the operating system splits a write (a full disk) or the file is read while
+    being written. Every row ends with a line end, the last one included: under this writer's
+    canonical header :func:`~inskit.io.csv.read_csv` takes a last line without one for a cut
+    and drops it, keeping every row before it. Use as a context manager: leaving the
     block, also by an exception or ``KeyboardInterrupt``, writes every row and fsyncs.
     """
 
