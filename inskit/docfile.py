@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import stat
 from pathlib import Path
 from typing import Sequence
 
@@ -22,6 +24,8 @@ __all__ = ["DOCUMENT_SUFFIXES", "check_output_path", "json_number", "quantity", 
            "write_document"]
 
 DOCUMENT_SUFFIXES = (".json", ".yaml", ".yml")
+#: a document larger than this is not one of inskit's (a report is about 100 kB) [bytes]
+MAX_DOCUMENT_BYTES = 64 * 1024 * 1024
 
 
 def json_number(x) -> float | int | None:
@@ -40,15 +44,18 @@ def quantity(value, unit: str) -> dict:
     return {"value": json_number(value), "unit": unit}
 
 
-def check_output_path(path, what: str, suffixes: Sequence[str] = DOCUMENT_SUFFIXES) -> Path:
+def check_output_path(path, what: str, suffixes: Sequence[str] = DOCUMENT_SUFFIXES, *,
+                      inputs: Sequence = ()) -> Path:
     """``path`` as a Path if a ``what`` ("report", "plot", ...) can be written there.
+
+    ``inputs`` are the files the same command reads: writing over one of them would destroy it.
 
     Raises
     ------
     InputError
         The suffix is not one of ``suffixes``.
     OutputError
-        The directory does not exist, or ``path`` is a directory.
+        The directory does not exist, ``path`` is a directory, or it is one of ``inputs``.
     """
     path = Path(path)
     if path.suffix.lower() not in suffixes:
@@ -59,7 +66,18 @@ def check_output_path(path, what: str, suffixes: Sequence[str] = DOCUMENT_SUFFIX
     if not path.parent.is_dir():
         why = "is a file, not a directory" if path.parent.exists() else "does not exist"
         raise OutputError(f"{what} {path}: directory {path.parent} {why}")
+    for src in inputs:
+        if src is not None and _same_file(path, src):
+            raise OutputError(f"{what} {path}: is the input file {src}; writing it would destroy the input "
+                              "(choose another output name)")
     return path
+
+
+def _same_file(a, b) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except (OSError, TypeError, ValueError):  # either does not exist (yet): not the same file
+        return False
 
 
 def dumps(data: dict, suffix: str) -> str:
@@ -70,11 +88,37 @@ def dumps(data: dict, suffix: str) -> str:
 
 
 def write_text(text: str, path: Path, what: str) -> Path:
-    """Write ``text`` to ``path``; an OS failure (permission, full disk) is an OutputError."""
+    """Write ``text`` to ``path``; an OS failure (permission, full disk) is an OutputError.
+
+    A regular file is written beside its target and renamed over it once complete, so a full
+    disk, a failed write or Ctrl-C leaves the old file (or none), never half a file. A device or
+    pipe (``/dev/stdout``) is written directly.
+    """
+    path = Path(path)
+    target = path.resolve() if path.is_symlink() else path
     try:
-        path.write_text(text, encoding="utf-8")
+        direct = target.exists() and not stat.S_ISREG(target.stat().st_mode)
+    except OSError:
+        direct = False
+    if direct:
+        try:
+            with open(target, "w", encoding="utf-8") as f:
+                f.write(text)
+        except OSError as exc:
+            raise OutputError(f"{what} {path}: cannot write it ({exc.strerror or exc})") from None
+        return path
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.part")
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
     except OSError as exc:
         raise OutputError(f"{what} {path}: cannot write it ({exc.strerror or exc})") from None
+    finally:
+        if tmp.exists():
+            tmp.unlink(missing_ok=True)
     return path
 
 
@@ -84,20 +128,84 @@ def write_document(data: dict, path, what: str) -> Path:
     return write_text(dumps(data, path.suffix), path, what)
 
 
+#: what each of inskit's documents is, to say what a wrong file given is
+_KNOWN_SCHEMAS = {"inskit.characterization": "a characterization report (inskit characterize -o)",
+                  "inskit.ekf_config": "an EKF configuration (inskit export-ekf-config --format filterpy)",
+                  "inskit.drift": "a drift document (inskit simulate -o)",
+                  "inskit.validation": "a validation report (inskit validate -o)",
+                  "inskit.export_run": "an export run configuration (export-ekf-config --config)"}
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a mapping that repeats a key (PyYAML keeps the last one
+    silently; a report edited by hand with two ``white_density`` is ambiguous, not the second)."""
+
+
+def _unique_mapping(loader, node, deep=False):
+    seen = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r} (line {key_node.start_mark.line + 1})", key_node.start_mark)
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
+
+
+def _unique_pairs(pairs):
+    out = {}
+    for k, v in pairs:
+        if k in out:
+            raise ValueError(f"duplicate key {k!r}")
+        out[k] = v
+    return out
+
+
+def _parse(text: str, suffix: str):
+    if suffix == ".json":
+        return json.loads(text, object_pairs_hook=_unique_pairs)
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader subclass)
+
+
 def read_document(path, what: str, schema: str) -> dict:
     """Read a JSON/YAML document and check that its ``schema`` is ``schema`` (e.g.
-    ``"inskit.characterization/1"``). The same name with a newer version is refused as such."""
+    ``"inskit.characterization/1"``). The same name with a newer version is refused as such.
+
+    A UTF-8 byte-order mark is allowed; a repeated key, binary content or a file over
+    :data:`MAX_DOCUMENT_BYTES` is refused.
+    """
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputError(f"{what}: expected a file path (str or os.PathLike), got {type(path).__name__}")
     path = Path(path)
-    if not path.is_file():
-        raise MissingFileError(f"{what} {path}: no such file")
     try:
-        text = path.read_text(encoding="utf-8")
-        data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
-    except (ValueError, yaml.YAMLError, UnicodeDecodeError) as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise FormatError(f"{what} {path}: not valid JSON/YAML ({first})") from None
+        st = path.stat()
+    except FileNotFoundError:
+        raise MissingFileError(f"{what} {path}: no such file") from None
+    except OSError as exc:  # a directory the user cannot enter, a name too long...
+        raise MissingFileError(f"{what} {path}: cannot read it ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise MissingFileError(f"{what} {path}: is a directory, not a {what} file")
+    if stat.S_ISREG(st.st_mode) and st.st_size > MAX_DOCUMENT_BYTES:
+        raise FormatError(f"{what} {path}: {st.st_size / 1e6:.0f} MB is far larger than any {what} "
+                          f"(limit {MAX_DOCUMENT_BYTES // 2**20} MiB); is it the right file?")
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(MAX_DOCUMENT_BYTES + 1)
     except OSError as exc:
         raise MissingFileError(f"{what} {path}: cannot read it ({exc.strerror or exc})") from None
+    if len(raw) > MAX_DOCUMENT_BYTES:  # a pipe or device that did not say its size
+        raise FormatError(f"{what} {path}: more than {MAX_DOCUMENT_BYTES // 2**20} MiB, larger than any {what}")
+    if b"\0" in raw:
+        raise FormatError(f"{what} {path}: binary content (a NUL byte at offset {raw.index(bytes(1))}), "
+                          f"not a JSON/YAML {what}")
+    try:
+        data = _parse(raw.decode("utf-8-sig"), path.suffix.lower())
+    except (ValueError, yaml.YAMLError, UnicodeDecodeError, RecursionError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise FormatError(f"{what} {path}: not valid JSON/YAML ({first})") from None
     if not isinstance(data, dict):  # a CSV log or an empty file read as YAML: no schema to name
         kind = {"str": "plain text", "list": "a list", "NoneType": "empty"}.get(
             type(data).__name__, f"a {type(data).__name__}")
@@ -110,5 +218,7 @@ def read_document(path, what: str, schema: str) -> dict:
             raise FormatError(f"{what} {path}: schema {found!r} is a version this inskit does not read "
                               f"(it reads {schema!r}); upgrade inskit or rewrite the file")
         shown = found if found is not None else "none"
-        raise FormatError(f"{what} {path}: schema {shown!r}, expected {schema!r}")
+        kind = _KNOWN_SCHEMAS.get(str(found).split("/")[0])
+        raise FormatError(f"{what} {path}: schema {shown!r}, expected {schema!r}"
+                          + (f" (this file is {kind})" if kind else ""))
     return data

@@ -32,24 +32,24 @@ def register(sub) -> None:
     c.add_argument("--format", choices=tuple(FORMATS), help="target format")
     c.add_argument("-o", "--output", type=Path, help="write to FILE (default: standard output)")
     c.add_argument("--config", type=Path, help="run configuration (configs/*.yaml); options given here override it")
-    c.add_argument("--dt-s", type=float, dest="dt_s", help="filterpy filter step [s] (default 0.01; not the IMU period)")
+    c.add_argument("--dt-s", type=float, dest="dt_s", help="filterpy filter step [s], 1e-6 to 60 and not shorter than the IMU period (default 0.01, or one IMU period if longer; not the IMU period)")
     c.add_argument("--layout", choices=_CHOICES["layout"], help="filterpy state layout (default attitude)")
     c.add_argument("--bias-model", dest="bias_model", choices=_CHOICES["bias_model"],
                    help="bias states (default auto: one GM where fitted, else a random walk)")
     c.add_argument("--tau-range-s", dest="tau_range_s", type=_tau_range,
-                   help="MIN,MAX tau range [s] for bias reductions (default: the model's own)")
-    c.add_argument("--inflate", type=float, help="factor on every noise value written (recorded; default 1)")
+                   help="MIN,MAX tau range [s] for bias reductions, within 1e-6 to 1e9 (default: the model's own)")
+    c.add_argument("--inflate", type=float, help="factor on every noise value written, 0.001 to 1000 (recorded; default 1)")
     c.add_argument("--axis", choices=_CHOICES["axis"], help="one number from three axes (default worst)")
     c.add_argument("--autopilot-dt-s", dest="autopilot_dt_s", type=float,
-                   help="autopilot prediction step [s] (default: PX4 0.01, ArduPilot EKF_TARGET_DT rounded to loops)")
-    c.add_argument("--loop-rate-hz", dest="loop_rate_hz", type=float, help="ArduPilot main-loop rate (default 400)")
+                   help="autopilot prediction step [s], from the IMU period to 60 (default: PX4 0.01, ArduPilot EKF_TARGET_DT rounded to loops)")
+    c.add_argument("--loop-rate-hz", dest="loop_rate_hz", type=float, help="ArduPilot main-loop rate, 1 to 100000 Hz (default 400)")
     c.add_argument("--ekf", choices=_CHOICES["ekf"], help="ArduPilot EKF generation (default ekf3)")
     c.add_argument("--p0-from", dest="p0_source", choices=_CHOICES["p0_source"],
                    help="turn-on bias from the recording's means (report, default) or the sensor preset")
     c.add_argument("--vibration-factor", dest="vibration_factor", type=float,
-                   help="allowance on the accelerometer std in R of the gravity reference (default 1)")
+                   help="allowance on the accelerometer std in R of the gravity reference, 0.001 to 1000 (default 1)")
     c.add_argument("--measurement-rate-hz", dest="measurement_rate_hz", type=float,
-                   help="gravity-reference rate (default 1/dt)")
+                   help="gravity-reference rate, 0.001 Hz to the IMU rate (default 1/dt)")
     c.add_argument("--rostopic", help="Kalibr/OpenVINS rostopic (default /imu0)")
     c.add_argument("--vins-convention", dest="vins_convention", choices=_CHOICES["vins_convention"],
                    help="VINS acc_n/gyr_n/acc_w/gyr_w: per-sample stds at the IMU step, gyr_n = N sqrt(2 f) "
@@ -75,7 +75,7 @@ def run(args) -> int:
     cli = {k: getattr(args, k) for k in _KEYS}
     cli["format"] = args.format
     fmt, opts = merge_options(file_opts, cli)
-    result, written = export_report(args.report, fmt, opts, args.output)
+    result, written = export_report(args.report, fmt, opts, args.output, also_reads=(args.config,))
     for w in result.warnings:
         print(f"inskit: warning: {w}", file=sys.stderr)
     if written is None:

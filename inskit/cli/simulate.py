@@ -16,7 +16,8 @@ def _positive(kind):
         try:
             v = kind(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+            what = "a whole number" if kind is int else "a number"
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
         if not (v > 0 and math.isfinite(v)):
             raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
         return v
@@ -59,7 +60,7 @@ def register(sub) -> None:
     s.add_argument("--analytic-only", action="store_true", help="skip the Monte Carlo")
     s.add_argument("-o", "--output", type=Path, help="write the drift document to FILE.json or FILE.yaml")
     s.add_argument("--plot", type=Path, help="write the drift plot to FILE.png|.svg|.pdf")
-    s.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no sigma summary (warnings still go to standard error)")
+    s.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors and warnings (no progress bar, no summary, no 'written to' lines)")
     s.set_defaults(func=run)
 
 
@@ -71,6 +72,8 @@ def _trajectory(args):
     if args.trajectory == "static":
         return Static()
     if args.trajectory == "coning":
+        if not args.cone_half_angle_deg < 180.0:
+            raise ConfigError(f"--cone-half-angle-deg must be below 180 deg, got {args.cone_half_angle_deg:g}")
         return Coning(half_angle_rad=math.radians(args.cone_half_angle_deg), cone_rate_hz=args.cone_rate_hz)
     if args.log is None:
         raise ConfigError("--trajectory log needs --log LOG (the log whose gyro rates are the truth)")
@@ -80,6 +83,23 @@ def _trajectory(args):
     if log.gyro_rad_s is None:
         raise ConfigError(f"log {args.log}: no gyro channels to take the rates from")
     return LogRates(rate_rad_s=log.gyro_rad_s, sample_rate_hz=float(log.sample_rate_hz), source=str(args.log))
+
+
+#: what one attitude update of the Monte Carlo costs, about (benchmarks/bench_drift.py: 273 ns) [s]
+_UPDATE_S = 3e-7
+
+
+def _warn_long(args, duration_s: float, traj, model_rate_hz: float) -> None:
+    """Say up front when a Monte Carlo will take long (over ten minutes at the measured speed)."""
+    rate = getattr(traj, "sample_rate_hz", None) or args.sample_rate_hz or model_rate_hz
+    if rate is None or not (duration_s > 0 and math.isfinite(duration_s)):
+        return
+    work_s = args.runs * (duration_s + args.calibration_s) * rate * _UPDATE_S
+    if work_s > 600:
+        print(f"inskit: warning: {args.runs} runs of {duration_s + args.calibration_s:g} s at {rate:g} Hz are "
+              f"{args.runs * (duration_s + args.calibration_s) * rate:.3g} attitude updates, about "
+              f"{work_s / 3600:.3g} h; Ctrl-C stops it and writes nothing (fewer --runs or --analytic-only "
+              "is faster)", file=sys.stderr)
 
 
 def run(args) -> int:
@@ -93,7 +113,7 @@ def run(args) -> int:
     model = load_model(args.report)
     # outputs are checked before a Monte Carlo that may take minutes
     if args.output:
-        check_output_path(args.output, "drift document")
+        check_output_path(args.output, "drift document", inputs=(args.report, args.log))
     if args.plot:
         check_plot_path(args.plot)
     traj = _trajectory(args)
@@ -111,6 +131,8 @@ def run(args) -> int:
         if not (v >= 0 and math.isfinite(v)):
             raise ConfigError(f"--turn-on-bias must be >= 0 deg/s, got {args.turn_on_bias!r}")
         tob = [v * RAD_PER_DEG] * 3
+    if not args.analytic_only:
+        _warn_long(args, duration_s, traj, model.sample_rate_hz)
     update, close = progress_bar(args, "Monte Carlo")
     try:
         result = simulate_drift(model, duration_s=duration_s, runs=args.runs, trajectory=traj, seed=args.seed,
@@ -136,8 +158,10 @@ def run(args) -> int:
             print("  dominant term (yaw): " + ", ".join(f"{s['term']} {s['from_s']:g}-{s['to_s']:g} s" for s in spans))
     if args.output:
         write_document(result.to_dict(), args.output, "drift document")
-        print(f"drift document written to {args.output}", file=sys.stderr)
+        if not args.quiet:
+            print(f"drift document written to {args.output}", file=sys.stderr)
     if args.plot:
         plot_drift(result, args.plot)
-        print(f"plot written to {args.plot}", file=sys.stderr)
+        if not args.quiet:
+            print(f"plot written to {args.plot}", file=sys.stderr)
     return EXIT_OK

@@ -37,8 +37,15 @@ def register(sub) -> None:
     v.add_argument("-o", "--output", type=Path, help="write the report to FILE.json or FILE.yaml")
     v.add_argument("--plot", type=Path, help="write the figure to FILE.png|.svg|.pdf")
     add_reading_options(v)
-    v.add_argument("-q", "--quiet", action="store_true", help="print the verdict line only")
+    v.add_argument("-q", "--quiet", action="store_true",
+                   help="print nothing but errors and warnings; the exit code is the verdict (0 pass, 3 fail)")
     v.set_defaults(func=run)
+
+
+def _say(args, line: str, stream=None) -> None:
+    """A line for the user (stderr unless ``stream``), silent with --quiet."""
+    if not args.quiet:
+        print(line, file=stream or sys.stderr)
 
 
 def _format(result) -> str:
@@ -62,14 +69,15 @@ def _run_rotation(args, log, model) -> int:
         raise ConfigError("--rotation writes no plot and runs no EKF; drop --plot / --ekf-config")
     r = validate_gravity(log, model, sensor=args.sensor_preset, significance=args.significance)
     deg = math.degrees
-    print(f"rotation {deg(r.rotation_angle_rad):.2f} deg integrated over {r.integration_s:.1f} s; gravity "
+    _say(args, f"rotation {deg(r.rotation_angle_rad):.2f} deg integrated over {r.integration_s:.1f} s; gravity "
           f"mismatch {deg(r.mismatch_rad):.2f} deg, bound {deg(r.bound_rad):.2f} deg (drift "
           f"{deg(r.drift_rad):.2f}, gyro scale {deg(r.gyro_scale_rad):.2f}, accel offset "
-          f"{deg(r.accel_offset_rad):.2f}, accel scale {deg(r.accel_scale_rad):.2f})")
-    print(f"verdict: {r.verdict}")
+          f"{deg(r.accel_offset_rad):.2f}, accel scale {deg(r.accel_scale_rad):.2f})", sys.stdout)
+    if not args.quiet:
+        print(f"verdict: {r.verdict}")
     if args.output:
         write_validation(r, args.output)
-        print(f"report written to {args.output}", file=sys.stderr)
+        _say(args, f"report written to {args.output}")
     return EXIT_OK if r.passed else EXIT_VERDICT
 
 
@@ -92,8 +100,8 @@ def run(args) -> int:
     from ..validate import validate_drift, write_validation
     from ..validate.document import overall_verdict
 
-    if args.output:
-        check_output_path(args.output, "validation report")
+    if args.output:  # never over one of the files this run reads
+        check_output_path(args.output, "validation report", inputs=(args.log, args.model, args.ekf_config))
     if args.rotation:
         return _run_rotation(args, log, model)
     if args.plot:
@@ -111,18 +119,18 @@ def run(args) -> int:
         from ..validate.ekf import ekf_consistency
 
         ekf = ekf_consistency(log, ekf_cfg, significance=args.significance)
-        print(f"EKF: mean NIS {ekf.nis_mean:.3f} over {ekf.updates} updates, acceptance "
-              f"[{ekf.nis_bounds[0]:.3f}, {ekf.nis_bounds[1]:.3f}]: "
-              f"{'consistent' if ekf.nis_consistent else 'NOT consistent'}")
+        _say(args, f"EKF: mean NIS {ekf.nis_mean:.3f} over {ekf.updates} updates, acceptance "
+             f"[{ekf.nis_bounds[0]:.3f}, {ekf.nis_bounds[1]:.3f}]: "
+             f"{'consistent' if ekf.nis_consistent else 'NOT consistent'}", sys.stdout)
     verdict = overall_verdict(result, ekf)
-    print(f"verdict: {verdict} (drift p = {result.p_value:.3g}, significance {result.significance:g}, "
-          f"{len(result.horizons)} horizons, calibration {result.calibration_s:g} s)")
+    _say(args, f"verdict: {verdict} (drift p = {result.p_value:.3g}, significance {result.significance:g}, "
+         f"{len(result.horizons)} horizons, calibration {result.calibration_s:g} s)", sys.stdout)
     if args.output:
         write_validation(result, args.output, ekf)
-        print(f"report written to {args.output}", file=sys.stderr)
+        _say(args, f"report written to {args.output}")
     if args.plot:
         from ..validate.plot import plot_validation
 
         plot_validation(result, args.plot)
-        print(f"plot written to {args.plot}", file=sys.stderr)
+        _say(args, f"plot written to {args.plot}")
     return EXIT_OK if verdict == "pass" else EXIT_VERDICT

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import importlib
 
-from ..errors import ConfigError
+from ..errors import ConfigError, InskitError
 
 __all__ = ["FORMATS", "ExportOptions", "ExportResult", "export"]
 
@@ -40,16 +40,31 @@ def __getattr__(name: str):
 
 
 def export(imu, fmt: str, opts=None):
-    """Write ``imu`` in format ``fmt`` (one of :data:`FORMATS`) with ``opts``."""
-    if fmt not in FORMATS:
-        raise ConfigError(f"unknown format {fmt!r}; choose from {', '.join(FORMATS)}")
-    from ._common import ExportOptions
+    """Write ``imu`` in format ``fmt`` (one of :data:`FORMATS`) with ``opts``.
 
-    opts = opts or ExportOptions()
+    Parameters
+    ----------
+    imu : ImuErrorModel
+        From :func:`inskit.load_model` (a report path or a report dict is read with it).
+    fmt : str
+        One of :data:`FORMATS`.
+    opts : ExportOptions, optional
+    """
+    if not isinstance(fmt, str) or fmt not in FORMATS:
+        raise ConfigError(f"unknown format {fmt!r}; choose from {', '.join(FORMATS)}")
+    from ._common import checked
+
+    imu, opts = checked(imu, opts, "export")
     _check_steps(imu, fmt, opts)
     mod, fn = FORMATS[fmt]
     func = getattr(importlib.import_module(f"{__name__}.{mod}"), fn)
-    return func(imu, opts)
+    try:
+        return func(imu, opts)
+    except InskitError as exc:  # a fault of the model read from a file: name the file
+        path = getattr(imu, "report_path", None)
+        if not path or path in str(exc):
+            raise
+        raise type(exc)(f"report {path}: {exc}") from None
 
 
 def _check_steps(imu, fmt: str, opts) -> None:
@@ -57,6 +72,6 @@ def _check_steps(imu, fmt: str, opts) -> None:
     period = 1.0 / imu.sample_rate_hz
     if fmt in ("px4", "ardupilot") and opts.autopilot_dt_s is not None and opts.autopilot_dt_s < period * (1 - 1e-9):
         raise ConfigError(f"autopilot_dt_s = {opts.autopilot_dt_s:g} s is shorter than the IMU period {period:g} s")
-    if fmt == "filterpy" and opts.dt_s < period * (1 - 1e-9):
+    if fmt == "filterpy" and opts.dt_s is not None and opts.dt_s < period * (1 - 1e-9):
         raise ConfigError(f"dt_s = {opts.dt_s:g} s is shorter than the IMU period {period:g} s "
                           f"({imu.sample_rate_hz:g} Hz)")

@@ -17,7 +17,8 @@ would have shown). Both come with a warning; B is never written there.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+import re
+from dataclasses import dataclass, field, fields, replace
 from datetime import datetime, timezone
 
 import numpy as np
@@ -43,8 +44,10 @@ class ExportOptions:
 
     Attributes
     ----------
-    dt_s : float
-        The filterpy filter's prediction step [s] (not the IMU period).
+    dt_s : float or None
+        The filterpy filter's prediction step [s] (not the IMU period); None for
+        :data:`DEFAULT_DT_S`, or one IMU period when the IMU is slower than that
+        (:func:`filter_step_s`).
     layout : {"attitude", "ins"}
     bias_model : {"auto", "gm", "random-walk", "gm+rw", "bank"}
     inflate : float
@@ -70,7 +73,7 @@ class ExportOptions:
     matlab_noise_type : {"single-sided", "double-sided"}
     """
 
-    dt_s: float = 0.01
+    dt_s: float | None = None
     layout: str = "attitude"
     bias_model: str = "auto"
     inflate: float = 1.0
@@ -87,14 +90,12 @@ class ExportOptions:
     matlab_noise_type: str = "single-sided"
 
     def __post_init__(self) -> None:
-        for name in ("dt_s", "inflate", "loop_rate_hz", "vibration_factor"):
+        for name, (lo, hi, unit) in OPTION_RANGES.items():
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ConfigError(f"option {name} must be a positive number, got {v!r}")
-        for name in ("autopilot_dt_s", "measurement_rate_hz"):
-            v = getattr(self, name)
-            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ConfigError(f"option {name} must be a positive number, got {v!r}")
+            if v is None and name in ("dt_s", "autopilot_dt_s", "measurement_rate_hz"):
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (lo <= v <= hi):
+                raise ConfigError(f"option {name} must be a number from {lo:g} to {hi:g}{unit}, got {v!r}")
         choices = {"layout": ("attitude", "ins"), "bias_model": ("auto", "gm", "random-walk", "gm+rw", "bank"),
                    "axis": AXIS_CHOICES, "ekf": ("ekf3", "ekf2"), "p0_source": ("report", "preset"),
                    "vins_convention": ("discrete", "density"),
@@ -103,6 +104,69 @@ class ExportOptions:
             if getattr(self, name) not in allowed:
                 raise ConfigError(f"option {name}: unknown value {getattr(self, name)!r}; "
                                   f"choose from {', '.join(allowed)}")
+        if self.tau_range_s is not None:
+            r = self.tau_range_s
+            ok = (isinstance(r, (tuple, list)) and len(r) == 2
+                  and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in r)
+                  and TAU_RANGE_S[0] <= r[0] < r[1] <= TAU_RANGE_S[1])
+            if not ok:
+                raise ConfigError(f"option tau_range_s must be two numbers MIN < MAX from {TAU_RANGE_S[0]:g} to "
+                                  f"{TAU_RANGE_S[1]:g} s, got {r!r}")
+            object.__setattr__(self, "tau_range_s", (float(r[0]), float(r[1])))
+        if not (isinstance(self.rostopic, str) and _ROS_NAME.fullmatch(self.rostopic)):
+            raise ConfigError(f"option rostopic must be a ROS topic name (letters, digits, _ and /, "
+                              f"e.g. /imu0), got {self.rostopic!r}")
+
+    @classmethod
+    def from_mapping(cls, options: dict) -> "ExportOptions":
+        """From a dict of option names (as ``ExportOptions`` fields); an unknown name is refused."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise ConfigError(f"unknown export option(s) {', '.join(map(repr, unknown))}; known: {', '.join(sorted(known))}")
+        return cls(**options)
+
+
+#: the valid range [lo, hi] of each numeric option, with its unit: wide enough for any IMU and
+#: filter (steps from 1 us, rates up to 100 kHz), narrow enough that no product overflows
+OPTION_RANGES = {"dt_s": (1e-6, 60.0, " s"), "autopilot_dt_s": (1e-6, 60.0, " s"),
+                 "inflate": (1e-3, 1e3, ""), "loop_rate_hz": (1.0, 100_000.0, " Hz"),
+                 "vibration_factor": (1e-3, 1e3, ""), "measurement_rate_hz": (1e-3, 100_000.0, " Hz")}
+#: the valid range of a bias reduction's tau range [s]
+TAU_RANGE_S = (1e-6, 1e9)
+#: a ROS graph resource name (wiki.ros.org/Names): what a YAML value can hold unquoted, too
+_ROS_NAME = re.compile(r"[~/]?[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*")
+
+
+#: the filterpy filter step when none is asked [s]
+DEFAULT_DT_S = 0.01
+
+
+def filter_step_s(opts: ExportOptions, imu) -> float:
+    """The filterpy step [s]: ``opts.dt_s``, else :data:`DEFAULT_DT_S` or one IMU period when that
+    is longer (a 99.3 Hz IMU cannot feed a 100 Hz filter; the default must work with every log)."""
+    if opts.dt_s is not None:
+        return float(opts.dt_s)
+    return max(DEFAULT_DT_S, 1.0 / float(imu.sample_rate_hz))
+
+
+def checked(imu, opts, where: str):
+    """(model, options) at a public exporter's boundary: a report path or dict is read, a dict of
+    options becomes ExportOptions; anything else is refused naming the parameter."""
+    from ..model.imu import ImuErrorModel, load_model
+
+    if not isinstance(imu, ImuErrorModel):
+        if not isinstance(imu, (str, dict)) and not hasattr(imu, "__fspath__"):
+            raise InputError(f"{where}(imu): expected an ImuErrorModel (inskit.load_model(report)), got "
+                             f"{type(imu).__name__}")
+        imu = load_model(imu)
+    if opts is None:
+        opts = ExportOptions()
+    elif isinstance(opts, dict):
+        opts = ExportOptions.from_mapping(opts)
+    elif not isinstance(opts, ExportOptions):
+        raise ConfigError(f"{where}(opts): expected ExportOptions or a dict of its fields, got {type(opts).__name__}")
+    return imu, opts
 
 
 @dataclass(frozen=True)
@@ -154,10 +218,11 @@ def _axis_models(imu, kind: str):
     return models
 
 
-def _k_max_bound(model) -> float:
+def _k_max_bound(model, name: str = "") -> float:
     tau = float(model.tau_max_s)
     if not (math.isfinite(tau) and tau > 0):
-        raise InputError(f"{model.kind}: no random walk resolved and no tau range in the model to bound one")
+        raise InputError(f"{name or model.kind}: no random walk K resolved and no tau range (tau_max_s is null) "
+                         "to bound one; characterize the log again with this inskit")
     return float(model.adev(tau)) * math.sqrt(3.0 / tau)
 
 
@@ -192,7 +257,7 @@ def sensor_numbers(imu, kind: str, opts: ExportOptions) -> SensorNumbers:
             warns.append(f"{name}: no rate random walk K in the recording; used the Gauss-Markov "
                          f"equivalent random walk {ks[-1]:.3g} {unit['random_walk']} (not the bias instability B)")
         else:
-            kb = _k_max_bound(m)
+            kb = _k_max_bound(m, name)
             ks.append(kb)
             srcs.append(f"K not resolved; upper bound K_max = ADEV(tau_max) sqrt(3/tau_max) at tau_max = "
                         f"{m.tau_max_s:.3g} s (a larger K would have shown in the curve)")

@@ -15,7 +15,7 @@ line, ``#`` comments; values in round-trip exponent form (MAVProxy's 6 decimals 
 from __future__ import annotations
 
 from ._autopilot import autopilot_values
-from ._common import ExportOptions, ExportResult, fmt
+from ._common import checked, ExportOptions, ExportResult, fmt
 
 __all__ = ["ARDUPILOT_PARAMS", "ardupilot_step_s", "export_ardupilot"]
 
@@ -38,8 +38,9 @@ def ardupilot_step_s(ekf: str, loop_rate_hz: float) -> float:
     return frames / loop_rate_hz
 
 
-def export_ardupilot(imu, opts: ExportOptions) -> ExportResult:
+def export_ardupilot(imu, opts: ExportOptions | None = None) -> ExportResult:
     """Mission Planner / MAVProxy .param text: EK3_ (or EK2_) per-step stds at the EKF's own step."""
+    imu, opts = checked(imu, opts, "export_ardupilot")
     if opts.autopilot_dt_s is None:
         dt = ardupilot_step_s(opts.ekf, opts.loop_rate_hz)
         words = (f"ArduPilot {opts.ekf.upper()} default: EKF_TARGET_DT {TARGET_DT_S[opts.ekf]:g} s rounded to whole "

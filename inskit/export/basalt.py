@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import json
 
-from ._common import AXES, ExportOptions, ExportResult, header_lines, sensor_numbers, with_inflation
+from ._common import AXES, checked, ExportOptions, ExportResult, header_lines, sensor_numbers, with_inflation
 
 __all__ = ["export_basalt"]
 
 
-def export_basalt(imu, opts: ExportOptions) -> ExportResult:
+def export_basalt(imu, opts: ExportOptions | None = None) -> ExportResult:
     """Basalt calib.json IMU block (per-axis continuous stds) with its provenance beside it."""
+    imu, opts = checked(imu, opts, "export_basalt")
     head = header_lines(imu, opts, "Basalt calib.json IMU block")
     warns: list[str] = []
     block = {"imu_update_rate": float(imu.sample_rate_hz)}

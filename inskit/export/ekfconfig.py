@@ -44,7 +44,7 @@ from ..errors import ConfigError, InputError
 from ..model.discrete import van_loan
 from ..model.reduce import reduce_bias
 from ..units import STANDARD_GRAVITY_M_S2
-from ._common import AXES, ExportOptions, turn_on_std
+from ._common import AXES, ExportOptions, _k_max_bound, checked, filter_step_s, turn_on_std
 
 __all__ = ["EKF_SCHEMA", "build_ekf_config", "config_matrices"]
 
@@ -60,7 +60,7 @@ def _bias_terms(model, choice: str, opts: ExportOptions, name: str = ""):
         # walk takes the largest K the curve allows (below)
         choice = "gm" if gms else "random-walk"
     if not gms and k == 0.0:
-        kb = float(model.adev(model.tau_max_s)) * math.sqrt(3.0 / model.tau_max_s)
+        kb = _k_max_bound(model, name)
         warn = (f"{name or model.kind}: no bias term in the recording; the bias is a random walk with the upper "
                 f"bound K_max = ADEV(tau_max) sqrt(3/tau_max) = {kb:.3g} {TERM_UNITS[model.kind]['random_walk']} "
                 f"at tau_max = {model.tau_max_s:.3g} s (asked: {asked})")
@@ -121,12 +121,13 @@ def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
     InputError
         The report lacks a channel or a term the layout needs.
     """
-    opts = opts or ExportOptions()
+    imu, opts = checked(imu, opts, "build_ekf_config")
     period = 1.0 / imu.sample_rate_hz
-    if opts.dt_s < period * (1 - 1e-9):
-        raise ConfigError(f"dt_s = {opts.dt_s:g} s is shorter than the IMU period {period:g} s "
+    dt_s = filter_step_s(opts, imu)
+    if dt_s < period * (1 - 1e-9):
+        raise ConfigError(f"dt_s = {dt_s:g} s is shorter than the IMU period {period:g} s "
                           f"({imu.sample_rate_hz:g} Hz): a filter cannot predict faster than its samples")
-    f_meas = opts.measurement_rate_hz or 1.0 / opts.dt_s
+    f_meas = opts.measurement_rate_hz or 1.0 / dt_s
     if f_meas > imu.sample_rate_hz * (1 + 1e-9):
         raise ConfigError(f"measurement_rate_hz = {f_meas:g} Hz exceeds the IMU rate {imu.sample_rate_hz:g} Hz")
     infl = opts.inflate
@@ -185,7 +186,7 @@ def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
         Qc[r, r] = bias_q[i]
         target = idx[f"att_{a}"] if kind == "gyro" else idx[f"vel_{a}"]
         F[target, r] = -1.0
-    Phi, Qd = van_loan(F, np.eye(n), Qc, opts.dt_s)
+    Phi, Qd = van_loan(F, np.eye(n), Qc, dt_s)
     # measurement: gravity reference (accelerometer averaged over 1/f_meas)
     r_diag, prov_r = [], []
     for a in AXES:
@@ -248,7 +249,7 @@ def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
         "layout": opts.layout,
         "source": {"report": imu.report_path, "log": imu.source_path, "sensor": imu.sensor},
         "imu_rate_hz": float(imu.sample_rate_hz),
-        "dt_s": float(opts.dt_s),
+        "dt_s": float(dt_s),
         "states": [{"name": nm, "unit": u} for nm, u in zip(names, units)],
         "conventions": ("states are errors (truth - estimate; H = +[f x]) linearized at rest; reference frame "
                         "level, z up, a resting accelerometer reads (0, 0, +g); body axes aligned with it; "
@@ -263,10 +264,11 @@ def build_ekf_config(imu, opts: ExportOptions | None = None) -> dict:
         "bias_model": {"choice": opts.bias_model, "channels": reductions},
         "inflate": float(infl), "vibration_factor": float(opts.vibration_factor),
         "provenance": {
-            "dt_s": "filter prediction step (option --dt-s), not the IMU period",
+            "dt_s": ("filter prediction step (option --dt-s), not the IMU period" if opts.dt_s is not None
+                     else "filter prediction step: default 0.01 s, or one IMU period when that is longer"),
             "F": "at-rest linearization of the error states (conventions)",
             "Qc": prov_qc,
-            "Qd": f"Van Loan (1978) of F and Qc over dt_s = {opts.dt_s:g} s",
+            "Qd": f"Van Loan (1978) of F and Qc over dt_s = {dt_s:g} s",
             "Phi": "expm(F dt_s)",
             "R": prov_r,
             "gravity_m_s2": ("|mean specific force| of the recording" if g_mean is not None
@@ -287,7 +289,8 @@ def config_matrices(config: dict) -> dict:
         out["H"] = np.asarray(config["measurement"]["H"], dtype=float)
         dt = float(config["dt_s"])
     except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"EKF config: malformed ({type(exc).__name__}: {exc})") from None
+        what = f"missing key {exc.args[0]!r}" if isinstance(exc, KeyError) else f"a value of the wrong kind ({exc})"
+        raise InputError(f"EKF config: malformed ({what})") from None
     for k in ("F", "Phi", "Qc", "Qd", "P0"):
         if out[k].shape != (n, n):
             raise InputError(f"EKF config: {k} is {out[k].shape}, expected ({n}, {n}) for {n} states")
@@ -296,7 +299,17 @@ def config_matrices(config: dict) -> dict:
     m = out["R"].shape[0]
     if out["R"].shape != (m, m) or out["H"].shape != (m, n):
         raise InputError(f"EKF config: R {out['R'].shape} and H {out['H'].shape} do not fit {n} states")
-    if not dt > 0:
-        raise InputError(f"EKF config: dt_s must be positive, got {dt}")
+    if not (math.isfinite(dt) and dt > 0):
+        raise InputError(f"EKF config: dt_s must be a positive number of seconds, got {dt}")
+    for k, v in out.items():
+        if not np.all(np.isfinite(v)):
+            raise InputError(f"EKF config: {k} holds NaN or infinite entries")
+    for k in ("Qc", "Qd", "R", "P0"):  # covariances: symmetric, no negative variance
+        a = out[k]
+        scale = float(np.max(np.abs(a))) if a.size else 0.0
+        if not np.allclose(a, a.T, rtol=1e-9, atol=1e-12 * scale):
+            raise InputError(f"EKF config: {k} is not symmetric (a covariance must be)")
+        if a.size and float(np.min(np.linalg.eigvalsh(a))) < -1e-9 * scale:
+            raise InputError(f"EKF config: {k} is not positive semi-definite (a negative variance)")
     out["dt_s"] = dt
     return out

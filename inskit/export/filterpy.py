@@ -21,7 +21,7 @@ import numpy as np
 
 from ..docfile import read_document
 from ..errors import InputError
-from ._common import ExportOptions, ExportResult
+from ._common import checked, ExportOptions, ExportResult
 from .ekfconfig import EKF_SCHEMA, build_ekf_config, config_matrices
 
 __all__ = ["build_bias_filter", "build_filterpy_ekf", "export_filterpy", "load_ekf_config",
@@ -29,12 +29,20 @@ __all__ = ["build_bias_filter", "build_filterpy_ekf", "export_filterpy", "load_e
 
 
 def load_ekf_config(config) -> dict:
-    """A config given as a dict (returned as is) or a path to its JSON/YAML file (schema checked)."""
+    """A config given as a dict (returned as is) or a path to its JSON/YAML file (schema checked;
+    a file's matrices checked too, so a damaged one is refused naming it before any work)."""
     if isinstance(config, dict):
         if config.get("schema") != EKF_SCHEMA:
             raise InputError(f"EKF config: schema {config.get('schema')!r}, expected {EKF_SCHEMA!r}")
         return config
-    return read_document(Path(config), "EKF config", EKF_SCHEMA)
+    if not isinstance(config, (str, Path)) and not hasattr(config, "__fspath__"):
+        raise InputError(f"EKF config: expected a config dict or the path of its file, got {type(config).__name__}")
+    doc = read_document(Path(config), "EKF config", EKF_SCHEMA)
+    try:
+        config_matrices(doc)
+    except InputError as exc:
+        raise InputError(str(exc).replace("EKF config:", f"EKF config {config}:", 1)) from None
+    return doc
 
 
 def build_filterpy_ekf(config):
@@ -147,8 +155,9 @@ def _yaml_rows(doc: dict) -> str:
     return yaml.dump(doc, Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=1 << 16)
 
 
-def export_filterpy(imu, opts: ExportOptions) -> ExportResult:
+def export_filterpy(imu, opts: ExportOptions | None = None) -> ExportResult:
     """The ``inskit.ekf_config/1`` document (YAML text; JSON or NPZ by the output's suffix)."""
+    imu, opts = checked(imu, opts, "export_filterpy")
     doc = build_ekf_config(imu, opts)
     return ExportResult(text=_yaml_rows(doc), suffix=".yaml", warnings=tuple(doc["warnings"]),
                         values={"config": doc})

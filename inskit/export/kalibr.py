@@ -10,13 +10,14 @@ the IMU rate itself (sigma_d = N sqrt(f), same file). No conversion: the values 
 
 from __future__ import annotations
 
-from ._common import ExportOptions, ExportResult, fmt, header_lines, imu_block_lines, kalibr_values
+from ._common import checked, ExportOptions, ExportResult, fmt, header_lines, imu_block_lines, kalibr_values
 
 __all__ = ["export_kalibr"]
 
 
-def export_kalibr(imu, opts: ExportOptions) -> ExportResult:
+def export_kalibr(imu, opts: ExportOptions | None = None) -> ExportResult:
     """Kalibr imu.yaml text for ``imu`` (an ImuErrorModel): N and K of each sensor, one number per sensor (``opts.axis``)."""
+    imu, opts = checked(imu, opts, "export_kalibr")
     vals, notes, warns, axis_words = kalibr_values(imu, opts)
     head = header_lines(imu, opts, "Kalibr imu.yaml", axis_words=axis_words) + notes
     body = [f"rostopic: {opts.rostopic}", f"update_rate: {fmt(imu.sample_rate_hz)}"]

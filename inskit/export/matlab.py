@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 
 from ..model.reduce import reduce_bias
-from ._common import AXES, ExportOptions, _k_max_bound, ExportResult, fmt, header_lines, sensor_numbers, with_inflation
+from ._common import (AXES, checked, ExportOptions, ExportResult, fmt, header_lines, _k_max_bound, sensor_numbers, with_inflation)
 
 __all__ = ["export_matlab"]
 
@@ -34,8 +34,9 @@ def _vec(vals) -> str:
     return "[" + " ".join(fmt(v) for v in vals) + "]"
 
 
-def export_matlab(imu, opts: ExportOptions) -> ExportResult:
+def export_matlab(imu, opts: ExportOptions | None = None) -> ExportResult:
     """MATLAB script building gyroparams/accelparams (NoiseType ``opts.matlab_noise_type``) and an imuSensor."""
+    imu, opts = checked(imu, opts, "export_matlab")
     f = float(imu.sample_rate_hz)
     double = opts.matlab_noise_type == "double-sided"
     cn, ck = (math.sqrt(2.0), 1.0 / math.sqrt(2.0)) if double else (1.0, 1.0)

@@ -10,7 +10,7 @@ IMU step), so N and K go in unchanged, as for Kalibr.
 
 from __future__ import annotations
 
-from ._common import ExportOptions, ExportResult, fmt, header_lines, imu_block_lines, kalibr_values
+from ._common import checked, ExportOptions, ExportResult, fmt, header_lines, imu_block_lines, kalibr_values
 
 __all__ = ["export_openvins"]
 
@@ -18,8 +18,9 @@ _EYE3 = ["    - [1.0, 0.0, 0.0]", "    - [0.0, 1.0, 0.0]", "    - [0.0, 0.0, 1.0
 _ZERO3 = ["    - [0.0, 0.0, 0.0]"] * 3
 
 
-def export_openvins(imu, opts: ExportOptions) -> ExportResult:
+def export_openvins(imu, opts: ExportOptions | None = None) -> ExportResult:
     """OpenVINS kalibr_imu_chain.yaml text for ``imu``: the Kalibr densities under ``imu0``."""
+    imu, opts = checked(imu, opts, "export_openvins")
     vals, notes, warns, axis_words = kalibr_values(imu, opts)
     head = header_lines(imu, opts, "OpenVINS kalibr_imu_chain.yaml", axis_words=axis_words) + notes
     head.append("T_i_b, Tw, R_IMUtoGYRO, Ta, R_IMUtoACC are identity and Tg zero: noise only, IMU taken as calibrated")

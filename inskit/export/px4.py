@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from ..errors import ConfigError
 from ._autopilot import autopilot_values
-from ._common import ExportOptions, ExportResult, check_range, fmt
+from ._common import check_range, checked, ExportOptions, ExportResult, fmt
 
 __all__ = ["PX4_PARAMS", "PX4_PREDICT_DEFAULT_S", "export_px4"]
 
@@ -30,8 +30,9 @@ PX4_PARAMS = {
 }
 
 
-def export_px4(imu, opts: ExportOptions) -> ExportResult:
+def export_px4(imu, opts: ExportOptions | None = None) -> ExportResult:
     """QGroundControl .params text: EKF2 per-step stds at ``opts.autopilot_dt_s`` (default 0.01 s)."""
+    imu, opts = checked(imu, opts, "export_px4")
     dt = opts.autopilot_dt_s or PX4_PREDICT_DEFAULT_S
     us = dt * 1e6
     if abs(us - round(us)) > 1e-6:

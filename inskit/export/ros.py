@@ -9,13 +9,14 @@ definition, ``ros/common_msgs`` ``sensor_msgs/msg/Imu.msg``).
 
 from __future__ import annotations
 
-from ._common import AXES, ExportOptions, ExportResult, fmt, header_lines, sensor_numbers, with_inflation
+from ._common import (AXES, checked, ExportOptions, ExportResult, fmt, header_lines, sensor_numbers, with_inflation)
 
 __all__ = ["export_ros"]
 
 
-def export_ros(imu, opts: ExportOptions) -> ExportResult:
+def export_ros(imu, opts: ExportOptions | None = None) -> ExportResult:
     """ROS sensor_msgs/Imu covariance diagonals (N^2 f per axis) as YAML."""
+    imu, opts = checked(imu, opts, "export_ros")
     f = float(imu.sample_rate_hz)
     head = header_lines(imu, opts, "ROS sensor_msgs/Imu covariances")
     head.append(f"diagonal = N^2 f per axis, f = {f:g} Hz (the rate the messages are published at)")

@@ -50,7 +50,7 @@ def merge_options(file_options: dict | None, cli_options: dict) -> tuple[str, Ex
     fmt = merged.pop("format", None)
     if fmt is None:
         raise ConfigError("no format: give --format or a run configuration with 'format'")
-    if fmt not in FORMATS:
+    if not isinstance(fmt, str) or fmt not in FORMATS:
         raise ConfigError(f"unknown format {fmt!r}; choose from {', '.join(FORMATS)}")
     if merged.get("tau_range_s") is not None:
         try:
@@ -62,13 +62,16 @@ def merge_options(file_options: dict | None, cli_options: dict) -> tuple[str, Ex
     for key in ("dt_s", "inflate", "loop_rate_hz", "vibration_factor", "autopilot_dt_s", "measurement_rate_hz"):
         if merged.get(key) is not None:
             try:
+                if isinstance(merged[key], bool):
+                    raise TypeError(key)
                 merged[key] = float(merged[key])
             except (TypeError, ValueError):
                 raise ConfigError(f"option {key} must be a number, got {merged[key]!r}") from None
     return fmt, ExportOptions(**merged)
 
 
-def export_report(report, fmt: str, opts: ExportOptions, output=None) -> tuple[ExportResult, Path | None]:
+def export_report(report, fmt: str, opts: ExportOptions, output=None, *,
+                  also_reads=()) -> tuple[ExportResult, Path | None]:
     """Read a characterization report, export it as ``fmt``, write it to ``output`` if given.
 
     Parameters
@@ -79,7 +82,8 @@ def export_report(report, fmt: str, opts: ExportOptions, output=None) -> tuple[E
     opts : ExportOptions
     output : path, optional
         The suffix must suit the format (:data:`OUTPUT_SUFFIXES`); ``.json``/``.npz`` for filterpy
-        write the config as JSON or the matrices alone.
+        write the config as JSON or the matrices alone. It may not be the report itself nor one
+        of ``also_reads`` (a run configuration): that would destroy the input.
 
     Returns
     -------
@@ -87,10 +91,12 @@ def export_report(report, fmt: str, opts: ExportOptions, output=None) -> tuple[E
     """
     from ..model.imu import ImuErrorModel, load_model
 
-    if fmt not in FORMATS:
+    if not isinstance(fmt, str) or fmt not in FORMATS:
         raise ConfigError(f"unknown format {fmt!r}; choose from {', '.join(FORMATS)}")
-    out = None if output is None else check_output_path(output, f"{fmt} output", OUTPUT_SUFFIXES[fmt])
-    imu = report if isinstance(report, ImuErrorModel) else load_model(report)
+    reads = ([] if isinstance(report, (ImuErrorModel, dict)) else [report]) + list(also_reads)
+    out = None if output is None else check_output_path(output, f"{fmt} output", OUTPUT_SUFFIXES[fmt],
+                                                         inputs=reads)
+    imu = load_model(report)
     result = export(imu, fmt, opts)
     if out is None:
         return result, None

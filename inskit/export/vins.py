@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import math
 
-from ._common import ExportOptions, ExportResult, fmt, header_lines, kalibr_values
+from ._common import checked, ExportOptions, ExportResult, fmt, header_lines, kalibr_values
 
 __all__ = ["export_vins"]
 
 
-def export_vins(imu, opts: ExportOptions) -> ExportResult:
+def export_vins(imu, opts: ExportOptions | None = None) -> ExportResult:
     """VINS acc_n, gyr_n, acc_w, gyr_w in the convention ``opts.vins_convention``."""
+    imu, opts = checked(imu, opts, "export_vins")
     dens, notes, warns, axis_words = kalibr_values(imu, opts)
     f = float(imu.sample_rate_hz)
     if opts.vins_convention == "discrete":

@@ -29,6 +29,7 @@ from ..allan.terms import AVAR_BASIS, BI_FACTOR, RATE_UNITS, TERM_UNITS
 from .._frozen import ValueEquality
 from ..docfile import json_number as _num, quantity
 from ..errors import ConfigError, InputError
+from ._checks import COEFFICIENT_LIMIT, CORRELATION_TIME_S, document_number, real, what_failed
 from .discrete import error_model_matrices, van_loan
 
 __all__ = ["BASIS_CODES", "ErrorModel", "GaussMarkov", "ModelCheck", "avar_gauss_markov", "check_model",
@@ -50,6 +51,11 @@ class GaussMarkov:
     sigma_si: float
     correlation_time_s: float
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sigma_si", real(self.sigma_si, "GaussMarkov sigma_si"))
+        object.__setattr__(self, "correlation_time_s",
+                           real(self.correlation_time_s, "GaussMarkov correlation_time_s [s]", positive=True))
+
     @property
     def driving_density_si(self) -> float:
         """q = sigma sqrt(2/T) [rate unit/sqrt(s)], the density of the white noise driving the GM
@@ -61,8 +67,14 @@ class GaussMarkov:
                 "correlation_time_s": _num(self.correlation_time_s)}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "GaussMarkov":
-        return cls(sigma_si=float(d["sigma"]["value"]), correlation_time_s=float(d["correlation_time_s"]))
+    def from_dict(cls, d: dict, *, kind: str = "gyro", where: str = "gauss_markov") -> "GaussMarkov":
+        """From a report's block; the numbers held to what a sensor can have (``_checks``)."""
+        unit = RATE_UNITS[kind]
+        return cls(sigma_si=document_number(d["sigma"]["value"], f"{where}.sigma.value", lo=0.0, lo_open=True,
+                                            hi=COEFFICIENT_LIMIT[kind], unit=unit),
+                   correlation_time_s=document_number(d["correlation_time_s"], f"{where}.correlation_time_s",
+                                                      lo=CORRELATION_TIME_S[0], hi=CORRELATION_TIME_S[1],
+                                                      unit="s"))
 
 
 def avar_gauss_markov(tau_s, sigma: float, correlation_time_s: float) -> np.ndarray:
@@ -142,6 +154,30 @@ class ErrorModel(ValueEquality):
     tau_min_s: float = math.nan
     tau_max_s: float = math.nan
 
+    def __post_init__(self) -> None:
+        # every field checked where a model is made, so no stage downstream meets NaN or a text
+        if self.kind not in RATE_UNITS:
+            raise InputError(f"ErrorModel kind must be 'gyro' or 'accel', got {self.kind!r}")
+        if self.rate_unit != RATE_UNITS[self.kind]:
+            raise InputError(f"ErrorModel rate_unit of a {self.kind} is {RATE_UNITS[self.kind]!r}, "
+                             f"got {self.rate_unit!r}")
+        for name in ("white_si_per_sqrt_hz", "random_walk_si_per_s_per_sqrt_hz", "quantization_si_s"):
+            object.__setattr__(self, name, real(getattr(self, name), f"ErrorModel {name}"))
+        gms = self.gauss_markov
+        if isinstance(gms, GaussMarkov) or not isinstance(gms, (tuple, list)) or \
+                not all(isinstance(g, GaussMarkov) for g in gms):
+            raise InputError(f"ErrorModel gauss_markov must be a tuple of GaussMarkov, got {gms!r}")
+        object.__setattr__(self, "gauss_markov", tuple(gms))
+        if isinstance(self.basis_codes, str) or not all(isinstance(c, str) for c in self.basis_codes):
+            raise InputError(f"ErrorModel basis_codes must be a tuple of str, got {self.basis_codes!r}")
+        object.__setattr__(self, "basis_codes", tuple(self.basis_codes))
+        lo = real(self.tau_min_s, "ErrorModel tau_min_s [s]", positive=True, allow_nan=True)
+        hi = real(self.tau_max_s, "ErrorModel tau_max_s [s]", positive=True, allow_nan=True)
+        if lo > hi:  # False when either is NaN (unknown)
+            raise InputError(f"ErrorModel tau range {lo:g} .. {hi:g} s: tau_min_s exceeds tau_max_s")
+        object.__setattr__(self, "tau_min_s", lo)
+        object.__setattr__(self, "tau_max_s", hi)
+
     @property
     def units(self) -> dict:
         """Unit of each coefficient: white, gauss_markov sigma, random_walk, quantization."""
@@ -178,26 +214,44 @@ class ErrorModel(ValueEquality):
                               ("quantization", u["quantization"])):
                 if d[key]["unit"] != unit:
                     raise InputError(f"{where}: {key} is in {d[key]['unit']!r}, expected {unit!r}")
+            if not isinstance(d["gauss_markov"], list):
+                raise InputError(f"{where}: gauss_markov must be a list of terms, got {d['gauss_markov']!r}")
             for gm in d["gauss_markov"]:
                 if gm["sigma"]["unit"] != RATE_UNITS[kind]:
                     raise InputError(f"{where}: gauss_markov sigma in {gm['sigma']['unit']!r}, "
                                      f"expected {RATE_UNITS[kind]!r}")
-            val = lambda key: float(d[key]["value"] or 0.0)  # noqa: E731  (null = absent = 0)
-            bound = lambda key: math.nan if d.get(key) is None else float(d[key])  # noqa: E731
+            if d.get("rate_unit", RATE_UNITS[kind]) != RATE_UNITS[kind]:
+                raise InputError(f"{where}: rate_unit {d['rate_unit']!r}, expected {RATE_UNITS[kind]!r} "
+                                 f"for a {kind}")
+            lim = COEFFICIENT_LIMIT[kind]
+            # null = absent = 0 for a term; null = unknown (NaN) for a tau bound
+            val = lambda key: document_number(d[key]["value"], f"{where}.{key}.value", lo=0.0,  # noqa: E731
+                                              hi=lim, unit=u[key.replace("_density", "")], null=0.0)
+            bound = lambda key: document_number(d.get(key), f"{where}.{key}", lo=0.0, lo_open=True,  # noqa: E731
+                                                hi=CORRELATION_TIME_S[1], unit="s", null=math.nan)
+            codes = d.get("basis_codes", [])
+            if not isinstance(codes, list) or not all(isinstance(c, str) for c in codes):
+                raise InputError(f"{where}.basis_codes: expected a list of codes, got {codes!r}")
             return cls(kind=kind, rate_unit=RATE_UNITS[kind], white_si_per_sqrt_hz=val("white_density"),
-                       gauss_markov=tuple(GaussMarkov.from_dict(g) for g in d["gauss_markov"]),
+                       gauss_markov=tuple(GaussMarkov.from_dict(g, kind=kind, where=f"{where}.gauss_markov[{i}]")
+                                          for i, g in enumerate(d["gauss_markov"])),
                        random_walk_si_per_s_per_sqrt_hz=val("random_walk_density"),
                        quantization_si_s=val("quantization"), basis=str(d.get("basis", "")),
-                       basis_codes=tuple(d.get("basis_codes", ())), tau_min_s=bound("tau_min_s"),
+                       basis_codes=tuple(codes), tau_min_s=bound("tau_min_s"),
                        tau_max_s=bound("tau_max_s"))
-        except (KeyError, TypeError, ValueError, AttributeError) as exc:
-            if isinstance(exc, InputError):
+        except InputError as exc:
+            if str(exc).startswith(where):
                 raise
-            raise InputError(f"{where}: malformed model block ({type(exc).__name__}: {exc})") from None
+            raise InputError(f"{where}: {exc}") from None  # a constructor's check, located
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise InputError(f"{where}: malformed model block ({what_failed(exc)})") from None
 
     def avar(self, tau_s) -> np.ndarray:
         """Closed-form Allan variance: the sum of the terms' variances (docs/theory.md §3 table, §4)."""
-        tau = np.asarray(tau_s, dtype=float)
+        try:
+            tau = np.asarray(tau_s, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"ErrorModel.avar: tau_s must be numbers of seconds, got {tau_s!r}") from None
         bad = ~(tau > 0)
         if np.any(bad):
             raise InputError(f"ErrorModel.avar: tau_s must be positive, got {float(tau[bad].flat[0]):g} s")

@@ -9,6 +9,7 @@ stores floats with round-trip precision).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Iterator, Mapping
@@ -18,8 +19,10 @@ import numpy as np
 from .. import __version__
 from .._frozen import ValueEquality
 from ..docfile import read_document
+from ..allan.terms import RATE_UNITS
 from ..errors import InputError
 from ..statistics import ChannelStats
+from ._checks import COEFFICIENT_LIMIT, RATE_HZ, document_number, what_failed
 from .errormodel import ErrorModel
 
 __all__ = ["CHANNEL_NAMES", "REPORT_SCHEMA", "ImuErrorModel", "load_model"]
@@ -74,8 +77,19 @@ class ImuErrorModel(ValueEquality):
         bad = [n for n in self.channels if n not in CHANNEL_NAMES]
         if bad:
             raise InputError(f"ImuErrorModel: unknown channel name(s) {bad}; use {list(CHANNEL_NAMES)}")
-        if not (self.sample_rate_hz > 0 and math.isfinite(self.sample_rate_hz)):
-            raise InputError(f"ImuErrorModel: sample_rate_hz must be positive, got {self.sample_rate_hz}")
+        for n, m in self.channels.items():
+            if not isinstance(m, ErrorModel) or m.kind != n.split("_")[0]:
+                raise InputError(f"ImuErrorModel channels[{n!r}] must be a {n.split('_')[0]} ErrorModel, got {m!r}")
+        for n, st in self.statistics.items():
+            if n not in self.channels or not isinstance(st, ChannelStats):
+                raise InputError(f"ImuErrorModel statistics[{n!r}] must be the ChannelStats of a channel of "
+                                 f"the model, got {st!r}")
+        rate = self.sample_rate_hz
+        if isinstance(rate, bool) or not isinstance(rate, (int, float, np.integer, np.floating)) \
+                or not (RATE_HZ[0] <= rate <= RATE_HZ[1]):
+            raise InputError(f"ImuErrorModel sample_rate_hz must be a number of Hz from {RATE_HZ[0]:g} to "
+                             f"{RATE_HZ[1]:g} (an IMU's output rate), got {rate!r}")
+        object.__setattr__(self, "sample_rate_hz", float(rate))
         object.__setattr__(self, "_order", tuple(n for n in CHANNEL_NAMES if n in self.channels))
 
     # -- mapping-like access ------------------------------------------------------------------
@@ -151,25 +165,59 @@ class ImuErrorModel(ValueEquality):
             found = report.get("schema") if isinstance(report, dict) else type(report).__name__
             raise InputError(f"{where}: schema {found!r}, expected {REPORT_SCHEMA!r}")
         try:
-            src = report["source"]
-            chans = report["channels"]
+            src, chans = report["source"], report["channels"]
+            for key, v in (("source", src), ("channels", chans)):
+                if not isinstance(v, dict):
+                    raise InputError(f"{where}: {key} must be a mapping, got {type(v).__name__}")
             details = src.get("details") or {}
             models, stats = {}, {}
             for name, block in chans.items():
-                models[name] = ErrorModel.from_dict(block["model"], kind=block.get("kind"),
-                                                    where=f"{where}: channels.{name}.model")
-                if "statistics" in block:
-                    stats[name] = ChannelStats.from_dict(block["statistics"])
-            return cls(channels=models, statistics=stats, sample_rate_hz=float(src["sample_rate_hz"]),
-                       sensor=str(src.get("sensor", "unknown")),
+                at = f"{where}: channels.{name}"
+                if name not in CHANNEL_NAMES:
+                    raise InputError(f"{at}: unknown channel; a report's channels are {', '.join(CHANNEL_NAMES)}")
+                kind = name.split("_")[0]
+                if not isinstance(block, dict) or block.get("kind", kind) != kind:
+                    raise InputError(f"{at}: expected the block of a {kind} channel, got "
+                                     f"{block.get('kind') if isinstance(block, dict) else block!r}")
+                models[name] = ErrorModel.from_dict(block["model"], kind=kind, where=f"{at}.model")
+                if models[name].kind != kind:
+                    raise InputError(f"{at}.model: a {models[name].kind} model in a {kind} channel")
+                if block.get("statistics") is not None:
+                    stats[name] = _statistics(block["statistics"], kind, f"{at}.statistics")
+            sensor = src.get("sensor") or "unknown"
+            if not isinstance(sensor, str):
+                raise InputError(f"{where}: source.sensor must be a name, got {sensor!r}")
+            rate = document_number(src["sample_rate_hz"], f"{where}: source.sample_rate_hz", lo=RATE_HZ[0],
+                                   hi=RATE_HZ[1], unit="Hz")
+            return cls(channels=models, statistics=stats, sample_rate_hz=rate, sensor=sensor,
                        gyro_range_dps=_opt_float(details.get("gyro_range_dps")),
                        accel_range_g=_opt_float(details.get("accel_range_g")),
                        source_path=str(src.get("path", "")), report_path=report_path,
                        inskit_version=str(report.get("inskit_version", "")))
-        except (KeyError, TypeError, ValueError, AttributeError) as exc:
-            if isinstance(exc, InputError):
+        except InputError as exc:
+            if str(exc).startswith(where):
                 raise
-            raise InputError(f"{where}: malformed report ({type(exc).__name__}: {exc})") from None
+            raise InputError(f"{where}: {exc}") from None
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise InputError(f"{where}: malformed report ({what_failed(exc)})") from None
+
+
+def _statistics(d, kind: str, where: str) -> ChannelStats:
+    """A channel's ``statistics`` block, units and numbers checked (null = no finite sample)."""
+    if not isinstance(d, dict):
+        raise InputError(f"{where}: expected a mapping, got {d!r}")
+    unit, lim = RATE_UNITS[kind], COEFFICIENT_LIMIT[kind]
+    vals = {}
+    for key in ("mean", "std", "min", "max"):
+        if d[key]["unit"] != unit:
+            raise InputError(f"{where}.{key} is in {d[key]['unit']!r}, expected {unit!r}")
+        vals[key] = document_number(d[key]["value"], f"{where}.{key}.value", lo=0.0 if key == "std" else -lim,
+                                    hi=lim, unit=unit, null=math.nan)
+    n = d["samples"]
+    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        raise InputError(f"{where}.samples must be a count >= 0, got {n!r}")
+    return ChannelStats(mean_si=vals["mean"], std_si=vals["std"], min_si=vals["min"], max_si=vals["max"],
+                        samples=n)
 
 
 def _opt_float(v) -> float | None:
@@ -187,8 +235,8 @@ def load_model(path) -> ImuErrorModel:
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The report file.
+    path : str or os.PathLike, dict or ImuErrorModel
+        The report file; a report already read as a dict; a model (returned as it is).
 
     Returns
     -------
@@ -204,5 +252,14 @@ def load_model(path) -> ImuErrorModel:
     InputError
         A report whose model blocks are malformed.
     """
+    if isinstance(path, ImuErrorModel):  # already a model: nothing to read
+        return path
+    if isinstance(path, dict):  # a report already read (json.load, read_report's data)
+        return ImuErrorModel.from_dict(path)
+    if not isinstance(path, (str, os.PathLike)):
+        hint = (" (for a Characterization in memory: ImuErrorModel.from_characterization(char))"
+                if hasattr(path, "channels") and hasattr(path, "source") else "")
+        raise InputError(f"load_model(path): expected the path of a characterization report (str or "
+                         f"os.PathLike), got {type(path).__name__}{hint}")
     data = read_document(path, "report", REPORT_SCHEMA)
     return ImuErrorModel.from_dict(data, report_path=str(path))

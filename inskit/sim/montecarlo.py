@@ -122,6 +122,8 @@ def plan_monte_carlo(duration_s: float, sample_rate_hz: float, runs: int, *, tim
     chunk = stride * _divisor_near(n_out, max(1, target // stride)) if stride <= target \
         else _divisor_near(stride, target)
     cal = int(round(calibration_s * sample_rate_hz))
+    if calibration_s > 0 and cal < 1:  # asked for a calibration: never silently none
+        raise ConfigError(f"a calibration of {calibration_s:g} s is under one sample at {sample_rate_hz:g} Hz")
     return MonteCarloPlan(samples=n, stride=stride, time_s=np.arange(1, n_out + 1) * stride / sample_rate_hz,
                           calibration_samples=cal, chunk=chunk, memory_bytes=need,
                           sample_rate_hz=float(sample_rate_hz))

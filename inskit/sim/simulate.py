@@ -23,15 +23,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import __version__
-from ..errors import InputError
+from ..errors import ConfigError, InputError
+from ..io.plausible import GYRO_LIMIT_RAD_S, RATE_HZ
 from ..model.imu import ImuErrorModel
 from ..progress import ProgressCallback
 from .drift import AXES, DriftStats, analytic_drift, dominant_terms
 from .montecarlo import DEFAULT_PERCENTILES, monte_carlo_drift, plan_monte_carlo
 from .noise import model_by_axis
-from .trajectory import Static, Trajectory
+from .trajectory import Coning, Static, Trajectory
 
-__all__ = ["DRIFT_SCHEMA", "DriftResult", "simulate_drift", "turn_on_bias_from_model"]
+__all__ = ["DRIFT_SCHEMA", "MAX_DURATION_S", "DriftResult", "simulate_drift", "turn_on_bias_from_model"]
 
 DRIFT_SCHEMA = "inskit.drift/1"
 
@@ -90,6 +91,54 @@ def turn_on_bias_from_model(model: ImuErrorModel) -> list[float]:
     return out
 
 
+#: the longest simulated time [s] (about three years: far past any drift question, small enough
+#: that the sample count stays exact in float64)
+MAX_DURATION_S = 1e8
+#: the longest start-up bias calibration [s] (a day; a filter calibrates for seconds to minutes)
+MAX_CALIBRATION_S = 86_400.0
+#: the most output times
+MAX_TIMES = 100_000
+
+
+def _checked(model, *, duration_s, runs, trajectory, seed, turn_on_bias_si, calibration_s, sample_rate_hz,
+             times, progress):
+    """The model and trajectory at :func:`simulate_drift`'s boundary, every argument checked once
+    with its name, its CLI option and the valid range."""
+    if not isinstance(model, ImuErrorModel):
+        raise InputError(f"simulate_drift(model): expected an ImuErrorModel (inskit.load_model(report)), "
+                         f"got {type(model).__name__}")
+
+    def number(name, v, lo, hi, unit, flag, lo_open=True):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v) \
+                or v < lo or (lo_open and v == lo) or v > hi:
+            rng = f"{'above' if lo_open else 'from'} {lo:g} {'and at most' if lo_open else 'to'} {hi:g}{unit}"
+            raise ConfigError(f"{name} ({flag}) must be a number {rng}, got {v!r}")
+
+    number("duration_s", duration_s, 0.0, MAX_DURATION_S, " s", "--duration-s")
+    number("calibration_s", calibration_s, 0.0, MAX_CALIBRATION_S, " s", "--calibration-s", lo_open=False)
+    if sample_rate_hz is not None:
+        number("sample_rate_hz", sample_rate_hz, RATE_HZ[0], RATE_HZ[1], " Hz", "--sample-rate-hz", lo_open=False)
+    for name, v, hi, flag in (("runs", runs, math.inf, "--runs"), ("times", times, MAX_TIMES, "--times")):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= hi:
+            raise ConfigError(f"{name} ({flag}) must be a whole number from 1{'' if hi == math.inf else f' to {hi:g}'}, "
+                              f"got {v!r}")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer, np.random.Generator))
+                             or (isinstance(seed, (int, np.integer)) and seed < 0)):
+        raise ConfigError(f"seed (--seed) must be a whole number >= 0 or None, got {seed!r}")
+    if turn_on_bias_si is not None:
+        tob = list(turn_on_bias_si) if isinstance(turn_on_bias_si, (list, tuple, np.ndarray)) else None
+        if tob is None or len(tob) != 3:
+            raise ConfigError(f"turn_on_bias_si must be three 1-sigma values [rad/s] (x, y, z), got {turn_on_bias_si!r}")
+        for v in tob:
+            number("turn_on_bias_si", v, 0.0, GYRO_LIMIT_RAD_S, " rad/s", "--turn-on-bias", lo_open=False)
+    traj = trajectory if trajectory is not None else Static()
+    if not isinstance(traj, Trajectory):
+        raise ConfigError(f"trajectory must be a Static, Coning or LogRates, got {type(traj).__name__}")
+    if progress is not None and not callable(progress):
+        raise ConfigError(f"progress must be a callable taking Progress events, got {progress!r}")
+    return model, traj
+
+
 def simulate_drift(model: ImuErrorModel, *, duration_s: float, runs: int = 1000,
                    trajectory: Trajectory | None = None, seed: int | None = 1,
                    turn_on_bias_si: list[float] | None = None, calibration_s: float = 0.0,
@@ -124,13 +173,27 @@ def simulate_drift(model: ImuErrorModel, *, duration_s: float, runs: int = 1000,
     memory_limit_bytes : int, optional
         Refuse a Monte Carlo needing more (default half the free memory).
     """
-    models = model_by_axis(model.channels, "gyro")
-    traj = trajectory if trajectory is not None else Static()
+    model, traj = _checked(model, duration_s=duration_s, runs=runs, trajectory=trajectory, seed=seed,
+                           turn_on_bias_si=turn_on_bias_si, calibration_s=calibration_s,
+                           sample_rate_hz=sample_rate_hz, times=times, progress=progress)
+    try:
+        models = model_by_axis(model.channels, "gyro")
+    except InputError as exc:
+        raise InputError(f"report {model.report_path}: {exc}" if model.report_path else str(exc)) from None
     f = float(sample_rate_hz if sample_rate_hz is not None else model.sample_rate_hz)
     if getattr(traj, "sample_rate_hz", None):
+        if sample_rate_hz is not None and abs(float(sample_rate_hz) / traj.sample_rate_hz - 1.0) > 1e-9:
+            raise ConfigError(f"sample_rate_hz = {sample_rate_hz:g} Hz (--sample-rate-hz), but the log trajectory "
+                              f"is at {traj.sample_rate_hz:g} Hz: drop the option, the log sets the rate")
         f = float(traj.sample_rate_hz)
         if duration_s > traj.duration_s:
             raise InputError(f"the log trajectory lasts {traj.duration_s:g} s; asked for {duration_s:g} s")
+    if 0 < calibration_s * f < 1:
+        raise ConfigError(f"calibration_s = {calibration_s:g} s (--calibration-s) is under one sample at {f:g} Hz; "
+                          "give 0 for no calibration or at least one sample period")
+    if isinstance(traj, Coning) and traj.cone_rate_hz >= f / 2:
+        raise ConfigError(f"cone_rate_hz = {traj.cone_rate_hz:g} Hz (--cone-rate-hz) is not below the Nyquist "
+                          f"rate {f / 2:g} Hz of the {f:g} Hz IMU: the gyro samples could not follow the coning")
     plan = plan_monte_carlo(duration_s, f, runs if monte_carlo else 1, times=times, calibration_s=calibration_s,
                             memory_limit_bytes=memory_limit_bytes)
     mc = None

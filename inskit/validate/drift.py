@@ -125,6 +125,70 @@ def _gyro_axes(log, model) -> tuple[list[int], dict]:
     return axes, {i: model[f"gyro_{AXES[i]}"] for i in axes}
 
 
+#: the valid range of the family significance: below it a verdict can never fail, above it a
+#: true model fails more often than it passes
+SIGNIFICANCE_RANGE = (1e-9, 0.5)
+
+
+def _check_arguments(log, model, *, calibration_s, horizons_s, horizon_count, min_windows, significance,
+                     confidence) -> None:
+    """Every argument of :func:`validate_drift` once, with its name and valid range."""
+    from ..log import ImuLog
+    from ..model.imu import ImuErrorModel
+
+    if not isinstance(log, ImuLog):
+        raise InputError(f"validate_drift(log): expected an ImuLog (inskit.load(path)), got {type(log).__name__}")
+    if not isinstance(model, ImuErrorModel):
+        raise InputError(f"validate_drift(model): expected an ImuErrorModel (inskit.load_model(report)), got "
+                         f"{type(model).__name__}")
+
+    def real(v) -> bool:
+        return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
+
+    if not (real(calibration_s) and calibration_s > 0):
+        raise ConfigError(f"calibration_s (--calibration-s) must be a positive number of seconds, got {calibration_s!r}")
+    lo, hi = SIGNIFICANCE_RANGE
+    if not (real(significance) and lo <= significance <= hi):
+        raise ConfigError(f"significance (--significance) must be a number from {lo:g} to {hi:g}, got {significance!r}")
+    if not (real(confidence) and 0 < confidence < 1):
+        raise ConfigError(f"confidence must lie strictly between 0 and 1, got {confidence!r}")
+    for name, v in (("min_windows", min_windows), ("horizon_count", horizon_count)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise ConfigError(f"{name}{' (--min-windows)' if name == 'min_windows' else ''} must be a whole number "
+                              f">= 1, got {v!r}")
+    if horizons_s is not None:
+        hs = list(horizons_s) if isinstance(horizons_s, (list, tuple, np.ndarray)) else None
+        if not hs or not all(real(h) and h > 0 for h in hs):
+            raise ConfigError(f"horizons_s (--horizons-s) must be positive numbers of seconds, got {horizons_s!r}")
+
+
+def _same_recording(log, model) -> bool:
+    """True when ``log`` is the file the model was characterized from, or holds the same samples
+    (the statistics of every validated gyro axis equal the model's to 12 digits)."""
+    import os
+
+    src = getattr(model, "source_path", "") or ""
+    try:
+        if src and log.source.path and os.path.samefile(src, log.source.path):
+            return True
+    except (OSError, ValueError):
+        pass
+    if log.gyro_rad_s is None:
+        return False
+    from ..statistics import channel_statistics
+
+    same = []
+    for i, a in enumerate(AXES):
+        st = model.statistics.get(f"gyro_{a}")
+        if st is None or not math.isfinite(st.mean_si):
+            continue
+        mine = channel_statistics(log.gyro_rad_s[:, i])
+        same.append(mine.samples == st.samples
+                    and abs(mine.mean_si - st.mean_si) <= 1e-12 * max(abs(st.mean_si), 1e-300)
+                    and abs(mine.std_si - st.std_si) <= 1e-12 * max(st.std_si, 1e-300))
+    return bool(same) and all(same)
+
+
 def _default_horizons(segments, rate_hz: float, calibration_n: int, min_windows: int,
                       count: int) -> np.ndarray:
     """Log-spaced horizons [samples] from 1 s to the longest that leaves ``min_windows`` windows."""
@@ -184,12 +248,9 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
     ConfigError
         A parameter out of range.
     """
-    if not (isinstance(calibration_s, (int, float)) and math.isfinite(calibration_s) and calibration_s > 0):
-        raise ConfigError(f"calibration must be a positive number of seconds, got {calibration_s!r}")
-    if not 0 < significance < 1 or not 0 < confidence < 1:
-        raise ConfigError("significance and confidence must lie strictly between 0 and 1")
-    if min_windows < 1:
-        raise ConfigError(f"min_windows must be at least 1, got {min_windows}")
+    _check_arguments(log, model, calibration_s=calibration_s, horizons_s=horizons_s,
+                     horizon_count=horizon_count, min_windows=min_windows, significance=significance,
+                     confidence=confidence)
     axes, models = _gyro_axes(log, model)
     fs = float(log.sample_rate_hz)
     cal_n = int(round(calibration_s * fs))
@@ -225,6 +286,10 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
                 f"gap-free log, it has {longest / fs:.4g} s in its longest stretch; give a shorter "
                 "--calibration-s or a longer log")
     else:
+        h_long = max(horizons_s)
+        if h_long * fs > longest:
+            raise TooShortError(f"{_where(log)}: a horizon of {h_long:g} s (--horizons-s) is longer than the log's "
+                                f"longest gap-free stretch ({longest / fs:.4g} s)")
         hor_n = np.unique(np.round(np.asarray(horizons_s, dtype=float) * fs).astype(int))
         if hor_n.size == 0 or hor_n[0] < 1:
             raise ConfigError(f"horizons must be at least one sample ({1 / fs:g} s) long")
@@ -233,6 +298,10 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
             raise TooShortError(f"{_where(log)}: horizons {', '.join(f'{h:g}' for h in short)} s leave "
                                 f"fewer than {min_windows} independent windows after a "
                                 f"{calibration_s:g} s calibration")
+    if _same_recording(log, model):
+        warnings.append(f"{_where(log)} is the recording the model was characterized from: the check is "
+                        "in-sample and its verdict optimistic (the model was fitted to these very samples); "
+                        "validate on another recording, or characterize one half and validate on the other")
     model_rate = float(getattr(model, "sample_rate_hz", fs) or fs)
     if abs(fs / model_rate - 1.0) > 0.01:
         # white density is rate-free in theory; an MPU6050's low-pass filter and aliasing are not
