@@ -53,7 +53,7 @@ def test_stdout_and_file(capsys, report, tmp_path):
 
 
 @pytest.mark.parametrize("argv,needle", [
-    (["--format", "px4", "--dt-s", "0"], "dt_s must be a positive"),
+    (["--format", "px4", "--dt-s", "0"], "dt_s must be a number from"),
     (["--format", "filterpy", "--dt-s", "0.001"], "shorter than the IMU period"),
     (["--format", "px4", "--autopilot-dt-s", "0.001"], "shorter than the IMU period"),
     (["--format", "ardupilot", "-o", "/nonexistent-dir/x.param"], "does not exist"),

@@ -53,7 +53,7 @@ def test_failing_verdict_exits_3(files, tmp_path, capsys):
     bad = tmp_path / "n2x.json"
     bad.write_text(json.dumps(doc))
     rc = main(["validate", str(files / "static.csv"), "--model", str(bad), "--calibration-s", "20",
-               "-q", "-o", str(tmp_path / "v.json")])
+               "-o", str(tmp_path / "v.json")])
     assert rc == 3
     assert "verdict: fail" in capsys.readouterr().out
     assert json.loads((tmp_path / "v.json").read_text())["verdict"] == "fail"
@@ -103,7 +103,7 @@ def test_real_log_with_its_ekf_config(tmp_path, capsys):
                  "-o", str(tmp_path / "ekf.json")]) == 0
     capsys.readouterr()
     rc = main(["validate", str(log), "--model", str(tmp_path / "r.json"), "--calibration-s", "10",
-               "--ekf-config", str(tmp_path / "ekf.json"), "-q", "-o", str(tmp_path / "v.json")])
+               "--ekf-config", str(tmp_path / "ekf.json"), "-o", str(tmp_path / "v.json")])
     out = capsys.readouterr().out
     assert rc == 0, out
     assert "EKF: mean NIS" in out and "consistent" in out

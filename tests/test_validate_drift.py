@@ -169,7 +169,10 @@ def test_bad_input_is_one_clear_error():
         validate_drift(moving, model, calibration_s=10.0)
     from inskit.model.imu import ImuErrorModel
 
-    accel_only = ImuErrorModel(channels={"accel_x": gyro_channel()}, statistics={}, sample_rate_hz=100.0)
+    from dataclasses import replace
+
+    accel = replace(gyro_channel(), kind="accel", rate_unit="m/s^2")
+    accel_only = ImuErrorModel(channels={"accel_x": accel}, statistics={}, sample_rate_hz=100.0)
     with pytest.raises(InputError, match="no gyro channel"):
         validate_drift(log, accel_only, calibration_s=10.0)
 

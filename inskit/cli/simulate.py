@@ -92,8 +92,16 @@ _UPDATE_S = 3e-7
 def _warn_long(args, duration_s: float, traj, model_rate_hz: float) -> None:
     """Say up front when a Monte Carlo will take long (over ten minutes at the measured speed)."""
     rate = getattr(traj, "sample_rate_hz", None) or args.sample_rate_hz or model_rate_hz
-    if rate is None or not (duration_s > 0 and math.isfinite(duration_s)):
-        return
+    from ..io.plausible import RATE_HZ
+    from ..sim.montecarlo import plan_monte_carlo
+    from ..sim.simulate import MAX_CALIBRATION_S, MAX_DURATION_S
+
+    if not (0 < duration_s <= MAX_DURATION_S and RATE_HZ[0] <= rate <= RATE_HZ[1]
+            and args.calibration_s <= MAX_CALIBRATION_S):
+        return  # simulate_drift refuses it, naming the option
+
+    # a plan that cannot fit in memory is refused first (with the count that would fit)
+    plan_monte_carlo(duration_s, rate, args.runs, times=args.times, calibration_s=args.calibration_s)
     work_s = args.runs * (duration_s + args.calibration_s) * rate * _UPDATE_S
     if work_s > 600:
         print(f"inskit: warning: {args.runs} runs of {duration_s + args.calibration_s:g} s at {rate:g} Hz are "
