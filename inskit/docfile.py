@@ -102,17 +102,18 @@ def write_text(text: str, path: Path, what: str) -> Path:
         direct = False
     if direct:
         try:
-            with open(target, "w", encoding="utf-8") as f:
-                f.write(text)
+            target.write_text(text, encoding="utf-8")
         except OSError as exc:
             raise OutputError(f"{what} {path}: cannot write it ({exc.strerror or exc})") from None
         return path
     tmp = target.with_name(f".{target.name}.{os.getpid()}.part")
     try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
+        tmp.write_text(text, encoding="utf-8")
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)  # on disk before it replaces the old file
+        finally:
+            os.close(fd)
         os.replace(tmp, target)
     except OSError as exc:
         raise OutputError(f"{what} {path}: cannot write it ({exc.strerror or exc})") from None
