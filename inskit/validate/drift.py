@@ -163,16 +163,9 @@ def _check_arguments(log, model, *, calibration_s, horizons_s, horizon_count, mi
 
 
 def _same_recording(log, model) -> bool:
-    """True when ``log`` is the file the model was characterized from, or holds the same samples
-    (the statistics of every validated gyro axis equal the model's to 12 digits)."""
-    import os
-
-    src = getattr(model, "source_path", "") or ""
-    try:
-        if src and log.source.path and os.path.samefile(src, log.source.path):
-            return True
-    except (OSError, ValueError):
-        pass
+    """True when ``log`` holds the samples the model was characterized from: the statistics of
+    every validated gyro axis equal the model's to 12 digits (the same file cut in halves is not
+    the same recording, so the file name alone does not decide)."""
     if log.gyro_rad_s is None:
         return False
     from ..statistics import channel_statistics
