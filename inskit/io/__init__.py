@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import inspect
 import os
+import re
 import stat
 from importlib import resources
 from pathlib import Path
@@ -191,7 +192,10 @@ def _content_hint(name: str) -> str:
 
     try:
         with open(name, "rb") as f:
-            head = f.read(16)
+            head = f.read(4096)
+        doc = _document_hint(name, head)
+        if doc:
+            return doc
         kind = next(((k, s) for m, k, s in _MAGICS if head.startswith(m)), None)
         kind = kind or _SNIFFED.get(sniff(name) or "")
     except (OSError, InskitError):
@@ -206,6 +210,22 @@ def _content_hint(name: str) -> str:
     if suffix is None:
         return f"; its content is {article} {label}: uncompress it first"
     return f"; its content looks like {article} {label}: rename it {suffix}"
+
+
+def _document_hint(name: str, head: bytes) -> str:
+    """'; it is a JSON document (an inskit report), not an IMU log' for a report, drift or EKF
+    file given where a log is expected: read as text it would only be 'an unknown layout'."""
+    text = head.lstrip(b"\xef\xbb\xbf \t\r\n")
+    own = Path(name).suffix.lower()
+    if text[:1] in (b"{", b"[") or own == ".json":
+        form = "JSON"
+    elif own in (".yaml", ".yml") or text.startswith(b"---"):
+        form = "YAML"
+    else:
+        return ""
+    m = re.search(rb'schema"?\s*:\s*"?(inskit[.\w/-]*)', head)
+    what = f"an inskit document ({m.group(1).decode()})" if m else f"a {form} document"
+    return f"; it is {what}, not an IMU log: pass the recording it came from"
 
 
 def _call(reader, name: str, what: str, options: dict) -> ImuLog:
