@@ -11,27 +11,26 @@ from ..errors import ConfigError
 from ._common import EXIT_OK, progress_bar
 
 
-def _positive(kind):
+def _number(kind, *, zero_ok: bool = False):
+    """An argparse type: a finite number of ``kind`` above 0 (at least 0 with ``zero_ok``)."""
     def parse(text: str):
         try:
             v = kind(text)
         except ValueError:
             what = "a whole number" if kind is int else "a number"
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-        if not (v > 0 and math.isfinite(v)):
-            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        if not ((v >= 0 if zero_ok else v > 0) and math.isfinite(v)):
+            bound = "a number >= 0" if zero_ok else "a positive number"
+            raise argparse.ArgumentTypeError(f"expected {bound}, got {text!r}")
         return v
     return parse
 
 
-def _non_negative(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (v >= 0 and math.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return v
+def _positive(kind):
+    return _number(kind)
+
+
+_non_negative = _number(float, zero_ok=True)
 
 
 def register(sub) -> None:
