@@ -78,11 +78,16 @@ def nonnegative_lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     scipy's Lawson-Hanson ``nnls`` stops with a RuntimeError after 3 n iterations, which a
     nearly rank-deficient design reaches: a noise-free ramp, fitted exactly by one term while the
     others sit at rounding level (condition ~1e10), needs more. It gets 50 n; should that too run
-    out, the bounded-variable least squares of ``lsq_linear`` (which always returns) is used.
+    out, the bounded-variable least squares of ``lsq_linear`` (which always returns) is used; so
+    is it for a design with fewer rows than columns. No column: an empty solution.
     """
     # imported here: scipy.optimize costs ~0.5 s, which `simulate` and `export` never need
     from scipy.optimize import lsq_linear, nnls
 
+    if a.shape[1] == 0:  # no column (scipy's compiled nnls aborts the process on it)
+        return np.zeros(0)
+    if a.shape[0] < a.shape[1]:  # a wide design
+        return lsq_linear(a, b, bounds=(0.0, np.inf), method="bvls").x
     try:
         return nnls(a, b, maxiter=50 * a.shape[1])[0]
     except RuntimeError:

@@ -5,19 +5,24 @@ with non-negative squared coefficients (IEEE Std 952-1997 Annex C; ``docs/theory
 points are weighted by the full covariance of the estimates (their Greenhall variances and the
 correlation of :mod:`inskit.allan.covariance`), not as independent points; terms the data do not
 support are dropped by a likelihood-ratio criterion at 1 % (chi2 + 6.63 per term). The fit can be restricted to the taus
-above the sensor's front end (:mod:`inskit.allan.frontend`), where the IEEE 952 terms govern.
+above the sensor's front end (:mod:`inskit.allan.frontend`), where the IEEE 952 terms govern, and
+can carry the AVAR of periodic disturbances found in the samples' spectrum
+(:mod:`inskit.allan.periodic`) as columns of their own, so that a sinusoid does not bend N into
+its bump.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 from typing import Optional
 
 import numpy as np
 
 from ._points import curve_points, nonnegative_lstsq
 from .covariance import estimate_correlation, rate_spectrum
+from .periodic import line_avar
 from .terms import (AVAR_BASIS, NO_POINTS, TERM_NAMES, DroppedTerm, FitResult, NoiseTerms, TermEstimate,
                     absent_term, term_units)
 
@@ -43,7 +48,6 @@ _MIN_SHARE_B = 1.0 / 3.0
 
 def _min_share(col: int) -> float:
     return _MIN_SHARE_B if col == TERM_NAMES.index("bias_instability") else _MIN_SHARE
-_NCOLS = _TAIL + 1
 
 
 def _thin(tau, keep_per_decade=20):
@@ -57,17 +61,20 @@ def _thin(tau, keep_per_decade=20):
 
 
 def _name(col: int) -> str:
-    return TERM_NAMES[col] if col < _TAIL else "front_end_tail"
+    return TERM_NAMES[col] if col < _TAIL else ("front_end_tail" if col == _TAIL else "periodic")
 
 
 class _Gls:
     """The whitened problem of one curve: design, data, and the covariance from a model."""
 
-    def __init__(self, tau, v, rel_v, m, n_terms, t0, lowpass_pole):
+    def __init__(self, tau, v, rel_v, m, n_terms, t0, lowpass_pole, lines=()):
         self.tau, self.v, self.rel_v = tau, v, rel_v
         self.m, self.n_terms, self.t0, self.pole = m, n_terms, t0, lowpass_pole
-        # the five terms, then the tail of a low-pass front end: AVAR = N^2/tau - N^2 c/tau^2
-        self.full = np.column_stack([AVAR_BASIS[n](tau) for n in TERM_NAMES] + [-1.0 / tau**2])
+        # the five terms, then the tail of a low-pass front end: AVAR = N^2/tau - N^2 c/tau^2,
+        # then one column per periodic line (its AVAR per unit squared amplitude)
+        line_cols = [line_avar(m, ln.frequency_hz, t0, ln.bin_hz) for ln in lines]
+        self.full = np.column_stack([AVAR_BASIS[n](tau) for n in TERM_NAMES] + [-1.0 / tau**2] + line_cols)
+        self.ncols = self.full.shape[1]
 
     def whitener(self, coef_all):
         model = self.full @ coef_all
@@ -109,12 +116,12 @@ class _Gls:
             passes = max(passes, 1)
         for i in range(passes):
             if i or chol is None:
-                coef_all = np.zeros(_NCOLS)
+                coef_all = np.zeros(self.ncols)
                 coef_all[cols] = coef
                 chol = self.whitener(coef_all)
             aw = np.linalg.solve(chol, self.full[:, cols])
             coef = nonnegative_lstsq(aw, np.linalg.solve(chol, self.v))
-            coef_all = np.zeros(_NCOLS)
+            coef_all = np.zeros(self.ncols)
             coef_all[cols] = coef
             chol = self.whitener(coef_all)
         aw = np.linalg.solve(chol, self.full[:, cols])
@@ -124,8 +131,12 @@ class _Gls:
         return coef, float(r @ r), aw, chol
 
 
-def _select(gls, offered):
+def _select(gls, offered, lines=()):
     """The subset of the ``offered`` columns the data support, with its coefficients.
+
+    The ``lines`` columns (periodic disturbances) are in every subset, exempt from the share and
+    positivity rules; once the terms are chosen, each line is kept only when leaving it out raises
+    chi2 by more than :data:`TERM_PENALTY` (the terms' likelihood-ratio test at 1 %).
 
     The covariance is that of the model with every offered term; every subset is then solved
     under it. A subset counts when all its coefficients are positive and each of its terms holds
@@ -136,9 +147,10 @@ def _select(gls, offered):
 
     Returns (columns, coefficients, chi2, whitened design, Cholesky factor, dropped terms).
     """
+    lines = list(lines)
     if not offered:
         return [], np.zeros(0), float("nan"), None, None, []
-    _, _, _, chol = gls.solve(offered, None, passes=_PASSES)
+    _, _, _, chol = gls.solve(offered + lines, None, passes=_PASSES)
     best_with = {a: None for a in offered}   # the best score of a valid subset holding the term
     weak_share = {a: 0.0 for a in offered}
     positive = set()
@@ -148,18 +160,20 @@ def _select(gls, offered):
             cols = list(cols)
             if cols == [_TAIL]:
                 continue
-            coef, chi2, _, _ = gls.solve(cols, chol=chol)
+            coef, chi2, _, _ = gls.solve(cols + lines, chol=chol)
+            full_coef = coef
+            coef = coef[:len(cols)]
             if np.any(coef <= 0):
                 continue
             positive.update(cols)
-            share = gls.shares(cols, coef)
+            share = gls.shares(cols + lines, full_coef)[:len(cols)]
             bad = [i for i, c in enumerate(cols) if c != _TAIL and share[i] < _min_share(c)]
             if bad:
                 for i in bad:
                     weak_share[cols[i]] = max(weak_share[cols[i]], float(share[i]))
                 continue
             aic = chi2 + TERM_PENALTY * len(cols)
-            cands.append((not gls.follows(cols, coef), aic, cols))
+            cands.append((not gls.follows(cols + lines, full_coef), aic, cols))
             for c in cols:
                 if best_with[c] is None or aic < best_with[c]:
                     best_with[c] = aic
@@ -169,10 +183,21 @@ def _select(gls, offered):
         return [], np.zeros(0), float("nan"), None, chol, dropped
     cands.sort(key=lambda c: (c[0], c[1]))
     off, aic_best, active = cands[0]
-    coef, chi2, aw, chol = gls.solve(active, chol, passes=2)
-    if np.any(coef <= 0):  # the model's own covariance can still push a term to the bound
-        active = [a for a, c in zip(active, coef) if c > 0]
-        coef, chi2, aw, chol = gls.solve(active, chol)
+    coef, chi2, aw, chol = gls.solve(active + lines, chol, passes=2)
+    terms_part = coef[:len(active)]
+    if np.any(terms_part <= 0):  # the model's own covariance can still push a term to the bound
+        active = [a for a, c in zip(active, terms_part) if c > 0]
+        coef, chi2, aw, chol = gls.solve(active + lines, chol)
+    kept = list(lines)
+    for ln in lines:  # a line the curve does not need is no disturbance of it
+        if ln not in kept:
+            continue
+        trial = [x for x in kept if x != ln]
+        _, chi2_without, _, _ = gls.solve(active + trial, chol)
+        if chi2_without - chi2 <= TERM_PENALTY or coef[(active + kept).index(ln)] <= 0:
+            kept = trial
+            coef, chi2, aw, _ = gls.solve(active + kept, chol)
+    active = active + kept
     dropped = []
     for a in offered:
         if a in active:
@@ -195,7 +220,7 @@ def _select(gls, offered):
 
 
 def fit_terms(curve, kind: str, *, tau_from_s: Optional[float] = None, lowpass_pole: float = 0.0,
-              terms=TERM_NAMES, front_end_tail: bool = False) -> FitResult:
+              terms=TERM_NAMES, front_end_tail: bool = False, periodic=()) -> FitResult:
     """Generalized least-squares fit of the curve with the IEEE 952 terms.
 
     The model AVAR(tau) = 3Q^2/tau^2 + N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2 is linear in
@@ -242,6 +267,12 @@ def fit_terms(curve, kind: str, *, tau_from_s: Optional[float] = None, lowpass_p
         constant T; docs/theory.md §11.1). It is a property of the front end, not of the sensor's
         noise: it is reported as ``FitResult.front_end_tail_s`` (c in s) and left out of the
         terms and the model.
+    periodic : sequence of PeriodicLine
+        Spectral lines of the samples (:func:`inskit.allan.periodic.find_periodic_lines`). Each
+        is a column a^2 sin^4(pi f tau0 m)/(m^2 sin^2(pi f tau0)) in every subset of terms, kept
+        when leaving it out raises chi2 by more than :data:`TERM_PENALTY`; the kept ones, with the
+        fitted amplitude a, are ``FitResult.periodic``. They are a disturbance of the curve, not
+        a noise term: left out of the terms and the model.
 
     Examples
     --------
@@ -276,11 +307,15 @@ def fit_terms(curve, kind: str, *, tau_from_s: Optional[float] = None, lowpass_p
     v = np.exp(2.0 * (y - shift))
     rel_v = 2.0 * s  # relative std of AVAR = 2 x relative std of ADEV = sqrt(2/edf)
     t0 = 1.0 / float(curve.sample_rate_hz)
-    gls = _Gls(tau, v, rel_v, m_all[idx], nt_all[idx], t0, lowpass_pole)
+    # a line needs points of its own: with too few, the strongest ones only (they come sorted)
+    room = len(tau) - len(terms) - (1 if front_end_tail else 0) - 2
+    periodic = tuple(periodic)[:max(room, 0)]
+    gls = _Gls(tau, v, rel_v, m_all[idx], nt_all[idx], t0, lowpass_pole, periodic)
     active = [TERM_NAMES.index(n) for n in terms] + ([_TAIL] if front_end_tail else [])
+    line_cols = [_TAIL + 1 + j for j in range(len(periodic))]
     dropped: list[DroppedTerm] = [DroppedTerm(n, "not_fitted", "not offered to the fit")
                                   for n in TERM_NAMES if n not in terms]
-    active, coef, chi2, aw, chol, more = _select(gls, active)
+    active, coef, chi2, aw, chol, more = _select(gls, active, line_cols)
     dropped.extend(more)
     values = dict.fromkeys(TERM_NAMES)
     dof = len(tau) - len(active)
@@ -292,13 +327,13 @@ def fit_terms(curve, kind: str, *, tau_from_s: Optional[float] = None, lowpass_p
         infl = math.sqrt(chi2 / dof) if dof > 0 and chi2 > dof else 1.0
         sig = np.sqrt(np.clip(np.diag(cov), 0, None)) * infl
         for a, c, sg in zip(active, coef, sig):
-            if a == _TAIL:
+            if a >= _TAIL:
                 continue
             val = math.sqrt(c)
             values[TERM_NAMES[a]] = (val * math.exp(shift), float(sg / (2.0 * val)) * math.exp(shift))
     else:
         if chol is None:
-            chol = gls.whitener(np.zeros(_NCOLS))
+            chol = gls.whitener(np.zeros(gls.ncols))
         vw = np.linalg.solve(chol, v)
         chi2, dof = float(vw @ vw), len(tau)
     why_dropped = {d.term: d for d in dropped}
@@ -314,6 +349,9 @@ def fit_terms(curve, kind: str, *, tau_from_s: Optional[float] = None, lowpass_p
     tail = None
     if _TAIL in active and values["white"] is not None:
         tail = float(coef[active.index(_TAIL)]) / (values["white"][0] * math.exp(-shift)) ** 2
+    kept_lines = tuple(replace(periodic[a - _TAIL - 1], amplitude_si=math.sqrt(float(coef[i])) * math.exp(shift))
+                       for i, a in enumerate(active) if a > _TAIL and coef[i] > 0)
     return FitResult(terms=NoiseTerms(method="fit", **out), chi2=chi2, dof=int(dof), reduced_chi2=red,
                      tau_from_s=float(tau[0]), tau_to_s=float(tau[-1]),
-                     dropped=tuple(d for d in dropped if d.term in TERM_NAMES), front_end_tail_s=tail)
+                     dropped=tuple(d for d in dropped if d.term in TERM_NAMES), front_end_tail_s=tail,
+                     periodic=kept_lines)

@@ -28,6 +28,7 @@ from ..docfile import json_number as _num
 from ..errors import ConfigError
 from ._points import curve_points
 from .fit import fit_terms
+from .periodic import line_avar
 from .terms import AVAR_BASIS, TERM_NAMES
 
 __all__ = ["FRONT_END_KINDS", "FrontEnd", "MIN_BIAS_SAMPLES", "find_front_end", "lowpass_white_avar"]
@@ -132,7 +133,7 @@ def lowpass_white_avar(m, white: float, sample_period_s: float, pole: float) -> 
     return out
 
 
-def _agrees(fit, curve_pts, e) -> bool:
+def _agrees(fit, curve_pts, e, t0) -> bool:
     """Whether the fit started at point ``e`` follows the curve (reduced chi2 at most 3), its first
     two points in particular, and needs little tail."""
     tau, y, s = curve_pts
@@ -146,6 +147,8 @@ def _agrees(fit, curve_pts, e) -> bool:
     for n in TERM_NAMES:
         if terms[n] is not None:
             model = model + terms[n] ** 2 * AVAR_BASIS[n](t2)
+    for ln in fit.periodic:
+        model = model + ln.amplitude_si**2 * line_avar(np.round(t2 / t0), ln.frequency_hz, t0, ln.bin_hz)
     if fit.front_end_tail_s is not None:
         if fit.front_end_tail_s / tau[e] > _MAX_TAIL_FRACTION:
             return False
@@ -157,7 +160,7 @@ def _agrees(fit, curve_pts, e) -> bool:
 
 
 def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
-                   setting_source: Optional[str] = None, terms=TERM_NAMES) -> FrontEnd:
+                   setting_source: Optional[str] = None, terms=TERM_NAMES, periodic=()) -> FrontEnd:
     """The front end of one channel's curve (the module docstring says how).
 
     Parameters
@@ -171,6 +174,9 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
         Where ``cutoff_hz`` came from, in words.
     terms : sequence of str
         The terms offered to the fits (:func:`inskit.allan.fit.fit_terms`).
+    periodic : sequence of PeriodicLine
+        Periodic disturbances of the samples, given to the fits as their own columns (a
+        sinusoid's bump is not a front end).
 
     Returns
     -------
@@ -191,14 +197,15 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
     last = max(0, min(last, len(tau) - 4))
 
     def fit_from(e):
-        return fit_terms(curve, kind, tau_from_s=float(tau[e]), front_end_tail=True, terms=terms)
+        return fit_terms(curve, kind, tau_from_s=float(tau[e]), front_end_tail=True, terms=terms,
+                         periodic=periodic)
 
     cache = {}
 
     def ok(e):
         if e not in cache:
             f = fit_from(e)
-            cache[e] = (_agrees(f, pts, e), f)
+            cache[e] = (_agrees(f, pts, e, t0), f)
         return cache[e][0]
 
     e = 0

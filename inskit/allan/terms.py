@@ -170,6 +170,8 @@ class FitResult(ValueEquality):
     dropped: tuple[DroppedTerm, ...]
     #: c [s] of a low-pass front end's tail N^2/tau (1 - c/tau) when the fit was offered it
     front_end_tail_s: Optional[float] = None
+    #: the periodic disturbances the fit kept (``PeriodicLine``, amplitude as fitted); not terms
+    periodic: tuple = ()
 
 
 def term_units(kind: str) -> dict:

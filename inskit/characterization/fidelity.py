@@ -13,7 +13,8 @@ from ..allan.fit import FOLLOW_RATIO
 from ..errors import InputError
 from ..io.mpu6050.registers import DLPF_CFG_BY_ACCEL_BW_HZ, DLPF_CFG_BY_GYRO_BW_HZ
 
-__all__ = ["MIN_ANALYSED_SPAN", "incomplete_reason", "lowpass_setting", "misfit_warning", "model_warnings",
+__all__ = ["MIN_ANALYSED_SPAN", "disturbance_warning", "incomplete_reason", "lowpass_setting", "misfit_warning",
+           "model_warnings",
            "other_sensor_hint", "refuse_empty_models"]
 
 
@@ -59,11 +60,35 @@ def misfit_warning(ch) -> Optional[str]:
     if ch.check.follows or np.isnan(ch.check.worst_ratio):  # nan: no usable curve, the model says so
         return None
     span = f"{ch.model.tau_min_s:.3g}-{ch.model.tau_max_s:.3g} s"
+    runs = [d for d in ch.check.departures if d.significant]
+    where = "; ".join(f"{d.tau_from_s:.3g}-{d.tau_to_s:.3g} s (model/measured {d.ratio:.3g}, "
+                      f"{d.distance:.2g} sigma jointly)" for d in runs)
+    dist = getattr(ch, "disturbance", None)
+    cause = ""
+    if dist is not None and dist.tau_from_s is not None:
+        cause = (f"; the periodic disturbance at {', '.join(f'{ln.frequency_hz:.3g} Hz' for ln in dist.lines)} "
+                 f"governs {dist.tau_from_s:.3g}-{dist.tau_to_s:.3g} s, and model and line(s) together "
+                 + ("follow the curve" if dist.explained else "still do not follow it"))
     return (f"{ch.name}: the error model does not follow the measured Allan curve above the front end "
             f"({span}): worst ratio {ch.check.worst_ratio:.3g} at tau {ch.check.tau_at_worst_s:.3g} s, "
-            f"model/measured ADEV outside {1 / FOLLOW_RATIO:.2f}-{FOLLOW_RATIO:.2f} (inside "
-            f"the intervals at {100 * ch.check.fraction_within:.0f} % of the taus); read its terms with "
-            "care before exporting it to a filter")
+            f"model/measured ADEV outside {1 / FOLLOW_RATIO:.2f}-{FOLLOW_RATIO:.2f}"
+            + (f" beyond the curve's uncertainty at {where}" if where else "")
+            + f"{cause}; read its terms with care before exporting it to a filter")
+
+
+def disturbance_warning(ch) -> Optional[str]:
+    """A warning naming a periodic disturbance of the channel (:class:`Disturbance`) that governs
+    some analysed tau: no IEEE 952 or Gauss-Markov term represents it, so the model leaves it
+    out."""
+    dist = getattr(ch, "disturbance", None)
+    if dist is None or dist.tau_from_s is None:
+        return None
+    lines = ", ".join(f"{ln.frequency_hz:.3g} Hz ({ln.amplitude_si:.3g} {ch.unit} amplitude)" for ln in dist.lines)
+    return (f"{ch.name}: periodic disturbance at {lines}: it governs the Allan curve at "
+            f"{dist.tau_from_s:.3g}-{dist.tau_to_s:.3g} s (model alone {dist.model_over_measured:.3g} x the "
+            "measured ADEV there); no IEEE 952 or Gauss-Markov term represents it, so the model leaves it "
+            f"out (a filter at the sensor's rate sees {dist.step_variance_si:.3g} ({ch.unit})^2 more "
+            "variance per step); find its source (fan, motor, mains) or notch it before the filter")
 
 
 #: a model needs at least this span of tau (tau_max / tau_min) above the front end
@@ -120,4 +145,5 @@ def model_warnings(log, results, allow_incomplete: bool) -> list[str]:
                          f"{'; '.join(incomplete)}; record a longer static log (or at a higher rate), or "
                          "pass allow_incomplete=True to keep the report anyway")
     return ([f"incomplete model: {r}" for r in incomplete]
+            + [w for w in map(disturbance_warning, results) if w is not None]
             + [w for w in map(misfit_warning, results) if w is not None])

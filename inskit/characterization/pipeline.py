@@ -21,11 +21,13 @@ from ..allan.deviation import AllanCurve, allan_deviation
 from ..allan.fit import fit_terms
 from ..allan.frontend import MIN_BIAS_SAMPLES, FrontEnd, find_front_end
 from ..allan.graphical import find_regions, graphical_terms
+from ..allan.periodic import PeriodicLine, find_periodic_lines
 from ..allan.terms import RATE_UNITS, TERM_NAMES, FitResult, NoiseTerms, SlopeRegion
 from ..allan.variants import DEVIATION_KINDS, DeviationCurve, stability_deviation
 from ..errors import ConfigError, InputError, TooShortError
 from ..io.log import ImuLog, QualityReport, SourceInfo
 from ..model.choice import choose_terms
+from ..model.disturbance import Disturbance, describe_disturbance
 from ..model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
 from .fidelity import lowpass_setting, model_warnings, other_sensor_hint, refuse_empty_models
 from .motion import Stationarity, detect_motion, static_part
@@ -72,6 +74,9 @@ class ChannelResult(ValueEquality):
         the model and its check use only the taus above it.
     choices : tuple of TermChoice
         One answer per term: the value the model uses, where it came from and why.
+    disturbance : Disturbance or None
+        A periodic disturbance the curve holds and the model leaves out (no IEEE 952 or
+        Gauss-Markov term represents it): where it governs and how far the model departs there.
     deviations : tuple of DeviationCurve
         The other deviations asked for (``characterize(deviations=...)``: modified Allan,
         overlapping Hadamard, total), on the Allan curve's taus with its noise types; for the plot,
@@ -94,6 +99,7 @@ class ChannelResult(ValueEquality):
     front_end: FrontEnd | None = None
     choices: tuple = ()
     deviations: tuple[DeviationCurve, ...] = ()
+    disturbance: Disturbance | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,7 +278,8 @@ def _rest_and_temperature(log: ImuLog, static: str, allow_motion: bool, compensa
 def characterize_channel(curve: AllanCurve, name: str, kind: str,
                          statistics: Optional[ChannelStats] = None,
                          deviations: Sequence[DeviationCurve] = (), *, cutoff_hz: Optional[float] = None,
-                         setting_source: Optional[str] = None) -> ChannelResult:
+                         setting_source: Optional[str] = None,
+                         periodic: Sequence[PeriodicLine] = ()) -> ChannelResult:
     """Front end, regions, graphical read-off, fit, error model, its check and the advice of one
     channel.
 
@@ -293,6 +300,9 @@ def characterize_channel(curve: AllanCurve, name: str, kind: str,
         Single-channel modified/Hadamard/total deviations to keep beside the Allan curve.
     cutoff_hz : float, optional
         A known low-pass setting of the sensor [Hz]; ``setting_source`` says where it came from.
+    periodic : sequence of PeriodicLine
+        Spectral lines of the channel's samples (:func:`inskit.allan.periodic.find_periodic_lines`),
+        given to the front end's search and the fit as disturbances of their own.
     """
     regions = find_regions(curve)
     graphical = graphical_terms(curve, kind, regions)
@@ -300,24 +310,32 @@ def characterize_channel(curve: AllanCurve, name: str, kind: str,
     # order): the fit is not offered Q either, so that both speak of the same curve
     offered = tuple(n for n in TERM_NAMES
                     if not (n == "quantization" and graphical.quantization.code == "out_of_order"))
-    front = find_front_end(curve, kind, cutoff_hz=cutoff_hz, setting_source=setting_source, terms=offered)
+    front = find_front_end(curve, kind, cutoff_hz=cutoff_hz, setting_source=setting_source, terms=offered,
+                           periodic=periodic)
     above = curve.from_tau(front.analysed_from_s) if np.isfinite(front.analysed_from_s) else curve
     # the fit the front end's search accepted (the same call): the white shaping of the pole only
     # matters at the taus below it, which the fit leaves out
     fit = fit_terms(curve, kind, tau_from_s=front.analysed_from_s, front_end_tail=front.kind == "low_pass",
-                    terms=offered)
+                    terms=offered, periodic=periodic)
     graphical_above = graphical if above is curve else graphical_terms(above, kind)
     model = model_from_terms(graphical_above, fit, above, kind,
                              min_correlation_time_s=MIN_BIAS_SAMPLES / float(curve.sample_rate_hz))
     model, choices = choose_terms(model, graphical, graphical_above, fit, above)
     check = check_model(model, above)
     model = replace(model, follows_curve=check.follows)
+    disturbance, _ = describe_disturbance(model, above, fit.periodic, RATE_UNITS[kind])
+    if disturbance is not None and disturbance.tau_from_s is not None:
+        model = replace(model, unmodelled=(
+            "periodic disturbance at " + ", ".join(f"{ln.frequency_hz:.3g} Hz" for ln in disturbance.lines)
+            + f" governs {disturbance.tau_from_s:.3g}-{disturbance.tau_to_s:.3g} s of the Allan curve; no "
+            "IEEE 952 or Gauss-Markov term represents it"))
     return ChannelResult(
         name=name, kind=kind, unit=RATE_UNITS[kind], curve=curve, regions=regions,
         graphical=graphical, fit=fit, model=model, check=check,
         guidance=guidance(curve, regions, graphical, fit,
                           hadamard=any(d.kind == "hdev" for d in deviations)),
-        statistics=statistics, deviations=tuple(deviations), front_end=front, choices=choices)
+        statistics=statistics, deviations=tuple(deviations), front_end=front, choices=choices,
+        disturbance=disturbance)
 
 
 def _analyse_block(log, kind, data, axes, curves, deviations, confidence, dlpf_hz) -> list:
@@ -327,7 +345,9 @@ def _analyse_block(log, kind, data, axes, curves, deviations, confidence, dlpf_h
         confidence=confidence, alpha=curves.alpha) for k in deviations]
     hz, where = lowpass_setting(log, kind, dlpf_hz)
     return [characterize_channel(curves.channel(i), f"{kind}_{axis}", kind, channel_statistics(data[:, i]),
-                                 [d.channel(i) for d in others], cutoff_hz=hz, setting_source=where)
+                                 [d.channel(i) for d in others], cutoff_hz=hz, setting_source=where,
+                                 periodic=find_periodic_lines(data[:, i], log.sample_rate_hz,
+                                                              segments=log.segments))
             for i, axis in enumerate(axes)]
 
 

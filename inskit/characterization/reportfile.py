@@ -165,6 +165,22 @@ def _temperature(t) -> dict | None:
     return block
 
 
+def _model_check(ch) -> dict:
+    """The channel's ``model_check`` block."""
+    return {
+        "worst_ratio": _num(ch.check.worst_ratio),
+        "tau_at_worst_s": _num(ch.check.tau_at_worst_s),
+        "fraction_within_interval": _num(ch.check.fraction_within),
+        "within_intervals": bool(ch.check.within),
+        "follows_measured_curve": bool(ch.check.follows),
+        "ratio_bounds": {"low": _num(1 / FOLLOW_RATIO), "high": _num(FOLLOW_RATIO), "unit": "1"},
+        "tau_from_s": _num(ch.model.tau_min_s),
+        "tau_to_s": _num(ch.model.tau_max_s),
+        # runs of points outside the bounds and their own intervals, judged together (issue 14)
+        "departures": [d.to_dict() for d in ch.check.departures],
+    }
+
+
 def characterization_to_dict(char) -> dict:
     """The report as plain JSON/YAML-ready data (schema ``inskit.characterization/1``)."""
     channels = {}
@@ -210,19 +226,13 @@ def characterization_to_dict(char) -> dict:
             # issue 14: where the sensor's front end governs the curve; the fit, the model and its
             # check use only the taus above it
             "front_end": None if ch.front_end is None else ch.front_end.to_dict(),
+            # a periodic disturbance the curve holds and no model term represents (issue 14)
+            "disturbance": (None if getattr(ch, "disturbance", None) is None
+                            else ch.disturbance.to_dict(ch.unit)),
             "term_choice": {c.term: c.to_dict() for c in ch.choices},
             "statistics": None if ch.statistics is None else ch.statistics.to_dict(ch.unit),
             "model": ch.model.to_dict(),
-            "model_check": {
-                "worst_ratio": _num(ch.check.worst_ratio),
-                "tau_at_worst_s": _num(ch.check.tau_at_worst_s),
-                "fraction_within_interval": _num(ch.check.fraction_within),
-                "within_intervals": bool(ch.check.within),
-                "follows_measured_curve": bool(ch.check.follows),
-                "ratio_bounds": {"low": _num(1 / FOLLOW_RATIO), "high": _num(FOLLOW_RATIO), "unit": "1"},
-                "tau_from_s": _num(ch.model.tau_min_s),
-                "tau_to_s": _num(ch.model.tau_max_s),
-            },
+            "model_check": _model_check(ch),
             "guidance": list(ch.guidance),
             # issue 16 §3: the other estimators, when asked for (characterize --deviation)
             "deviations": {d.kind: _deviation(d, ch.unit) for d in getattr(ch, "deviations", ())},

@@ -84,6 +84,11 @@ def export(imu, fmt: str, opts=None):
                  "front end (model/measured ADEV outside 0.75-1.33, report model_check); the numbers "
                  "written for these axes may be wrong")
         result = dataclasses.replace(result, warnings=(words, *result.warnings))
+    odd = [n for n in imu.names if imu[n].unmodelled]
+    if odd:  # a disturbance no term represents (issue 14): the filter will not know of it
+        words = "; ".join(f"{n}: {imu[n].unmodelled}" for n in odd) + (
+            " (report disturbance block); the exported noise leaves it out")
+        result = dataclasses.replace(result, warnings=(words, *result.warnings))
     return result
 
 

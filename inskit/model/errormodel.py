@@ -32,6 +32,7 @@ from ..docfile import json_number as _num, quantity
 from ..errors import ConfigError, InputError
 from ..limits import COEFFICIENT_LIMIT, CORRELATION_TIME_S
 from ._checks import document_number, real, what_failed
+from ._departure import departures, model_spectrum
 from .discrete import van_loan
 from .statespace import AxisBlocks, axis_blocks
 
@@ -148,6 +149,9 @@ class ErrorModel(ValueEquality):
     follows_curve : bool or None
         Whether the model's closed-form ADEV follows the measured curve over that range within
         the ratio 0.75-1.33 (:attr:`ModelCheck.follows`); None when not known (older reports).
+    unmodelled : str
+        What the curve holds that no term of the model represents (a periodic disturbance,
+        :mod:`inskit.model.disturbance`), in words; empty when nothing. Exporters warn on it.
 
     Models are values: ``==`` compares every field (NaN tau bounds equal) and equal models hash
     alike.
@@ -164,6 +168,7 @@ class ErrorModel(ValueEquality):
     tau_min_s: float = math.nan
     tau_max_s: float = math.nan
     follows_curve: bool | None = None
+    unmodelled: str = ""
 
     def __post_init__(self) -> None:
         # every field checked where a model is made, so no stage downstream meets NaN or a text
@@ -190,6 +195,8 @@ class ErrorModel(ValueEquality):
         object.__setattr__(self, "tau_max_s", hi)
         if self.follows_curve is not None and not isinstance(self.follows_curve, bool):
             raise InputError(f"ErrorModel follows_curve must be true, false or null, got {self.follows_curve!r}")
+        if not isinstance(self.unmodelled, str):
+            raise InputError(f"ErrorModel unmodelled must be text, got {self.unmodelled!r}")
 
     @property
     def noise_free(self) -> bool:
@@ -220,6 +227,7 @@ class ErrorModel(ValueEquality):
             "tau_min_s": _num(self.tau_min_s),
             "tau_max_s": _num(self.tau_max_s),
             "follows_measured_curve": self.follows_curve,
+            "unmodelled": self.unmodelled or None,
         }
 
     @classmethod
@@ -259,7 +267,8 @@ class ErrorModel(ValueEquality):
                        random_walk_si_per_s_per_sqrt_hz=val("random_walk_density"),
                        quantization_si_s=val("quantization"), basis=str(d.get("basis", "")),
                        basis_codes=tuple(codes), tau_min_s=bound("tau_min_s"),
-                       tau_max_s=bound("tau_max_s"), follows_curve=d.get("follows_measured_curve"))
+                       tau_max_s=bound("tau_max_s"), follows_curve=d.get("follows_measured_curve"),
+                       unmodelled=str(d.get("unmodelled") or ""))
         except InputError as exc:
             if str(exc).startswith(where):
                 raise
@@ -338,8 +347,10 @@ class ModelCheck:
 
     ``follows`` is the plainer rule a user can check on the plot: the model stays within a ratio
     of :data:`FOLLOW_RATIO` (0.75-1.33) of the measured ADEV at every analysed tau, except where
-    the measured point itself is known worse than that (its 2-sigma interval in ln ADEV reaches
-    the model: the last points of a record of few clusters).
+    the measured curve itself is known worse than that: a point whose 2-sigma interval in ln ADEV
+    reaches the model, or a run of adjacent points outside both whose joint distance from the
+    model, with the correlation of overlapping estimates, is not significant at 1 %
+    (:mod:`inskit.model._departure`). ``departures`` lists those runs, significant or not.
     """
 
     worst_ratio: float
@@ -347,15 +358,23 @@ class ModelCheck:
     fraction_within: float
     within: bool
     follows: bool = False
+    departures: tuple = ()
 
 
-def _usable(curve):
+def _usable_mask(curve):
     tau = np.asarray(curve.tau_s, dtype=float)
     adev = np.asarray(curve.adev, dtype=float)
     if adev.ndim != 1:
         raise InputError("the model takes a single-channel curve; use curve.channel(i)")
     low, high = np.asarray(curve.adev_low, float), np.asarray(curve.adev_high, float)
-    ok = np.isfinite(adev) & (adev > 0) & (tau > 0) & np.isfinite(low) & np.isfinite(high) & (high > low)
+    return np.isfinite(adev) & (adev > 0) & (tau > 0) & np.isfinite(low) & np.isfinite(high) & (high > low)
+
+
+def _usable(curve):
+    ok = _usable_mask(curve)
+    tau = np.asarray(curve.tau_s, dtype=float)
+    adev = np.asarray(curve.adev, dtype=float)
+    low, high = np.asarray(curve.adev_low, float), np.asarray(curve.adev_high, float)
     z = ndtri(0.5 + 0.5 * float(curve.confidence))
     s_log = (np.log(high[ok]) - np.log(np.maximum(low[ok], 1e-300))) / (2 * z)
     return tau[ok], adev[ok], low[ok], high[ok], s_log
@@ -400,8 +419,12 @@ def curve_end(curve) -> CurveEnd | None:
                     confidence=float(curve.confidence))
 
 
-def check_model(model: ErrorModel, curve) -> ModelCheck:
+def check_model(model: ErrorModel, curve, *, extra_avar=None) -> ModelCheck:
     """Compare ``model.adev`` with a single-channel measured curve over its usable taus.
+
+    ``extra_avar`` (tau [s] -> AVAR), when given, is added to the model's AVAR: a disturbance the
+    model leaves out (a periodic line, :mod:`inskit.allan.periodic`), to ask whether the model
+    and the disturbance together explain the curve.
 
     Examples
     --------
@@ -418,7 +441,7 @@ def check_model(model: ErrorModel, curve) -> ModelCheck:
     if len(tau) == 0:
         return ModelCheck(worst_ratio=float("nan"), tau_at_worst_s=float("nan"), fraction_within=0.0,
                           within=False)
-    mod = model.adev(tau)
+    mod = model.adev(tau) if extra_avar is None else np.sqrt(model.avar(tau) + extra_avar(tau))
     with np.errstate(divide="ignore"):  # an empty model (all terms absent) is infinitely off
         ratio = np.maximum(mod / adev, adev / mod)
         log_err = np.abs(np.log(mod / adev))
@@ -427,15 +450,33 @@ def check_model(model: ErrorModel, curve) -> ModelCheck:
     frac = float(np.mean(inside))
     frac_2sigma = float(np.mean(log_err <= 2.0 * s_log))
     off = (ratio > FOLLOW_RATIO) & (log_err > 2.0 * s_log)
+    runs = ()
+    # a curve read back without its averaging factors (a plain table) is judged point by point
+    if off.any() and np.all(np.isfinite(mod)) and np.all(mod > 0) and hasattr(curve, "n_terms"):
+        keep = _usable_mask(curve)
+        t0 = 1.0 / float(curve.sample_rate_hz)
+        runs = departures(tau, off, np.log(mod / adev), s_log, np.asarray(curve.m, float)[keep],
+                          np.asarray(curve.n_terms, float)[keep], model_spectrum(model, t0))
+        follows = not any(d.significant for d in runs)
+    else:
+        follows = not bool(off.any())
     return ModelCheck(worst_ratio=float(ratio[k]), tau_at_worst_s=float(tau[k]), fraction_within=frac,
-                      within=bool(frac_2sigma >= 0.75), follows=not bool(off.any()))
+                      within=bool(frac_2sigma >= 0.75), follows=follows, departures=runs)
+
+
+#: the fit's reason codes that mean it did not judge a term (so the read-off may answer)
+_FIT_SILENT = ("not_fitted", "no_points", "too_short")
 
 
 def _pick(fit_term, graphical_term):
-    """The fitted value when the fit kept the term, else the graphical one, else None."""
+    """The fitted value when the fit kept the term; the graphical one only when the fit did not
+    judge it (not offered, too few points): a term the fit weighed and dropped (not significant,
+    out of IEEE 952's order, at the zero bound) is not brought back by a slope read off the same
+    curve, whose -1 or +1/2 stretch is then a bump of another process (a periodic disturbance, a
+    front end), not the term."""
     if fit_term.value is not None:
         return fit_term.value, "fit"
-    if graphical_term.value is not None:
+    if graphical_term.value is not None and fit_term.code in _FIT_SILENT:
         return graphical_term.value, "graphical"
     return None, None
 
@@ -564,7 +605,9 @@ def model_from_terms(graphical, fit, curve, kind: str, *, min_correlation_time_s
     model = build(gms, gm_part)
     need_bank = (bi.value is not None or fit.terms.bias_instability.value is not None)
     single = check_model(model, curve) if need_bank else None
-    if single is not None and not (single.within and single.follows):
+    # the bank is tried wherever the single GM leaves a point outside the ratio bound and its own
+    # interval (any departure run, significant or not): a choice between candidates, not a verdict
+    if single is not None and not (single.within and not single.departures):
         bank = _gm_bank(tau, adev**2, s_log, base.avar(tau), min_correlation_time_s)
         if bank:
             trial = build(bank, ("gm_bank", f"{len(bank)} Gauss-Markov terms (T half a decade apart) "

@@ -1,0 +1,76 @@
+"""Periodic disturbances: the sinusoid's AVAR in closed form, the spectral-line test, and the fit
+that carries a line as a column of its own (docs/theory.md §11.5).
+
+Synthetic logs here have the sensor's front end (a two-pole low-pass run faster and decimated,
+tests/support/synth.dlpf) and quantization to an LSB, as the real ones do."""
+
+from __future__ import annotations
+
+import math
+
+import allantools
+import numpy as np
+import pytest
+import synth
+
+from inskit.allan.deviation import allan_deviation
+from inskit.allan.fit import fit_terms
+from inskit.allan.periodic import find_periodic_lines, line_avar
+
+FS_HZ = 100.0
+N_TRUE = 1e-3  # rad/s/sqrt(Hz)
+LSB = 2.0e-4  # rad/s: a quantization step under the per-sample noise (N sqrt(fs) = 1e-2 rad/s)
+
+
+def _sensor(seed: int, n: int, *, line_hz: float = 0.0, amplitude: float = 0.0) -> np.ndarray:
+    """White noise through a 30 Hz two-pole low-pass at 400 Hz read at 100 Hz, plus a sinusoid,
+    quantized to the LSB."""
+    rng = np.random.default_rng(seed)
+    fast = synth.white(4 * n, 4 * FS_HZ, N_TRUE, rng)
+    rate = synth.dlpf(fast, 4 * FS_HZ, 30.0, 4)
+    t = np.arange(n) / FS_HZ
+    rate = rate + amplitude * np.sin(2 * math.pi * line_hz * t + 0.7)
+    return np.round(rate / LSB) * LSB
+
+
+def test_line_avar_is_the_allan_variance_of_a_sampled_sinusoid():
+    # allantools' overlapping ADEV of the same samples (a peer estimator) is the reference
+    t = np.arange(40_000) / FS_HZ
+    x = 3e-3 * np.sin(2 * math.pi * 31.4 * t + 1.0)
+    m = np.array([1, 2, 3, 4, 5, 7, 10, 16, 25, 40, 63, 100])
+    _, ref, _, _ = allantools.oadev(x, rate=FS_HZ, data_type="freq", taus=m / FS_HZ)
+    # a pure tone's estimate converges as 1/record to its expectation; nulls are excluded
+    ok = ref > 1e-6
+    assert np.allclose(np.sqrt(3e-3**2 * line_avar(m, 31.4, 1 / FS_HZ))[ok], ref[ok], rtol=0.02)
+
+
+def test_a_line_in_filtered_quantized_noise_is_found_with_its_frequency_and_amplitude():
+    x = _sensor(3, 30_000, line_hz=31.4, amplitude=4e-3)
+    lines = find_periodic_lines(x, FS_HZ)
+    assert len(lines) == 1
+    assert lines[0].frequency_hz == pytest.approx(31.4, abs=lines[0].bin_hz)
+    # the power above the floor over the main lobe: a few % of the line's a^2/2 leak outside it
+    assert lines[0].amplitude_si == pytest.approx(4e-3, rel=0.1)
+
+
+def test_filtered_quantized_noise_shows_no_line():
+    # family-wise 1e-3 per record: 40 records of a clean sensor show a line on none (the chance
+    # of one or more is about 4 %, of two or more under 0.1 %)
+    found = sum(bool(find_periodic_lines(_sensor(100 + s, 5_000), FS_HZ)) for s in range(40))
+    assert found <= 1
+
+
+def test_the_fit_reads_white_noise_beside_a_line_instead_of_bending_into_its_bump():
+    # a 20 Hz tone of the size of the one on the disturbed real gyro (tests/data/sunsided-...):
+    # without its column the fit of the five terms bends N and fails badly
+    x = _sensor(7, 20_000, line_hz=20.0, amplitude=5e-3)
+    curve = allan_deviation(x, FS_HZ)
+    tau_from = 0.05  # above the 30 Hz front end
+    plain = fit_terms(curve, "gyro", tau_from_s=tau_from)
+    lines = find_periodic_lines(x, FS_HZ)
+    fit = fit_terms(curve, "gyro", tau_from_s=tau_from, periodic=lines)
+    assert plain.reduced_chi2 > 3.0
+    assert fit.reduced_chi2 < 2.0
+    assert fit.terms.white.value == pytest.approx(N_TRUE, rel=0.05)
+    assert fit.terms.quantization.value is None
+    assert len(fit.periodic) == 1 and fit.periodic[0].amplitude_si == pytest.approx(5e-3, rel=0.15)
