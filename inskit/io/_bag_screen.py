@@ -11,8 +11,9 @@ Here the file's tail is screened for zeros (from the end, chunk by chunk); an MC
 (``opcode u8, length u64, content``; MCAP specification, "Records") are walked up to the footer.
 A zero tail beyond the format's own end (an MCAP file's closing magic, a SQLite database's page
 count, a ROS 1 bag's last non-zero byte and a few kB) is cut off: the bag is read from a copy of
-what precedes it, and the warning says how many bytes. A record of opcode 0 (zeros inside the file) is refused at once, naming its offset; a record
-that runs past the end is a file cut short, which rosbags reports with its repair hint.
+what precedes it, and the warning says how many bytes. A record of opcode 0 (zeros or garbage
+inside the file) marks the file damaged: its records are walked (:mod:`inskit.io._bag_walk`)
+instead of being given to rosbags.
 """
 
 from __future__ import annotations
@@ -54,10 +55,12 @@ def _zero_tail(f, size: int) -> int:
     return size
 
 
-def _mcap_end(f, path: Path, size: int, progress) -> int:
-    """Offset just past the closing magic of an MCAP file, walking its records (the file's size
-    when a record runs past its end: a file cut short); FormatError at a record of opcode 0,
-    which no MCAP record has (zeros inside the file)."""
+def _mcap_end(f, path: Path, size: int, progress) -> tuple[int, bool]:
+    """(offset just past the closing magic of an MCAP file, whether a record of opcode 0 was
+    met), walking its records. The file's size when a record runs past its end (a file cut
+    short) or at an opcode 0, which no MCAP record has (zeros or garbage inside the file: rosbags
+    would read a length from them and allocate without bound, so the records are walked instead,
+    :mod:`inskit.io._bag_mcap`)."""
     f.seek(0)
     if f.read(len(_MCAP_MAGIC)) != _MCAP_MAGIC:
         raise FormatError(f"{path}: no MCAP magic at the start: not an MCAP file")
@@ -66,46 +69,28 @@ def _mcap_end(f, path: Path, size: int, progress) -> int:
     while p + 9 <= size:
         f.seek(p)
         op, length = struct.unpack("<BQ", f.read(9))
-        if op and p + 9 + length > size:
-            return size  # a record cut by the end of the file: cut short, rosbags says so
         if op == 0:
-            zeros = _zeros_from(f, p, size)
-            what = (f"a run of {zeros} zero bytes (padding or a wiped stretch inside the bag)"
-                    if zeros >= _MIN_TAIL else "opcode 0")
-            raise FormatError(
-                f"{path}: no MCAP record at byte {p} of {size} ({what}); the records after it "
-                "cannot be found: repair it with `mcap recover` and read the result")
+            return size, True
+        if p + 9 + length > size:
+            return size, False  # a record cut by the end of the file: cut short, rosbags says so
         p += 9 + length
         if op == _FOOTER_OP:
-            return p + len(_MCAP_MAGIC)
+            return p + len(_MCAP_MAGIC), False
         if p >= next_report:
             report(progress, p, size, "B", "screening")
             next_report = p + _CHUNK
-    return size  # cut short: rosbags says so
+    return size, False  # cut short: rosbags says so
 
 
-def _zeros_from(f, p: int, size: int) -> int:
-    """Length of the zero run at ``p`` (up to one chunk past the first non-zero byte)."""
-    run = 0
-    buf = bytearray(_CHUNK)
-    while p + run < size:
-        f.seek(p + run)
-        k = f.readinto(buf)
-        nz = np.flatnonzero(np.frombuffer(memoryview(buf)[:k], dtype=np.uint8))
-        if nz.size:
-            return run + int(nz[0])
-        run += k
-    return run
-
-
-def _screen_file(path: Path, progress) -> tuple[int, int]:
-    """(bytes to keep, zero tail bytes cut) of one storage file."""
+def _screen_file(path: Path, progress) -> tuple[int, int, bool]:
+    """(bytes to keep, zero tail bytes cut, damaged inside) of one storage file."""
     size = path.stat().st_size
     with open(path, "rb") as f:
         tail = _zero_tail(f, size)
         suffix = path.suffix.lower()
+        damaged = False
         if suffix == ".mcap":  # walked whatever its tail: zeros inside cost rosbags minutes
-            keep = _mcap_end(f, path, size - tail, progress) if tail < size else size
+            keep, damaged = _mcap_end(f, path, size - tail, progress) if tail < size else (size, False)
         elif tail < _MIN_TAIL:
             keep = size
         elif suffix == ".db3":
@@ -116,7 +101,7 @@ def _screen_file(path: Path, progress) -> tuple[int, int]:
             keep = size - tail + _MIN_TAIL
     report(progress, size, size, "B", "screening")
     keep = min(keep, size)
-    return keep, size - keep
+    return keep, size - keep, damaged
 
 
 def _sqlite_size(f) -> int:
@@ -143,8 +128,9 @@ def _copy_head(src: Path, dst: Path, keep: int) -> None:
 
 @contextmanager
 def screened(path: Path, progress=None):
-    """The path rosbags should read (``path`` itself, or a copy without its zero padding) and
-    the warnings that say what was cut.
+    """The path rosbags should read (``path`` itself, or a copy without its zero padding), the
+    warnings that say what was cut, and whether a storage file is damaged inside (then its
+    records are walked, not given to rosbags).
 
     Parameters
     ----------
@@ -155,16 +141,17 @@ def screened(path: Path, progress=None):
 
     Yields
     ------
-    (Path, list of str)
+    (Path, list of str, bool)
     """
     files = sorted(q for q in path.iterdir() if q.suffix.lower() in (".mcap", ".db3")) \
         if path.is_dir() else [path]
     cuts = {q: _screen_file(q, progress) for q in files}
     padded = {q: c for q, c in cuts.items() if c[1] > 0}
+    damaged = any(c[2] for c in cuts.values())
     warns = [f"{q}: {c[1]} bytes of zero padding after the end of the bag skipped" for q, c in cuts.items()
              if c[1] > 0]
     if not padded:
-        yield path, warns
+        yield path, warns, damaged
         return
     with tempfile.TemporaryDirectory(prefix="inskit-bag-") as tmp:
         if path.is_dir():
@@ -178,5 +165,5 @@ def screened(path: Path, progress=None):
         else:
             out = Path(tmp) / path.name
             _copy_head(path, out, padded[path][0])
-        yield out, warns
+        yield out, warns, damaged
     shutil.rmtree(tmp, ignore_errors=True)

@@ -14,10 +14,16 @@ from the first stamp, kept as ``source.details["t0_ns"]`` (ns since the Unix epo
 
 Topic choice: ``topic``; with none, the only ``sensor_msgs/Imu`` topic, else an error that lists
 them with their message counts and rates.
+
+Damage: when rosbags refuses the bag (its index is damaged or missing, zeros or garbage inside)
+or reads fewer messages than the index promises, the storage files are walked for their intact
+records (:mod:`inskit.io._bag_walk`); what was lost is said in the quality warnings, and the bag
+is refused only when most of it is damaged (docs/formats.md §2).
 """
 
 from __future__ import annotations
 
+import mmap
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,11 +31,15 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, FormatError, MissingFileError
+from ..progress import report
 from .log import ImuLog, SourceInfo
 from .quality import make_log
 from ._errors import brief as _brief, named as _named
-from .plausible import out_of_place, stamp_spikes
 from ._bag_screen import screened
+from ._bag_decode import decode_imu, fits_layout, sample_times
+from ._bag_walk import RecoveredBag, recover_ros1
+from ._bag_mcap import recover_mcap
+from ._bag_sqlite import recover_sqlite
 
 __all__ = ["IMU_MSGTYPE", "BagTopic", "list_bag_topics", "read_rosbag"]
 
@@ -79,6 +89,14 @@ def _bag_path(path) -> Path:
     return p
 
 
+class _Unreadable(FormatError):
+    """rosbags could not read the bag through its index: the records are walked instead."""
+
+
+class _NotLocal(FormatError):
+    """Most of the bag is damaged: refused even when rosbags read part of it."""
+
+
 class _Bag:
     """An opened bag; every failure of rosbags (and of the storage libraries below it) becomes a
     FormatError naming the file."""
@@ -101,7 +119,7 @@ class _Bag:
             self.reader = AnyReader([self.path], default_typestore=store)
             self.reader.open()
         except Exception as e:  # rosbags raises its own, sqlite3, struct, yaml... errors
-            raise FormatError(f"{self.shown}: cannot read as a ROS bag "
+            raise _Unreadable(f"{self.shown}: cannot read as a ROS bag "
                               f"({_brief(e).replace(str(self.path), str(self.shown))})"
                               f"{_repair_hint(self.path, e)}") from None
         return self
@@ -126,7 +144,7 @@ class _Bag:
                         rate = float((stamps.size - 1) / (stamps[-1] - stamps[0]))
                 out.append(BagTopic(name, str(info.msgtype), int(info.msgcount or 0), rate))
         except Exception as e:
-            raise FormatError(f"{self.shown}: damaged ROS bag ({_brief(e)})") from None
+            raise _Unreadable(f"{self.shown}: damaged ROS bag ({_brief(e)})") from None
         return out
 
 
@@ -153,67 +171,16 @@ def list_bag_topics(path) -> list[BagTopic]:
     MissingFileError, FormatError
     """
     p = _bag_path(path)
-    with screened(p) as (q, _), _Bag(q, p) as bag:
-        return bag.topics()
-
-
-def _cov(msg) -> dict:
-    out = {}
-    for field in ("orientation_covariance", "angular_velocity_covariance", "linear_acceleration_covariance"):
-        c = np.asarray(getattr(msg, field), dtype=np.float64).ravel()
-        out[field] = None if c.size == 0 or c[0] == -1 else [float(v) for v in c]
-    return out
-
-
-# sensor_msgs/Imu ends with a fixed block of float64: orientation (4), its covariance (9),
-# angular_velocity (3), covariance (9), linear_acceleration (3), covariance (9); only the header's
-# frame_id string before it varies in length. ROS 1 starts with seq, sec, nsec (uint32); ROS 2 CDR
-# with a 4-byte encapsulation header, then sec (int32), nanosec (uint32).
-_TAIL = 37 * 8
-
-
-def _decode_fast(raws: list, ros1: bool):
-    """(stamp_ns, gyro, accel, covariance_changed) decoded at fixed offsets, or None."""
-    if not raws or min(len(r) for r in raws) < _TAIL + 12:
-        return None
-    if not ros1 and any(r[1] != 1 for r in raws[:1]):  # CDR_LE only; big endian goes the slow way
-        return None
-    tail = np.frombuffer(b"".join(r[-_TAIL:] for r in raws), dtype="<f8").reshape(len(raws), 37)
-    off = 4  # ROS 1: after seq; ROS 2: after the encapsulation header
-    head = np.frombuffer(b"".join(r[off:off + 8] for r in raws), dtype="<u4").reshape(len(raws), 2)
-    stamp = head[:, 0].astype(np.int64) * 1_000_000_000 + head[:, 1].astype(np.int64)
-    covs = tail[:, np.r_[4:13, 16:25, 28:37]]
-    changed = bool((covs != covs[0]).any())
-    return stamp, tail[:, 13:16].copy(), tail[:, 25:28].copy(), changed
-
-
-def _agrees(fast, msg) -> bool:
-    """The fixed-offset decode of the first message equals rosbags' own decoding of it."""
-    if msg is None:
-        return False
-    st = msg.header.stamp
-    w, a = msg.angular_velocity, msg.linear_acceleration
-    return (int(fast[0][0]) == int(st.sec) * 1_000_000_000 + int(st.nanosec)
-            and np.array_equal(fast[1][0], [w.x, w.y, w.z]) and np.array_equal(fast[2][0], [a.x, a.y, a.z]))
-
-
-#: a header stamp going back more than this many median steps is a clock reset, not reordering
-_RESET_STEPS = 20
-
-
-def _refuse_clock_reset(p: Path, topic: str, t: np.ndarray) -> None:
-    """Messages a little out of stamp order are put in order; a clock that jumps back far (a
-    restarted driver or simulation, joined bags) would interleave two recordings: refused."""
-    d = np.diff(t)
-    pos = d[d > 0]
-    if pos.size == 0:
-        return
-    back = np.flatnonzero(d < -_RESET_STEPS * float(np.median(pos)))
-    if back.size:
-        k = int(back[0]) + 1
-        raise FormatError(f"{p}: the header stamps on {topic} go back {-d[k - 1]:.6g} s at message "
-                          f"index {k} ({back.size} such place(s)): the clock was reset or bags were "
-                          "joined; split the bag there")
+    with screened(p) as (q, _, damaged):
+        if not damaged:
+            try:
+                with _Bag(q, p) as bag:
+                    return bag.topics()
+            except _Unreadable as e:
+                first = e
+        else:
+            first = None
+    return [t for t, _ in _recovered_topics(p, None, first)]
 
 
 def _choose_topic(p: Path, topics, imu, topic: str | None):
@@ -239,13 +206,7 @@ def _decode_messages(bag, p: Path, chosen):
     the first message's covariances and frame and whether later covariances differ."""
     conns = [c for c in bag.reader.connections if c.topic == chosen.topic]
     n = chosen.count
-    stamp = np.empty(n, dtype=np.int64)
     recv = np.empty(n, dtype=np.int64)
-    gyro = np.empty((n, 3))
-    accel = np.empty((n, 3))
-    cov0 = None
-    changed = False
-    frame = ""
     i = 0
     try:
         raws = []
@@ -256,53 +217,137 @@ def _decode_messages(bag, p: Path, chosen):
             raws.append(bytes(raw))
             i += 1
         ros1 = p.suffix.lower() == ".bag"
-        fast = _decode_fast(raws, ros1)
-        first = bag.reader.deserialize(raws[0], conns[0].msgtype) if raws else None
-        if first is not None:
-            cov0, frame = _cov(first), str(first.header.frame_id)
-        if fast is not None and _agrees(fast, first):
-            stamp[:i], gyro[:i], accel[:i], changed = fast
-        else:  # a layout the fixed-offset decoder does not know: rosbags decodes each message
-            for k, raw in enumerate(raws):
-                m = bag.reader.deserialize(raw, conns[0].msgtype)
-                st = m.header.stamp
-                stamp[k] = int(st.sec) * 1_000_000_000 + int(st.nanosec)
-                w, a = m.angular_velocity, m.linear_acceleration
-                gyro[k] = (w.x, w.y, w.z)
-                accel[k] = (a.x, a.y, a.z)
-                changed = changed or _cov(m) != cov0
+        stamp, gyro, accel, cov0, frame, changed = decode_imu(
+            raws, ros1, lambda raw: bag.reader.deserialize(raw, conns[0].msgtype))
+    except Exception as e:
+        raise _Unreadable(f"{p}: damaged message on {chosen.topic} ({_brief(e)})") from None
+    return stamp, recv[:i], gyro, accel, cov0, frame, changed
+
+
+def _recover_file(path: Path, progress=None) -> RecoveredBag:
+    """Walk one storage file (``.bag``, ``.mcap`` or ``.db3``) for its intact messages
+    (:mod:`inskit.io._bag_walk`); FormatError when it is not a bag of that kind at all."""
+    size = path.stat().st_size
+    suffix = path.suffix.lower()
+    with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+        if suffix == ".bag":
+            out = recover_ros1(path, mm, size, progress)
+        elif suffix == ".mcap":
+            out = recover_mcap(path, mm, size, progress)
+        else:
+            out = recover_sqlite(path, mm, size, progress)
+    report(progress, size, size, "B", "recovering")
+    return out
+
+
+def _metadata_counts(p: Path) -> dict | None:
+    """Messages per topic from a ROS 2 bag folder's ``metadata.yaml`` (None when unreadable:
+    a damaged metadata file costs the count, never the bag)."""
+    if not p.is_dir():
+        return None
+    try:
+        import yaml
+
+        info = yaml.safe_load((p / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        return {t["topic_metadata"]["name"]: int(t["message_count"]) for t in info["topics_with_message_count"]}
+    except Exception:
+        return None
+
+
+def _recovered_topics(p: Path, progress, first: FormatError | None):
+    """[(BagTopic, its recovered messages)] of every topic found by walking the storage files,
+    refused when the walk finds nothing or the damage is most of the file; with the warnings
+    that say what the walk skipped."""
+    files = [p] if p.is_file() else sorted(q for q in p.iterdir() if q.suffix.lower() in (".mcap", ".db3"))
+    counts = _metadata_counts(p)
+    walked = [_recover_file(f, progress) for f in files]
+    size = sum(w.size for w in walked)
+    padding = sum(w.damage.padding_bytes for w in walked)
+    damaged = sum(w.damage.damaged_bytes for w in walked)
+    if not any(w.topics for w in walked):
+        raise first or FormatError(f"{p}: no intact ROS bag record found")
+    missing = sum(w.damage.missing_rows for w in walked)
+    found = sum(len(t.raws) for w in walked for t in w.topics)
+    if missing > found:
+        raise _NotLocal(f"{p}: {missing} rows of the messages table are missing and {found} are intact: "
+                          "the damage is not local, so nothing of it is trusted")
+    if damaged > (size - padding) / 2:
+        raise _NotLocal(f"{p}: {damaged} of the bag's {size - padding} non-zero bytes hold no intact "
+                          "record: the damage is not local, so nothing of it is trusted")
+    merged: dict[str, list] = {}
+    for w in walked:
+        for t in w.topics:
+            merged.setdefault(t.topic, []).append(t)
+    out = []
+    for name, parts in sorted(merged.items()):
+        recv = np.concatenate([t.recv_ns for t in parts])
+        raws = [r for t in parts for r in t.raws]
+        expected = counts.get(name) if counts and name in counts else (
+            sum(t.expected for t in parts) if all(t.expected is not None for t in parts) else None)
+        rate = 0.0
+        if parts[0].msgtype == IMU_MSGTYPE and recv.size > 1 and recv.max() > recv.min():
+            rate = float((recv.size - 1) / ((recv.max() - recv.min()) * _NS))
+        out.append((BagTopic(name, parts[0].msgtype, len(raws), rate), (recv, raws, expected)))
+    warns = []
+    for f, w in zip(files, walked):
+        d = w.damage
+        if d.ranges:
+            extra = (f"; {d.suspect_messages} message(s) just before the damage dropped as suspect"
+                     if d.suspect_messages else "")
+            extra += (f"; {d.lost_chunks} compressed chunk(s) would not decompress" if d.lost_chunks else "")
+            warns.append(f"{f}: {d.ranges} damaged stretch(es) ({d.damaged_bytes} bytes) skipped, "
+                         f"resynchronised on the next intact record{extra}")
+        if d.padding_bytes:
+            warns.append(f"{f}: {d.padding_bytes} bytes of zeros between records skipped")
+        if d.missing_rows:
+            warns.append(f"{f}: {d.missing_rows} row(s) of the messages table on damaged pages lost "
+                         "(missing from the run of row ids); every intact page was read")
+        if d.grid_shifts:
+            warns.append(f"{f}: the pages move off SQLite's page grid at {d.grid_shifts} place(s) "
+                         "(bytes inserted or cut out); the pages were read where they are")
+        if d.truncated_bytes:
+            warns.append(f"{f}: the file ends inside a record ({d.truncated_bytes} bytes of it): "
+                         "cut short")
+        if not w.indexed and counts is None:
+            warns.append(f"{f}: the bag's index is missing (cut short or damaged): its messages were "
+                         f"found by walking its records ({_REPAIR.get(f.suffix.lower(), _REPAIR[''])} "
+                         "makes a copy other tools can read)")
+    return out, warns
+
+
+_REPAIR = {".bag": "`rosbag reindex`", ".mcap": "`mcap recover`", "": "sqlite3 .recover"}
+
+
+def _read_walked(p: Path, topic: str | None, progress, first: FormatError | None):
+    """(IMU topics, the chosen one, its decoded messages, warnings) from the intact records."""
+    found, warns = _recovered_topics(p, progress, first)
+    topics = [t for t, _ in found]
+    imu = [t for t in topics if t.msgtype == IMU_MSGTYPE]
+    chosen = _choose_topic(p, topics, imu, topic)
+    recv, raws, expected = dict((t.topic, r) for t, r in found)[chosen.topic]
+    ros1 = p.suffix.lower() == ".bag"
+    fits = np.array([fits_layout(r, ros1) for r in raws], dtype=bool)
+    if raws and fits.any() and not fits.all():  # the layout is known: a length off it is damage
+        warns.append(f"{chosen.topic}: {int((~fits).sum())} recovered message(s) of a damaged length dropped")
+        recv, raws = recv[fits], [r for r, ok in zip(raws, fits) if ok]
+    if not raws:
+        raise first or FormatError(f"{p}: no intact message on {chosen.topic}")
+    if expected is not None and expected > len(raws):
+        warns.append(f"{chosen.topic}: {expected - len(raws)} of {expected} message(s) lost to the damage "
+                     "(the count from the bag's own index)")
+    elif expected is None and any("damaged stretch" in w or "damaged pages" in w for w in warns):
+        warns.append(f"{chosen.topic}: the bag's index did not survive to count the messages lost; the "
+                     "gaps in the header stamps show where they were")
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    des = store.deserialize_ros1 if ros1 else store.deserialize_cdr
+    try:
+        stamp, gyro, accel, cov0, frame, changed = decode_imu(raws, ros1, lambda r: des(r, IMU_MSGTYPE))
     except Exception as e:
         raise FormatError(f"{p}: damaged message on {chosen.topic} ({_brief(e)})") from None
-    return stamp[:i], recv[:i], gyro[:i], accel[:i], cov0, frame, changed
-
-
-def _sample_times(p: Path, topic: str, stamp, recv, gyro, accel, warns: list):
-    """The time base: header stamps (damaged ones dropped, reordering undone, a reset refused),
-    or the receive stamps as host-arrival times when the headers are not filled in."""
-    i = len(stamp)
-    kind = "sample-clock"
-    t0_ns = int(stamp[0]) if i else 0
-    t = (stamp - t0_ns) * _NS  # integer difference first: epoch ns do not fit a float exactly
-    if i > 1 and (np.all(stamp == 0) or not np.any(np.diff(stamp) > 0)):
-        warns.append(f"{topic}: header stamps are not filled in; using the bag's receive "
-                     "stamps as host-arrival times")
-        kind = "host-arrival"
-        t0_ns = int(recv[0])
-        t = (recv - t0_ns) * _NS
-    if kind == "sample-clock":  # no checksum on a header stamp: one flipped bit moves one message
-        spikes = stamp_spikes(t) | out_of_place(t)
-        if spikes.any():
-            warns.append(f"{p}: {int(spikes.sum())} message(s) on {topic} with a header stamp "
-                         "implausible against its neighbours dropped as damaged, first at message "
-                         f"index {int(np.flatnonzero(spikes)[0])}")
-            stamp, recv, gyro, accel, t = (a[~spikes] for a in (stamp, recv, gyro, accel, t))
-        _refuse_clock_reset(p, topic, t)
-    if i > 1 and kind == "sample-clock" and np.any(np.diff(stamp) < 0):
-        order = np.argsort(stamp, kind="stable")
-        warns.append(f"{topic}: {int((np.diff(stamp) < 0).sum())} message(s) recorded out of "
-                     "header-stamp order; put in stamp order")
-        t, gyro, accel, recv = t[order], gyro[order], accel[order], recv[order]
-    return kind, t0_ns, t, stamp, recv, gyro, accel
+    chosen = BagTopic(chosen.topic, chosen.msgtype, len(raws), chosen.rate_hz)
+    return imu, chosen, (stamp, recv, gyro, accel, cov0, frame, changed), warns
 
 
 def read_rosbag(path, *, topic: str | None = None, progress=None) -> ImuLog:
@@ -316,7 +361,8 @@ def read_rosbag(path, *, topic: str | None = None, progress=None) -> ImuLog:
         The IMU topic (default: the only one).
     progress : callable(Progress), optional
         Called with :class:`inskit.progress.Progress` events in bytes (unit ``"B"``) while the
-        storage files are screened for zero padding (:mod:`inskit.io._bag_screen`).
+        storage files are screened for zero padding (:mod:`inskit.io._bag_screen`) and, for a
+        damaged bag, walked for their intact records (:mod:`inskit.io._bag_walk`).
 
     Returns
     -------
@@ -328,20 +374,39 @@ def read_rosbag(path, *, topic: str | None = None, progress=None) -> ImuLog:
     Raises
     ------
     MissingFileError, FormatError
-        No such bag; damaged; no IMU topic, or not the one asked (the message lists the IMU topics
-        and their rates).
+        No such bag; damaged beyond a local stretch (a damaged stretch costs only the messages it
+        hit: the others are read and the loss is said in the quality warnings); no IMU topic, or
+        not the one asked (the message lists the IMU topics and their rates).
     """
     p = _bag_path(path)
-    with screened(p, progress) as (q, cut), _Bag(q, p) as bag:
-        topics = bag.topics()
-        imu = [t for t in topics if t.msgtype == IMU_MSGTYPE]
-        chosen = _choose_topic(p, topics, imu, topic)
-        stamp, recv, gyro, accel, cov0, frame, changed = _decode_messages(bag, p, chosen)
+    with screened(p, progress) as (q, cut, damaged):
+        warns = list(cut)
+        got, first = None, None
+        if not damaged:
+            try:
+                with _Bag(q, p) as bag:
+                    topics = bag.topics()
+                    imu = [t for t in topics if t.msgtype == IMU_MSGTYPE]
+                    chosen = _choose_topic(p, topics, imu, topic)
+                    got = _decode_messages(bag, p, chosen)
+            except _Unreadable as e:
+                first = e
+    if got is None or len(got[0]) < chosen.count:
+        # damaged, cut short or zeros inside: the intact records, walked front to back
+        try:
+            rec = _read_walked(p, topic, progress, first)
+        except FormatError as e:
+            if got is None or isinstance(e, _NotLocal):
+                raise
+            rec = None  # rosbags' partial read stands, with its count of what it could not read
+        if rec is not None and (got is None or len(rec[2][0]) > len(got[0])):
+            imu, chosen, got, lost = rec
+            warns += lost
+    stamp, recv, gyro, accel, cov0, frame, changed = got
     i, n = len(stamp), chosen.count
-    warns = list(cut)
     if i < n:
         warns.append(f"{chosen.topic}: {n - i} of {n} message(s) could not be read")
-    kind, t0_ns, t, stamp, recv, gyro, accel = _sample_times(p, chosen.topic, stamp, recv, gyro, accel,
+    kind, t0_ns, t, stamp, recv, gyro, accel = sample_times(p, chosen.topic, stamp, recv, gyro, accel,
                                                              warns)
     details = {
         "topic": chosen.topic, "frame_id": frame, "covariance": cov0,

@@ -178,8 +178,10 @@ def test_bag_cut_short_says_how_to_repair(tmp_path, kind, tool):
     f = p if kind == "ros1" else next(p.glob("*.mcap"))
     cut = tmp_path / ("cut" + f.suffix)
     cut.write_bytes(f.read_bytes()[: f.stat().st_size // 2])
-    with pytest.raises(FormatError, match=f"cut short.*{tool}"):
-        inskit.load(cut)
+    log = inskit.load(cut)  # the messages before the cut are read from the records themselves
+    text = " ".join(log.quality.warnings)
+    assert "cut short" in text and tool in text, text
+    assert 0 < log.samples < len(ST_NS)
 
 
 assert "timestamp_sample" in dict((f, t) for t, f in TOPICS["sensor_gyro"])  # layout _data_offsets assumes

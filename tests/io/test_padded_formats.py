@@ -18,7 +18,6 @@ from callcount import python_calls
 from rosbagwrite import write_bag
 from ulogwrite import write_ulog
 
-from inskit.errors import FormatError
 from inskit.io.rosbag import read_rosbag
 from inskit.io.ulog import read_ulog
 
@@ -147,12 +146,4 @@ def test_a_bag_padded_after_its_end_keeps_every_message_with_bounded_work(tmp_pa
     assert calls[PAD_BIG] - calls[PAD_SMALL] < 5_000, calls
 
 
-def test_zeros_inside_an_mcap_bag_are_refused_at_once_naming_the_offset(tmp_path):
-    bag, storage = _bag(tmp_path, "mcap")
-    data = storage.read_bytes()
-    at = len(data) // 2
-    storage.write_bytes(data[:at] + bytes(PAD_BIG) + data[at:])
-    with pytest.raises(FormatError) as e:
-        python_calls(read_rosbag, bag)
-    msg = str(e.value)
-    assert str(storage) in msg and "zero bytes" in msg and "no MCAP record at byte" in msg, msg
+# zeros and garbage inside a bag (not after its end): tests/io/test_bag_damage.py

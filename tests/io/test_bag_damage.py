@@ -1,0 +1,168 @@
+"""One damaged stretch of a ROS bag costs the messages it hit, not the bag (issue 19, class 1).
+
+Bags are written with rosbags' own writers; where each message lies in the storage file is found
+by searching the file for the message as rosbags serializes it (tests/support/rosbagwrite.py
+builds the same messages), never from the reader. Damage is seeded and placed inside a message's
+bytes, so the messages it hits are known: every other message must come back with its values,
+and the loss must be said with the count the bag's own index (or metadata) gives. A SQLite bag
+loses the rows of the page the damage hits (a page is SQLite's unit), never more.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from callcount import python_calls
+from rosbags.typesys import Stores, get_typestore
+from rosbagwrite import IMU, _messages, write_bag
+
+from inskit.errors import FormatError
+from inskit.io.rosbag import read_rosbag
+
+pytestmark = pytest.mark.timeout(120)
+
+N = 2000
+T0 = 1_600_000_000_000_000_000
+PAGE = 4096  # rosbags' SQLite bags keep SQLite's default page size (checked in the fixture)
+
+
+def _truth(seed=3):
+    rng = np.random.default_rng(seed)
+    stamps = T0 + np.arange(N, dtype=np.int64) * 5_000_000
+    return stamps, rng.normal(0, 0.01, (N, 3)), rng.normal(0, 0.05, (N, 3)) + [0, 0, 9.81]
+
+
+@pytest.fixture(scope="module", params=["ros1", "mcap", "sqlite3"])
+def bag(request, tmp_path_factory):
+    """(kind, storage file bytes, suffix, [(offset, length)] of each message, truth)."""
+    kind = request.param
+    stamps, g, a = _truth()
+    cov = (np.zeros(9), np.zeros(9))
+    d = tmp_path_factory.mktemp(kind)
+    path = write_bag(d / ("b.bag" if kind == "ros1" else "b"), {"/imu": (stamps, g, a, cov)}, kind=kind,
+                     extra_topics=["/chatter"])
+    storage = path if kind == "ros1" else next(p for p in path.iterdir() if p.suffix in (".mcap", ".db3"))
+    data = storage.read_bytes()
+    store = get_typestore(Stores.ROS1_NOETIC if kind == "ros1" else Stores.ROS2_HUMBLE)
+    ser = store.serialize_ros1 if kind == "ros1" else store.serialize_cdr
+    spans, start = [], 0
+    for _, msg in _messages(store, stamps, g, a, "imu_link", cov):
+        raw = bytes(ser(msg, IMU))
+        at = data.find(raw, start)
+        at = data.find(raw) if at < 0 else at  # SQLite pages need not be in row order
+        assert at >= 0 and data.find(raw, at + 1) < 0
+        spans.append((at, len(raw)))
+        start = at + len(raw)
+    if kind == "sqlite3":
+        assert int.from_bytes(data[16:18], "big") == PAGE
+    return kind, data, storage.suffix, spans, (stamps, g, a)
+
+
+def _read(tmp_path, bag, blob):
+    _, _, suffix, _, _ = bag
+    path = tmp_path / f"damaged{suffix}"
+    path.write_bytes(blob)
+    return read_rosbag(path)
+
+
+def _kept(log, truth):
+    """Indices (into the written messages) of the samples read, each checked value for value."""
+    stamps, g, a = truth
+    ns = log.source.details["t0_ns"] + np.round(log.t_s * 1e9).astype(np.int64)
+    idx = np.searchsorted(stamps, ns)
+    assert np.array_equal(stamps[idx], ns), "a sample whose stamp was never written"
+    np.testing.assert_array_equal(log.gyro_rad_s, g[idx])
+    np.testing.assert_array_equal(log.accel_m_s2, a[idx])
+    return set(idx.tolist())
+
+
+def _hit(bag, lo, hi):
+    """Messages whose bytes meet [lo, hi) (an insertion at p: lo = p, hi = p + 1); for SQLite,
+    every message on a page the damage meets."""
+    kind, _, _, spans, _ = bag
+    if kind == "sqlite3":
+        lo, hi = lo // PAGE * PAGE, (hi + PAGE - 1) // PAGE * PAGE
+    return {k for k, (s, n) in enumerate(spans) if s < hi and s + n > lo}
+
+
+def _said_lost(log, lost):
+    text = " ".join(log.quality.warnings)
+    m = re.search(r"(\d+) of (\d+) message\(s\) lost to the damage", text)
+    assert m and (int(m[1]), int(m[2])) == (lost, N), text
+
+
+@pytest.mark.parametrize("what", ["zeros", "garbage"])
+def test_overwritten_stretch_costs_only_the_messages_it_hit(tmp_path, bag, what):
+    kind, data, _, spans, truth = bag
+    rng = np.random.default_rng(17)
+    k = 700
+    lo = spans[k][0] + 40  # inside message k: its stamp is intact, its values are not
+    junk = bytes(5000) if what == "zeros" else rng.integers(0, 256, 5000, dtype=np.uint8).tobytes()
+    blob = data[:lo] + junk + data[lo + len(junk):]
+    log = _read(tmp_path, bag, blob)
+    kept = _kept(log, truth)
+    hit = _hit(bag, lo, lo + len(junk))
+    assert set(range(N)) - hit <= kept, sorted(set(range(N)) - hit - kept)[:5]
+    if kind != "sqlite3":  # no checksum on a message: the hit ones are known only by framing
+        assert kept == set(range(N)) - hit
+    _said_lost(log, N - len(kept))
+
+
+@pytest.mark.parametrize("what", ["zeros", "garbage"])
+def test_inserted_stretch_costs_only_the_message_it_split(tmp_path, bag, what):
+    kind, data, _, spans, truth = bag
+    rng = np.random.default_rng(23)
+    k = 1300
+    at = spans[k][0] + 57
+    junk = bytes(1 << 20) if what == "zeros" else rng.integers(0, 256, 3001, dtype=np.uint8).tobytes()
+    log = _read(tmp_path, bag, data[:at] + junk + data[at:])
+    kept = _kept(log, truth)
+    hit = _hit(bag, at, at + 1)
+    assert set(range(N)) - hit <= kept
+    text = " ".join(log.quality.warnings)
+    assert ("zeros" in text) if what == "zeros" else ("damaged" in text or "page grid" in text), text
+    if kind != "sqlite3":
+        assert kept == set(range(N)) - hit
+        _said_lost(log, len(hit))
+
+
+def test_zeros_inserted_cost_work_linear_in_nothing_but_the_file(tmp_path, bag):
+    """16 MiB of zeros inside the bag cost C-speed work: the Python calls of the read do not
+    grow with them (one step per record, not per byte)."""
+    _, data, suffix, spans, truth = bag
+    at = spans[N // 2][0] + 60
+    calls = {}
+    for pad in (1 << 20, 16 << 20):
+        path = tmp_path / f"z{pad}{suffix}"
+        path.write_bytes(data[:at] + bytes(pad) + data[at:])
+        log, calls[pad] = python_calls(read_rosbag, path)
+        assert len(_kept(log, truth)) >= N - len(_hit(bag, at, at + 1))
+    assert calls[16 << 20] - calls[1 << 20] < 20_000, calls
+
+
+def test_cut_short_keeps_every_whole_message_and_says_so(tmp_path, bag):
+    kind, data, _, spans, truth = bag
+    k = 1500
+    cut = spans[k][0] + 30
+    log = _read(tmp_path, bag, data[:cut])
+    kept = _kept(log, truth)
+    whole = set(range(k)) - (_hit(bag, cut, len(data)) if kind == "sqlite3" else set())
+    assert whole <= kept and max(kept) < k + (1 if kind != "sqlite3" else PAGE // 300)
+    tool = {"ros1": "rosbag reindex", "mcap": "mcap recover", "sqlite3": "sqlite3 .recover"}[kind]
+    assert tool in " ".join(log.quality.warnings), log.quality.warnings
+
+
+def test_damage_that_is_not_local_is_refused_in_one_line(tmp_path, bag):
+    kind, data, _, spans, _ = bag
+    if kind == "sqlite3":  # pages are read wherever they are: wipe most of them
+        lo, hi = spans[100][0] // PAGE * PAGE, spans[N - 100][0] // PAGE * PAGE
+    else:
+        lo, hi = spans[100][0], spans[N - 100][0]
+    rng = np.random.default_rng(5)
+    blob = data[:lo] + rng.integers(0, 256, hi - lo, dtype=np.uint8).tobytes() + data[hi:]
+    with pytest.raises(FormatError) as e:
+        _read(tmp_path, bag, blob)
+    msg = str(e.value)
+    assert "not local" in msg and "damaged" in msg and "\n" not in msg, msg
