@@ -126,7 +126,7 @@ def _gyro_axes(log, model) -> tuple[list[int], dict]:
     if not present:
         raise InputError(f"{_where(log)}: the log has no gyro samples (all gyro axes absent); drift "
                          "validation integrates the gyro")
-    if len(present) < 3:  # the attitude is integrated from all three rates (rotation_vectors)
+    if len(present) < 3:  # the drift check is of the attitude, all three axes
         raise InputError(f"{_where(log)}: the log has no {', '.join(sorted(f'gyro_{a}' for a in AXES if f'gyro_{a}' in absent))}; "
                          "drift validation integrates the attitude from all three gyro axes")
     names = set(model.names)

@@ -217,3 +217,23 @@ def test_a_model_without_noise_terms_is_refused():
     log = static_log(gyro_channel(), 300.0, seed=8)
     with pytest.raises(InputError, match="no noise term for gyro_x, gyro_y, gyro_z .*nothing to validate"):
         validate_drift(log, imu_model(empty), calibration_s=10.0, check_static=False)
+
+
+def test_drift_of_radians_is_judged_at_its_size_not_folded_at_pi():
+    # a rate random walk K drifts by sigma^2 ~ K^2 h^3 / 3: with K = 2e-3 rad/s^2/sqrt(Hz) that is
+    # radians within minutes. The prediction (covariance propagation) is of the integrated rate
+    # error; a rotation vector's norm folds back at pi and would read a fraction of it. Under the
+    # true model nu R ~ chi^2_nu at every horizon: each R must lie inside its two-sided 99.9 %
+    # chi-squared interval (scipy.stats; a true model misses one of the three with probability
+    # 0.3 %, and the fixed seed makes the check deterministic).
+    from inskit.model.errormodel import ErrorModel
+
+    ch = ErrorModel(kind="gyro", rate_unit="rad/s", white_si_per_sqrt_hz=1e-3, gauss_markov=(),
+                    random_walk_si_per_s_per_sqrt_hz=2e-3, quantization_si_s=0.0)
+    log = static_log(ch, 7200.0, seed=5, rate_hz=10.0)
+    res = validate_drift(log, imu_model(ch, rate_hz=10.0), calibration_s=10.0,
+                         horizons_s=[30.0, 100.0, 300.0], check_static=False)
+    assert max(res.horizons[-1].predicted_sigma_rad) > math.pi  # the case the fold would spoil
+    for h in res.horizons:
+        nu = h.test.dof
+        assert stats.chi2.ppf(0.0005, nu) / nu <= h.test.ratio <= stats.chi2.ppf(0.9995, nu) / nu, h
