@@ -205,8 +205,8 @@ def read_document(path, what: str, schema: str | tuple[str, ...]) -> dict:
     if b"\0" in raw:
         raise FormatError(f"{what} {path}: binary content (a NUL byte at offset {raw.index(bytes(1))}), "
                           f"not a JSON/YAML {what}")
-    try:
-        data = _parse(raw.decode("utf-8-sig"), path.suffix.lower())
+    try:  # an empty file is empty whatever its suffix (JSON would call it a syntax error)
+        data = _parse(raw.decode("utf-8-sig"), path.suffix.lower()) if raw.strip() else None
     except (ValueError, yaml.YAMLError, UnicodeDecodeError, RecursionError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise FormatError(f"{what} {path}: not valid JSON/YAML ({first})") from None

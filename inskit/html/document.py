@@ -98,16 +98,16 @@ def read_page_document(path) -> dict:
     MissingFileError, FormatError
         As :func:`inskit.docfile.read_document`; a document of another schema is named as such.
     """
-    first = None
-    for schema, (what, _) in PAGE_SCHEMAS.items():
-        try:
-            return read_document(path, what, schema)
-        except FormatError as exc:
-            if "schema" not in str(exc):  # not JSON, too large, binary...: the same for every schema
-                raise
-            first = first or exc
-    msg = str(first).split(": ", 1)[-1]
-    raise FormatError(f"html: {path}: {msg.split(', expected')[0]}; a page exists for "
+    # one read for every schema a page exists for: a missing, empty or binary file is named as
+    # the document it is, not as the first kind of document tried
+    try:
+        return read_document(path, "document", tuple(PAGE_SCHEMAS))
+    except FormatError as exc:
+        msg = str(exc)
+        if "schema" not in msg:  # not JSON, too large, binary...: as read_document says it
+            raise
+    head = msg.split(", expected")[0].split("; expected")[0]
+    raise FormatError(f"{head}; a page exists for "
                       + ", ".join(f"{s} ({w})" for s, (w, _) in PAGE_SCHEMAS.items())) from None
 
 

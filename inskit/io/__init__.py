@@ -96,6 +96,8 @@ def load(path, **options) -> ImuLog:
         raise FormatError(f"{name}: is a character device, not a log file")
     if not stat.S_ISREG(mode) and not stat.S_ISDIR(mode):  # a pipe, <(process substitution)
         return _load_stream(name, options)
+    if stat.S_ISREG(mode) and os.stat(name).st_size == 0:  # whatever its name says it is
+        raise FormatError(f"{name}: empty file (0 bytes): nothing was recorded into it")
     suffix = p.suffix.lower()
     kind = _new_kind(p) or log_kind(name)
     if kind == "ulog":
@@ -118,7 +120,8 @@ def load(path, **options) -> ImuLog:
         return _call(reader, name, "MAVLink .tlog" if kind == "tlog" else "DataFlash .bin", options,
                      "." + ("tlog" if kind == "tlog" else "bin"))
     raise FormatError(
-        f"{name}: unknown log format (suffix {suffix or 'none'!r}){_content_hint(name)}; supported: delimited text "
+        f"{name}: unknown log format ({f'suffix {suffix!r}' if suffix else 'no suffix'}){_content_hint(name)}; "
+        "supported: delimited text "
         "(.csv, .txt, .tsv), MAVLink telemetry (.tlog), ArduPilot DataFlash (.bin), PX4 ULog (.ulg), "
         "ROS bags (.bag, .db3, .mcap, a ROS 2 bag folder)"
     )
