@@ -10,8 +10,8 @@ import math
 from .. import __version__
 from ..docfile import write_document
 
-__all__ = ["SCHEMA", "ekf_to_dict", "gravity_to_dict", "overall_verdict", "validation_to_dict",
-           "write_validation"]
+__all__ = ["SCHEMA", "ekf_to_dict", "gravity_to_dict", "noise_to_dict", "overall_verdict",
+           "validation_to_dict", "write_validation"]
 
 SCHEMA = "inskit.validation/1"
 
@@ -45,6 +45,23 @@ def ekf_to_dict(ekf) -> dict:
                                         "unit": "1"},
                     "nees_consistent": bool(ekf.nees_consistent)})
     return out
+
+
+def noise_to_dict(noise) -> dict | None:
+    """The ``noise`` block: the log's own ADEV against the model's (:mod:`inskit.validate.noise`)."""
+    if noise is None:
+        return None
+    return {
+        "tau_s": [_num(t) for t in noise.tau_s],
+        "confidence": _num(noise.confidence),
+        "axes": {a: {"measured_adev": {"values": [_num(v) for v in noise.measured_adev_rad_s[:, j]], "unit": "rad/s"},
+                     "measured_low": {"values": [_num(v) for v in noise.low_rad_s[:, j]], "unit": "rad/s"},
+                     "measured_high": {"values": [_num(v) for v in noise.high_rad_s[:, j]], "unit": "rad/s"},
+                     "model_adev": {"values": [_num(v) for v in noise.model_adev_rad_s[:, j]], "unit": "rad/s"},
+                     "departs": [bool(d) for d in noise.departs[:, j]]}
+                 for j, a in enumerate(noise.axes)},
+        "findings": list(noise.findings()),
+    }
 
 
 def validation_to_dict(result, ekf=None) -> dict:
@@ -94,6 +111,7 @@ def validation_to_dict(result, ekf=None) -> dict:
             "sigma": {a: {"values": [_num(v) for v in result.curve_sigma_rad[:, i]], "unit": "rad"}
                       for i, a in enumerate(axes)},
         },
+        "noise": noise_to_dict(getattr(result, "noise", None)),
         "warnings": list(result.warnings),
         **({"ekf": ekf_to_dict(ekf)} if ekf is not None else {}),
     }

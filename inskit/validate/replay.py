@@ -21,6 +21,7 @@ from ..errors import ConfigError, InputError, TooShortError
 from ..model.imu import refuse_noise_free
 from ._sim import predicted_sigma_rad
 from ..characterization.motion import detect_motion
+from .noise import NoiseComparison, compare_noise
 from .static import static_stretches
 from .statistic import RatioTest, variance_ratio_test
 from .windows import count_windows, window_errors
@@ -87,6 +88,10 @@ class DriftValidation(ValueEquality):
     time_range : dict or None
         The part of the log used (``start_s``, ``end_s`` [s] from its first sample,
         ``first_sample_s`` [s] on the source's clock), None for the whole log.
+    noise : NoiseComparison or None
+        The log's own Allan deviation against the model's over the model's tau range up to the
+        longest horizon (:mod:`.noise`); where it departs and the verdict fails, ``warnings`` says
+        so. None when that range holds no averaging time.
     """
 
     verdict: str
@@ -106,6 +111,7 @@ class DriftValidation(ValueEquality):
     #: the part of the log used (:func:`inskit.io.timerange.time_range`): start_s, end_s [s] from
     #: its first sample, first_sample_s [s] on the source's clock; None for the whole log
     time_range: dict | None = None
+    noise: NoiseComparison | None = None
 
     @property
     def passed(self) -> bool:
@@ -427,10 +433,16 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
                          f"{', '.join(empty)} (no noise term): there is nothing to validate")
     horizons, errors, p_family = _test_horizons(log, axes, hor_n, sig_h, cal_n, confidence,
                                                 significance)
+    noise = compare_noise(log, axes, models, names, float(hor_s[-1]))
+    if p_family < significance and noise is not None and noise.findings():
+        # the first question after a failed verdict: is the log's noise the model's at all?
+        warnings.append("the log's noise is not the model's: " + "; ".join(noise.findings())
+                        + ": the log carries noise or motion the model does not (a rate signal the "
+                        "at-rest test did not see, another pose or state of the sensor, another sensor)")
     return DriftValidation(
         verdict="pass" if p_family >= significance else "fail", p_value=float(p_family),
         significance=float(significance), axes=names, horizons=horizons, calibration_s=float(cal_s),
         sample_rate_hz=fs, duration_s=float(log.duration_s), curve_time_s=t_curve,
         curve_sigma_rad=curve, window_errors_rad=tuple(errors), log_path=log.source.path,
         model_path=str(getattr(model, "report_path", "") or ""), warnings=tuple(warnings),
-        time_range=_time_range(log))
+        time_range=_time_range(log), noise=noise)

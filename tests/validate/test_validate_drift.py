@@ -237,3 +237,22 @@ def test_drift_of_radians_is_judged_at_its_size_not_folded_at_pi():
     for h in res.horizons:
         nu = h.test.dof
         assert stats.chi2.ppf(0.0005, nu) / nu <= h.test.ratio <= stats.chi2.ppf(0.9995, nu) / nu, h
+
+
+def test_the_logs_own_adev_names_a_white_density_that_is_not_the_models():
+    # white noise only: ADEV = N / sqrt(tau) (IEEE 952), so a model with N/2 has half the log's
+    # ADEV at every tau. Each measured point's 99 % interval covers the true ADEV (twice the
+    # model's) with probability 0.99; over the compared taus and axes at least 85 % must (4
+    # binomial sigma below 99 % even for independent points), and every axis must be named; a
+    # true model must be named on none
+    ch = gyro_channel(gm=())
+    log = static_log(ch, 1200.0, seed=21)
+    true = validate_drift(log, imu_model(ch), calibration_s=10.0)
+    assert true.noise is not None and not true.noise.findings()
+    half = validate_drift(log, scaled(imu_model(ch), white=0.5), calibration_s=10.0)
+    assert half.verdict == "fail"
+    nz = half.noise
+    covered = (nz.low_rad_s <= 2.0 * nz.model_adev_rad_s) & (2.0 * nz.model_adev_rad_s <= nz.high_rad_s)
+    assert covered.mean() >= 0.85, nz.ratio
+    assert len(half.noise.findings()) == 3
+    assert any(w.startswith("the log's noise is not the model's: gyro_x") for w in half.warnings)

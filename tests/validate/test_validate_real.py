@@ -95,3 +95,36 @@ def test_rotation_log_is_not_static(rotation):
     log, model = rotation
     with pytest.raises(InputError, match="not a static log"):
         validate_drift(log, model, calibration_s=5.0)
+
+
+# ---------------------------------------------------------------------------- the rotation log's poses
+ROTATION = TOMI / "rotation-90deg-about-x-100hz-raw.csv"
+
+
+def test_a_model_of_the_first_pose_fails_on_the_second_and_says_whose_noise_differs():
+    # the board rests flat for 14 s, turns 90 deg about x (14-24 s) and rests on its side. On its
+    # side the gyro carries 2-4x the first pose's spectrum below 20 Hz on gyro_x/gyro_y while above
+    # 20 Hz both poses read the same white floor (Welch PSDs; gyro_y-gyro_z coherence 0.18 at
+    # 0.4-5 Hz against 0.01 for independent noise): a rate signal, not the sensor's noise. A model
+    # of the first pose must fail there, and the verdict must say that the log's own ADEV departs
+    # from the model's at the averaging times the drift spans while the 0.01 s point agrees.
+    first = load(ROTATION, end_s=14.0)
+    side = load(ROTATION, start_s=50.0)
+    res = validate_drift(side, _model(first), calibration_s=3.0)
+    assert res.verdict == "fail"
+    said = " ".join(res.warnings)
+    assert "gyro_y: the log's own Allan deviation is" in said and "it agrees at 0.01 s" in said, said
+    j = res.noise.axes.index("gyro_y")
+    # outside truth: the Welch amplitude ratio of the two poses at 0.4-20 Hz is 2.7-4.0 on gyro_y,
+    # so the ADEV at 0.1-1 s (which weighs those frequencies) is at least twice the first pose's
+    band = (res.noise.tau_s >= 0.1) & (res.noise.tau_s <= 1.0)
+    assert np.all(res.noise.ratio[band, j] > 2.0), res.noise.ratio[:, j]
+
+
+def test_a_model_of_the_second_pose_passes_on_the_rest_of_that_pose():
+    # the same pose on both sides of the cut: the model of 24.5-62 s (its static stretches: the
+    # at-rest test finds a 3-s bump at 42.5-45.5 s) predicts 62-99.8 s
+    model = ImuErrorModel.from_characterization(
+        characterize(load(ROTATION, start_s=24.5, end_s=62.0), sensors="gyro", static="auto"))
+    res = validate_drift(load(ROTATION, start_s=62.0), model, calibration_s=2.0)
+    assert res.verdict == "pass", [(h.horizon_s, h.test.ratio, h.test.p_value) for h in res.horizons]
