@@ -12,15 +12,19 @@ length (the peer is one Python step per sample). On those shared runs the script
 largest attitude difference between the two integrations (inskit with and without its coning
 correction; the peer has none). Memory flat in duration: the peak RSS after a run a tenth as long,
 then after the full one. Then (``--cores 2``, the default) the same runs in chunks of
-``--chunk-runs`` on a LocalCluster of that many worker processes (net of the cluster's start;
-the compiled strapdown loop on every worker). Last: the analytic prediction of the same hour, the
+``--chunk-runs`` on that many threads of this process (what ``inskit simulate --chunk-runs`` does
+without a scheduler), with the CPU time it took (on a shared machine the CPU time per update is
+what the load changes least); with ``--dask`` also on a LocalCluster of that many worker
+processes (net of the cluster's start). Last: the analytic prediction of the same hour, the
 start-up of a 1-run ``python -m inskit simulate``, and ``ratio NNNx`` (with both cores when run).
+The load average is printed first and last.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import resource
 import time
 
@@ -54,14 +58,18 @@ def main() -> None:
     ap.add_argument("--peer-runs", type=int, default=3)
     ap.add_argument("--peer-seconds", type=float, default=300.0)
     ap.add_argument("--cores", type=int, default=2,
-                    help="also run the Monte Carlo in chunks on a LocalCluster of this many worker processes "
-                    "(0: skip; default 2)")
+                    help="also run the Monte Carlo in chunks on this many threads (0: skip; default 2)")
     ap.add_argument("--chunk-runs", type=int, default=None,
                     help="runs per chunk with --cores (default: runs / (4 cores), so every worker has work)")
+    ap.add_argument("--dask", action="store_true",
+                    help="also run the chunks on a LocalCluster of --cores Dask worker processes")
     ap.add_argument("--with-shares", action="store_true",
                     help="also time the Monte Carlo that measures each term's share (inskit simulate's)")
     args = ap.parse_args()
     from ahrs.filters import AngularRate
+
+    print(f"load average at the start: {' '.join(f'{v:.2f}' for v in os.getloadavg())} "
+          f"({os.cpu_count()} CPUs)")
 
     models = mpu6050_like()
     fs, dur = args.rate_hz, args.hours * 3600.0
@@ -105,14 +113,14 @@ def main() -> None:
     # both with the compiled integrator (numba's JIT holds ~100 MB once loaded, whatever the duration)
     monte_carlo_drift(models, fs, duration_s=dur / 10, runs=args.runs, seed=1, compiled=True)
     rss_short = peak_rss_mb()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     mc = monte_carlo_drift(models, fs, duration_s=dur, runs=args.runs, seed=1, contributions=False, compiled=True)
-    mine_s = time.perf_counter() - t0
+    mine_s, mine_cpu_s = time.perf_counter() - t0, time.process_time() - c0
     rss_long = peak_rss_mb()
     per_run = mine_s / args.runs
     print(f"inskit Monte Carlo: {args.runs} runs of {dur:g} s at {fs:g} Hz in {mine_s:.1f} s "
           f"({per_run * 1e3:.1f} ms per run, {1e9 * mine_s / (args.runs * n):.0f} ns per update, "
-          f"noise drawn, statistics streamed)")
+          f"{1e9 * mine_cpu_s / (args.runs * n):.0f} ns of CPU; noise drawn, statistics streamed)")
     if args.with_shares:
         t0 = time.perf_counter()
         monte_carlo_drift(models, fs, duration_s=dur, runs=args.runs, seed=1)
@@ -121,21 +129,32 @@ def main() -> None:
               f"({1e9 * shares_s / (args.runs * n):.0f} ns per update)")
     print(f"peak RSS: {rss_short:.0f} MB after {dur / 10:g} s runs, {rss_long:.0f} MB after {dur:g} s runs")
 
-    cores_s = None
+    cores_s = dask_s = None
     if args.cores:
-        from inskit.fleet.cluster import connect
-        from inskit.fleet.montecarlo import dask_map
-        from inskit.sim.mcchunks import chunked_monte_carlo
+        from inskit.sim.mcchunks import chunked_monte_carlo, thread_map
 
         chunk = args.chunk_runs or max(1, args.runs // (4 * args.cores))
+        t0, c0 = time.perf_counter(), time.process_time()
+        chunked_monte_carlo(models, fs, duration_s=dur, runs=args.runs, seed=1, chunk_runs=chunk,
+                            contributions=False, map_chunks=thread_map(args.cores), compiled=True)
+        cores_s, cores_cpu_s = time.perf_counter() - t0, time.process_time() - c0
+        print(f"inskit Monte Carlo in chunks of {chunk} runs on {args.cores} threads of this process (what "
+              f"`simulate --chunk-runs` does): {cores_s:.1f} s, {1e9 * cores_s / (args.runs * n):.0f} ns per "
+              f"update ({1e9 * cores_cpu_s / (args.runs * n):.0f} ns of CPU per update: "
+              f"{cores_cpu_s / cores_s:.2f} cores busy on average)")
+        print(f"peak RSS after it: {peak_rss_mb():.0f} MB")
+    if args.cores and args.dask:
+        from inskit.fleet.cluster import connect
+        from inskit.fleet.montecarlo import dask_map
+
         with connect("local", args.cores, timeout_s=120, dashboard_address=":0") as info:
             info.client.run(lambda: __import__("inskit.sim._kernel").sim._kernel._kernel())  # compile/load once
             t0 = time.perf_counter()
             chunked_monte_carlo(models, fs, duration_s=dur, runs=args.runs, seed=1, chunk_runs=chunk,
                                 contributions=False, map_chunks=dask_map(info.client), compiled=True)
-            cores_s = time.perf_counter() - t0
-        print(f"inskit Monte Carlo in chunks of {chunk} runs on {args.cores} worker processes: "
-              f"{cores_s:.1f} s net of the cluster start ({1e9 * cores_s / (args.runs * n):.0f} ns per update)")
+            dask_s = time.perf_counter() - t0
+        print(f"inskit Monte Carlo in chunks of {chunk} runs on {args.cores} Dask worker processes: "
+              f"{dask_s:.1f} s net of the cluster start ({1e9 * dask_s / (args.runs * n):.0f} ns per update)")
 
     peer_after = peer_runs(check=False)
     peer_mean = 0.5 * (peer_before + peer_after)
@@ -170,10 +189,13 @@ def main() -> None:
                        check=True, capture_output=True, timeout=300)
         print(f"start-up: a 1-run `python -m inskit simulate` of 60 s takes {time.perf_counter() - t0:.2f} s")
     print(f"ratio in one process: {peer_run_s / per_run:.0f}x")
+    if dask_s is not None:
+        print(f"ratio on {args.cores} Dask worker processes: {peer_run_s / (dask_s / args.runs):.0f}x")
     if cores_s is not None:
-        print(f"ratio {peer_run_s / (cores_s / args.runs):.0f}x (on {args.cores} cores, chunked)")
+        print(f"ratio {peer_run_s / (cores_s / args.runs):.0f}x (on {args.cores} threads, chunked)")
     else:
         print(f"ratio {peer_run_s / per_run:.0f}x")
+    print(f"load average at the end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 
 if __name__ == "__main__":

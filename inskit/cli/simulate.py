@@ -66,8 +66,9 @@ def register(sub) -> None:
                    "(default: the number of CPUs)")
     g.add_argument("--chunk-runs", type=_positive(int),
                    help="runs per chunk, each seeded from the seed by numpy SeedSequence.spawn and merged "
-                   "exactly (default with --scheduler: 2000; without: all runs at once). The result depends "
-                   "on it and on --seed, never on the workers")
+                   "exactly (default with --scheduler: 2000; without: all runs at once). Without --scheduler the "
+                   "chunks run on a thread per core of this process. The result depends on it and on --seed, "
+                   "never on the workers or threads")
     g.add_argument("--timeout-s", type=_positive(float), default=10.0,
                    help="seconds to wait for the scheduler or a local cluster's start (default 10)")
     s.add_argument("-o", "--output", type=Path, help="write the drift document to FILE.json or FILE.yaml (default: no file)")

@@ -297,18 +297,27 @@ def monte_carlo_errors(models: Sequence[ErrorModel], sample_rate_hz: float, *, d
     term_angle = {t: np.zeros((3, r)) for t in terms}
     term_out = {t: np.empty((r, n_out, 3)) for t in terms}
     j = 0
+    # the compiled loop sums the noise's pieces itself (the same bits as the arrays below);
+    # each term's share needs those arrays, so it keeps them
+    fused = compiled and not terms
+    z = np.empty((3, r, m)) if fused else None
+    bias_dt = bias_hat * dt if plan.calibration_samples else None
     for a in range(0, plan.samples, m):
         ln = min(m, plan.samples - a)
-        if terms:
-            inc, parts = gen.increments(ln, by_term=True)
-        else:
-            inc, parts = gen.increments(ln), {}
         true_inc = traj.increments(a, ln, dt)
-        meas = inc + true_inc[:, None, :]
-        if plan.calibration_samples:
-            meas -= (bias_hat * dt)[:, :, None]
         s = min(stride, ln)
-        q = sd.update_axes(meas[0], meas[1], meas[2], stride=s)
+        parts = {}
+        if fused:
+            q = sd.update_pieces(gen.increment_pieces(ln, z if ln == m else None), true_inc, bias_dt, stride=s)
+        else:
+            if terms:
+                inc, parts = gen.increments(ln, by_term=True)
+            else:
+                inc = gen.increments(ln)
+            meas = inc + true_inc[:, None, :]
+            if plan.calibration_samples:
+                meas -= (bias_hat * dt)[:, :, None]
+            q = sd.update_axes(meas[0], meas[1], meas[2], stride=s)
         qt = None
         if truth_sd is not None:
             qt = truth_sd.update_axes(true_inc[0][None], true_inc[1][None], true_inc[2][None], stride=s)[0]

@@ -205,6 +205,47 @@ class NoiseGenerator:
             return total, parts
         return total
 
+    def increment_pieces(self, n: int, z: np.ndarray | None = None) -> "IncrementPieces":
+        """The next ``n`` samples' error as the pieces :meth:`increments` adds up, for a compiled
+        loop to add itself: the same draws in the same order, so summing the pieces in the order
+        of :class:`IncrementPieces` gives :meth:`increments` bit for bit.
+
+        ``z`` (channels, runs, n), when given, receives the white noise's standard normals (a
+        buffer reused from call to call).
+        """
+        from ._kernel import fill_standard_normal
+
+        n = int(n)
+        if n < 0 or n % self.bias_step:
+            raise InputError(f"cannot draw {n} samples (a multiple of bias_step = {self.bias_step} is needed)")
+        r, ch, rng = self.runs, len(self.models), self.rng
+        if z is None or z.shape != (ch, r, n):
+            z = np.empty((ch, r, n))
+        pairs = [self._joint[c] or self._pairs[c] for c in range(ch)]
+        bs = self.bias_step
+        blocks = np.empty((ch, max([len(p) for p in pairs] + [1]), r, n // bs))
+        has_q = [self._q[c] > 0 for c in range(ch)]
+        full = np.empty((ch, r, n)) if any(has_q) else np.zeros((ch, 1, 1))
+        has_tb = np.array([bool(np.any(self.turn_on_bias_values_si[c] != 0)) for c in range(ch)])
+        has_white = np.zeros(ch, dtype=np.bool_)
+        for c in range(ch):
+            if self._white[c] > 0 and self._joint[c] is None:
+                fill_standard_normal(rng, z[c])
+                has_white[c] = True
+            for i, (_, p) in enumerate(pairs[c]):
+                # as _pair_step: each coarse step's angle spread evenly over its samples
+                steps = self._pair_steps(c, i, p, n // bs)
+                blocks[c, i] = steps * (1.0 / bs) if bs > 1 else steps
+            if has_q[c]:
+                v = np.concatenate([self._q_last[c][:, None], rng.standard_normal((r, n))], axis=1)
+                full[c] = self._q[c] * np.diff(v, axis=1)
+                self._q_last[c] = v[:, -1].copy()
+        return IncrementPieces(z=z, scale=np.array([w if h else 0.0 for w, h in zip(self._white, has_white)]),
+                               has_white=has_white, blocks=blocks,
+                               pairs=np.array([len(p) for p in pairs], dtype=np.int64), bias_step=bs, full=full,
+                               has_full=np.array(has_q, dtype=np.bool_),
+                               turn_on=self.turn_on_bias_values_si * self.dt_s, has_turn_on=has_tb)
+
     def _pair_step(self, c: int, i: int, p: _Pair, n: int) -> np.ndarray:
         """Increments of one bias pair over n samples, advancing its state."""
         bs = self.bias_step
@@ -233,6 +274,25 @@ class NoiseGenerator:
     def rates(self, n: int) -> np.ndarray:
         """The next ``n`` samples' error as mean rates over each period, (channels, runs, n) [unit]."""
         return self.increments(n) * self.sample_rate_hz
+
+
+@dataclass(frozen=True)
+class IncrementPieces:
+    """What :meth:`NoiseGenerator.increment_pieces` draws, per channel c, run r and sample k: the
+    increment is ``z[c, r, k] * scale[c]`` (0 without white noise), plus each of the ``pairs[c]``
+    bias pairs' ``blocks[c, p, r, k // bias_step]``, plus ``full[c, r, k]`` (quantization) when
+    ``has_full[c]``, plus ``turn_on[c, r]`` when ``has_turn_on[c]``, added in that order [unit*s]."""
+
+    z: np.ndarray
+    scale: np.ndarray
+    has_white: np.ndarray
+    blocks: np.ndarray
+    pairs: np.ndarray
+    bias_step: int
+    full: np.ndarray
+    has_full: np.ndarray
+    turn_on: np.ndarray
+    has_turn_on: np.ndarray
 
 
 #: steps of a bias recursion done by a numpy loop over steps; longer ones by scipy's lfilter

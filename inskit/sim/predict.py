@@ -28,7 +28,7 @@ from ..limits import GYRO_LIMIT_RAD_S, RATE_HZ
 from ..model.imu import ImuErrorModel, refuse_noise_free, turn_on_bias_std
 from ..progress import ProgressCallback
 from .covariance import AXES, DriftStats, analytic_drift, dominant_terms
-from .mcchunks import DEFAULT_CHUNK_RUNS, chunked_monte_carlo, serial_map
+from .mcchunks import DEFAULT_CHUNK_RUNS, chunked_monte_carlo, serial_map, thread_map
 from .montecarlo import DEFAULT_PERCENTILES, monte_carlo_drift, plan_monte_carlo
 from .noise import model_by_axis
 from .trajectory import Coning, Static, Trajectory
@@ -140,6 +140,15 @@ def _checked(model, *, duration_s, runs, trajectory, seed, turn_on_bias_si, cali
     return model, traj
 
 
+def _here(runs: int, chunk_runs: int):
+    """The chunks' map in this process: a thread per core when there are chunks to share (the
+    compiled loop and the noise draws release the GIL; the result is the same bits either way)."""
+    from ._kernel import threads_available
+
+    threads = min(threads_available(), -(-int(runs) // int(chunk_runs)))
+    return thread_map(threads) if threads > 1 else serial_map
+
+
 def simulate_drift(model: ImuErrorModel, *, duration_s: float, runs: int = 1000,
                    trajectory: Trajectory | None = None, seed: int | None = 1,
                    turn_on_bias_si: list[float] | None = None, calibration_s: float = 0.0,
@@ -181,7 +190,8 @@ def simulate_drift(model: ImuErrorModel, *, duration_s: float, runs: int = 1000,
         all runs at once, exact percentiles.
     map_chunks : callable, optional
         Where the chunks run: ``map_chunks(func, jobs)`` yields (index, result) pairs in any order
-        (``inskit.fleet.montecarlo`` maps them onto a Dask cluster). Default: here, one by one.
+        (``inskit.fleet.montecarlo`` maps them onto a Dask cluster). Default: here, on a thread
+        per core.
     before_monte_carlo : callable, optional
         Called with the :class:`~inskit.sim.montecarlo.MonteCarloPlan` once it is made and before
         the Monte Carlo starts (the one plan of this simulation; a plan that cannot run is refused
@@ -227,7 +237,7 @@ def simulate_drift(model: ImuErrorModel, *, duration_s: float, runs: int = 1000,
         mc = chunked_monte_carlo(models, f, duration_s=duration_s, runs=runs, seed=seed, chunk_runs=chunk_runs,
                                  trajectory=traj, turn_on_bias_si=turn_on_bias_si, calibration_s=calibration_s,
                                  times=times, percentiles=DEFAULT_PERCENTILES, progress=progress,
-                                 map_chunks=map_chunks or serial_map)
+                                 map_chunks=map_chunks or _here(runs, chunk_runs))
     elif monte_carlo:
         mc = monte_carlo_drift(models, f, duration_s=duration_s, runs=runs, trajectory=traj, seed=seed,
                                turn_on_bias_si=turn_on_bias_si, calibration_s=calibration_s, times=times,

@@ -267,6 +267,21 @@ class Strapdown:
             raise InputError(f"Strapdown.update expects (runs={self.q.shape[0]}, n, 3) increments, got {d.shape}")
         return self.update_axes(*(np.ascontiguousarray(d[..., i]) for i in range(3)), stride=stride)
 
+    def update_pieces(self, pieces, true_inc: np.ndarray, bias_dt: np.ndarray | None, stride: int) -> np.ndarray:
+        """:meth:`update_axes` (compiled, strided) of the increments ``pieces`` of
+        :meth:`~inskit.sim.noise.NoiseGenerator.increment_pieces` plus ``true_inc`` (3, n) less
+        ``bias_dt`` (3, runs) [rad], summed inside the compiled loop (the same bits)."""
+        from ._kernel import scan_fused
+
+        r, n = pieces.z.shape[1], pieces.z.shape[2]
+        if r != self.q.shape[0] or not self.compiled or stride < 1 or n % stride:
+            raise InputError(f"Strapdown.update_pieces needs the compiled loop, runs={self.q.shape[0]} and a "
+                             f"stride dividing the {n} increments")
+        prev = np.stack(self._prev, axis=-1)
+        out = scan_fused(pieces, true_inc, bias_dt, self.q, prev, stride, self.coning, threads=self.threads)
+        self._prev = (prev[:, 0].copy(), prev[:, 1].copy(), prev[:, 2].copy())
+        return out
+
     def update_axes(self, dx: np.ndarray, dy: np.ndarray, dz: np.ndarray, stride: int | None = None) -> np.ndarray:
         """:meth:`update` with the increments given per axis, three (runs, n) arrays [rad]."""
         r, n = dx.shape

@@ -9,8 +9,11 @@ import pytest
 
 from inskit.model.errormodel import ErrorModel, GaussMarkov
 from inskit.sim.mcchunks import chunked_monte_carlo, serial_map, thread_map
+from inskit.sim._kernel import fill_standard_normal
 from inskit.sim.montecarlo import monte_carlo_errors
+from inskit.sim.noise import NoiseGenerator
 from inskit.sim.strapdown import Strapdown
+from inskit.sim.trajectory import Coning
 
 pytest.importorskip("numba")
 
@@ -52,6 +55,53 @@ def test_threads_give_the_same_bits():
     b = Strapdown(300, compiled=True, threads=2)
     d = np.random.default_rng(1).standard_normal((3, 300, 50)) * 1e-3
     assert np.array_equal(a.update_axes(*d, stride=5), b.update_axes(*d, stride=5))
+
+
+@pytest.mark.parametrize("bias_step", [1, 25])
+def test_increment_pieces_summed_in_their_order_are_the_increments_bit_for_bit(bias_step):
+    """The pieces the fused loop adds itself are the same draws: summed in numpy in the documented
+    order (white, pairs, quantization, turn-on bias) they are ``increments`` exactly, and the
+    generator ends in the same state (the next call draws the same)."""
+    kw = dict(runs=30, turn_on_bias_si=[1e-3, 0.0, 2e-3], bias_step=bias_step)
+    a, b = NoiseGenerator(_models(), 100.0, rng=5, **kw), NoiseGenerator(_models(), 100.0, rng=5, **kw)
+    for _ in range(3):
+        want = a.increments(100)
+        p = b.increment_pieces(100)
+        got = np.empty_like(want)
+        for c in range(3):
+            v = p.z[c] * p.scale[c] if p.has_white[c] else np.zeros_like(want[c])
+            for i in range(p.pairs[c]):
+                v = v + np.repeat(p.blocks[c, i], p.bias_step, axis=-1)
+            if p.has_full[c]:
+                v = v + p.full[c]
+            if p.has_turn_on[c]:
+                v = v + p.turn_on[c][:, None]
+            got[c] = v
+        assert np.array_equal(got, want)
+
+
+def test_compiled_normals_are_numpys_draws():
+    a, b = np.random.default_rng(11), np.random.default_rng(11)
+    out = np.empty((7, 20001))  # ~1 % of ziggurat draws take the slow path: several hundred here
+    fill_standard_normal(b, out)
+    assert np.array_equal(out, a.standard_normal((7, 20001)))
+    assert a.bit_generator.state == b.bit_generator.state
+
+
+@pytest.mark.parametrize("case", ["static", "coning+calibration+turn-on"])
+def test_fused_monte_carlo_is_the_previous_arithmetic_bit_for_bit(case):
+    """Without the terms' shares the compiled loop sums the noise itself; with them the increments
+    are summed in numpy and then integrated (the previous path): the errors are the same bits,
+    on one thread or two."""
+    kw = dict(duration_s=20.0, runs=150, seed=4, times=8, compiled=True)
+    if case != "static":
+        kw.update(trajectory=Coning(half_angle_rad=0.2, cone_rate_hz=2.0), calibration_s=3.0,
+                  turn_on_bias_si=[1e-3, 2e-3, 0.0])
+    _, before, terms = monte_carlo_errors(_models(), 100.0, contributions=True, threads=1, **kw)
+    assert terms  # the numpy sums were taken
+    for threads in (1, 2):
+        _, fused, none = monte_carlo_errors(_models(), 100.0, contributions=False, threads=threads, **kw)
+        assert not none and np.array_equal(fused, before)
 
 
 def test_bias_recursion_without_scipy_signal_is_lfilter_bit_for_bit():
