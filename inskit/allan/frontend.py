@@ -1,17 +1,20 @@
-"""The sensor's front end on an Allan curve: where the digital low-pass filter (or an averaging
-decimator, or sample-and-hold) governs the short taus, so that the IEEE 952 terms are identified
-only above it.
+"""The sensor's front end on an Allan curve: where a digital low-pass filter, a sample-and-hold
+(or moving average) or the converter's quantization governs the short taus, so that the IEEE 952
+terms are identified only above it.
 
 White noise seen through a low-pass is not white at the taus of the filter: its ADEV lies below
 the N/sqrt(tau) line near tau0 and joins it above a few filter time constants, as
 N^2/tau (1 - c/tau) (``docs/theory.md`` §11.1: c = 3T/2 for a first-order filter of time constant T,
-D/2 for a moving average of D seconds). A fit that gives those short-tau points their tiny
+D/2 for a hold or moving average of D seconds). A fit that gives those short-tau points their tiny
 intervals bends every term to match them (N low, Gauss-Markov terms of two samples).
 
 :func:`find_front_end` finds the shortest tau from which the IEEE 952 terms plus that tail follow
 the curve (the generalized least squares of :mod:`inskit.allan.fit`, searched by bisection), and
-states the front end's equivalent first-order corner. A filter setting known from the log or the
-user (``cutoff_hz``) is used too: the analysed range then starts no lower than where a
+names the front end by the closed form that matches the points below it (§11.4): a first-order
+low-pass (its corner) or white noise held for H samples (its hold time). A curve that falls as
+1/tau at its shortest taus is quantization (IEEE 952 C.1), identified as the fit's Q there and
+compared with the converter's LSB when the log gives it. A filter setting known from the log or
+the user (``cutoff_hz``) is used too: the analysed range then starts no lower than where a
 first-order filter of that corner leaves white noise 5 % short in ADEV.
 """
 
@@ -25,16 +28,18 @@ import numpy as np
 
 from .._frozen import ValueEquality
 from ..docfile import json_number as _num
+from ..docfile import quantity
 from ..errors import ConfigError
 from ._points import curve_points
 from .fit import fit_terms
-from .terms import AVAR_BASIS, TERM_NAMES
+from .frontforms import hold_white_avar, lowpass_white_avar, lsb_white_avar, quantization_step
+from .terms import AVAR_BASIS, RATE_UNITS, TERM_NAMES, TERM_UNITS
 
 __all__ = ["FRONT_END_KINDS", "FrontEnd", "MIN_BIAS_SAMPLES", "find_front_end", "lowpass_white_avar"]
 
 #: a correlation time shorter than this many sample periods is the front end, never a bias term
 MIN_BIAS_SAMPLES = 20
-FRONT_END_KINDS = ("none", "low_pass")
+FRONT_END_KINDS = ("none", "low_pass", "sample_and_hold", "quantization")
 #: the fitted tail may take at most this fraction of the white AVAR at the first analysed tau
 _MAX_TAIL_FRACTION = 0.1
 #: a known corner governs the taus where a first-order filter leaves ADEV this far short
@@ -45,6 +50,13 @@ _MIN_DEFICIT = 0.1
 _MAX_REDUCED_CHI2 = 3.0
 #: the front end is sought within this many decades above tau0
 _SEARCH_DECADES = 1.5
+#: a hold must beat the first-order low-pass by this much chi2 (the 1 % point of chi-squared
+#: with one degree of freedom, the fit's price per term) to name the front end
+_HOLD_MARGIN = 6.63
+#: at most this many samples of hold are tried (a sensor updating 64 x slower than it is logged)
+_MAX_HOLD = 64
+#: a held signal repeats (H - 1)/H of its successive samples; fewer than half of that is no hold
+_HOLD_REPEATS = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,29 +65,54 @@ class FrontEnd(ValueEquality):
 
     Attributes
     ----------
-    kind : {"none", "low_pass"}
-        ``low_pass``: the curve lies below the white-noise line at short tau (a digital low-pass
-        filter, an averaging decimator or sample-and-hold; they differ only below the range).
+    kind : {"none", "low_pass", "sample_and_hold", "quantization"}
+        ``low_pass``: the curve lies below the white-noise line at short tau as white noise through
+        a low-pass does (a digital filter, an averaging decimator; a moving average too, which has
+        a hold's shape but no repeated samples); ``sample_and_hold``: it matches white noise held
+        for ``hold_samples`` samples (the log repeats a slower sensor's values);
+        ``quantization``: it falls as 1/tau (slope -1) at its shortest taus, the fit's Q governing
+        there (IEEE 952 C.1). ``docs/theory.md`` §11.4 gives the closed forms.
     tau_from_s, tau_to_s : float or None
         The taus [s] it governs (None for ``none``).
     analysed_from_s : float
-        The first tau [s] of the range above it, where the IEEE 952 terms are identified.
+        The first tau [s] of the range above it, where the IEEE 952 terms are identified (the
+        shortest tau for ``quantization``: Q is one of them).
     tail_s : float or None
         c [s] of AVAR = N^2/tau (1 - c/tau), the white noise's shortfall above the front end.
     correlation_time_s : float or None
-        Time constant T [s] of the equivalent first-order low-pass (T = 2c/3), or of the given
-        setting.
+        Time constant T [s] of the equivalent first-order low-pass (fitted to the points below the
+        analysed range), or of the given setting.
     corner_hz : float or None
         Its corner frequency 1/(2 pi T) [Hz].
     setting_hz : float or None
         A filter setting known from the log or the user [Hz] (None when not known).
     setting_source : str or None
-        Where the setting came from (``--dlpf-hz``, a log parameter such as ``IMU_GYRO_CUTOFF``).
+        Where the setting came from (``given: dlpf_hz (--dlpf-hz)``, ``log parameter
+        IMU_GYRO_CUTOFF``, ``log header DLPF_CFG = 3 ...``).
     found : str
         How it was found, in words.
     lowpass_pole : float
         Pole exp(-tau0/T) of the equivalent first-order digital low-pass at the log's rate (0
-        when there is none), used for the covariance of the fit.
+        when there is none).
+    found_by : str
+        ``curve`` when the curve alone named it, else the ``setting_source`` that bounded it.
+    sensor : {"gyro", "accel"}
+        The sensor kind, which fixes the units of the quantization numbers.
+    hold_samples : int or None
+        H of a sample-and-hold (or of the moving average a low-pass matches), in samples.
+    hold_time_s : float or None
+        H tau0 [s].
+    quantization : float or None
+        The fit's Q [rad (gyro), m/s (accel)] when it governs the shortest taus.
+    quantization_step : float or None
+        sqrt(12) Q [rad, m/s]: the step of the quantized angle or velocity.
+    lsb : float or None
+        The converter's rate step [rad/s, m/s^2] from the log's full-scale range and sensor.
+    lsb_source : str or None
+        Where ``lsb`` came from.
+    lsb_white_fraction : float or None
+        lsb^2 tau0/12 over N^2: the share of the white AVAR that rounding every sample to the LSB
+        adds (``frontforms.lsb_white_avar``); None without an LSB or an N.
     """
 
     kind: str
@@ -89,11 +126,23 @@ class FrontEnd(ValueEquality):
     setting_source: Optional[str]
     found: str
     lowpass_pole: float = 0.0
+    found_by: str = "curve"
+    sensor: str = "gyro"
+    hold_samples: Optional[int] = None
+    hold_time_s: Optional[float] = None
+    quantization: Optional[float] = None
+    quantization_step: Optional[float] = None
+    lsb: Optional[float] = None
+    lsb_source: Optional[str] = None
+    lsb_white_fraction: Optional[float] = None
 
     def to_dict(self) -> dict:
-        """The report's ``channels.<name>.front_end`` block; every number with its unit."""
+        """The report's ``channels.<name>.front_end`` block; every number with its unit (a unit
+        that depends on the sensor kind as ``{"value", "unit"}``)."""
+        q_unit = TERM_UNITS[self.sensor]["quantization"]
         return {
             "kind": self.kind,
+            "found_by": self.found_by,
             "tau_from_s": _num(self.tau_from_s),
             "tau_to_s": _num(self.tau_to_s),
             "analysed_from_s": _num(self.analysed_from_s),
@@ -102,34 +151,15 @@ class FrontEnd(ValueEquality):
             "corner_hz": _num(self.corner_hz),
             "setting_hz": _num(self.setting_hz),
             "setting_source": self.setting_source,
+            "hold_samples": self.hold_samples,
+            "hold_time_s": _num(self.hold_time_s),
+            "quantization": quantity(self.quantization, q_unit),
+            "quantization_step": quantity(self.quantization_step, q_unit),
+            "lsb": quantity(self.lsb, RATE_UNITS[self.sensor]),
+            "lsb_source": self.lsb_source,
+            "lsb_white_fraction": quantity(self.lsb_white_fraction, "1"),
             "found": self.found,
         }
-
-
-def lowpass_white_avar(m, white: float, sample_period_s: float, pole: float) -> np.ndarray:
-    """Exact AVAR of white noise (density ``white``) through the first-order digital low-pass
-    y_k = p y_(k-1) + (1 - p) x_k at the sample rate, at averaging factors ``m`` (samples).
-
-    From the autocovariance R(k) = R0 p^|k|, R0 = (1 - p)/(1 + p) white^2/tau0, and the AVAR of a
-    stationary sequence, AVAR(m) = (1/m^2) sum_|k|<m (m - |k|) [R(k) - R(k + m)]
-    (``docs/theory.md`` §11.1). p = 0 gives white^2/(m tau0).
-    """
-    m = np.asarray(m, dtype=float)
-    p = float(pole)
-    r0 = (1 - p) / (1 + p) * white**2 / sample_period_s
-    if p <= 0:
-        return r0 / m
-    kmax = int(min(max(np.max(m) * 2, 1), math.ceil(40.0 / -math.log(p)) + 2))
-    k = np.arange(1, kmax + 1, dtype=float)
-    pk = p**k
-    out = np.empty_like(m)
-    for i, mi in enumerate(m):
-        near = k < mi
-        same = mi + 2.0 * np.sum((mi - k[near]) * pk[near])
-        lag = k <= 2 * mi - 1
-        cross = np.sum((mi - np.abs(k[lag] - mi)) * pk[lag])
-        out[i] = r0 / mi**2 * (same - cross)
-    return out
 
 
 def _agrees(fit, curve_pts, e) -> bool:
@@ -157,7 +187,8 @@ def _agrees(fit, curve_pts, e) -> bool:
 
 
 def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
-                   setting_source: Optional[str] = None, terms=TERM_NAMES) -> FrontEnd:
+                   setting_source: Optional[str] = None, terms=TERM_NAMES, lsb: Optional[float] = None,
+                   lsb_source: Optional[str] = None, repeat_fraction: Optional[float] = None) -> FrontEnd:
     """The front end of one channel's curve (the module docstring says how).
 
     Parameters
@@ -171,6 +202,14 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
         Where ``cutoff_hz`` came from, in words.
     terms : sequence of str
         The terms offered to the fits (:func:`inskit.allan.fit.fit_terms`).
+    lsb : float, optional
+        The converter's rate step [rad/s or m/s^2] (from the log's full-scale range), compared
+        with a quantization found and with the white density.
+    lsb_source : str, optional
+        Where ``lsb`` came from, in words.
+    repeat_fraction : float, optional
+        The fraction of successive samples that are equal: a hold repeats (H - 1)/H of them, a
+        moving average of the same shape none; without it a hold's shape names a hold.
 
     Returns
     -------
@@ -178,13 +217,17 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
     """
     if cutoff_hz is not None and not (math.isfinite(cutoff_hz) and cutoff_hz > 0):
         raise ConfigError(f"the low-pass setting must be a positive frequency in Hz, got {cutoff_hz!r}")
+    if kind not in RATE_UNITS:
+        raise ConfigError(f"kind must be one of {sorted(RATE_UNITS)}, got {kind!r}")
+    if lsb is not None and not (math.isfinite(lsb) and lsb > 0):
+        raise ConfigError(f"the LSB must be a positive rate step, got {lsb!r}")
     tau, y, _, s, _ = curve_points(curve)
     t0 = 1.0 / float(curve.sample_rate_hz)
+    make = _Maker(kind, t0, cutoff_hz, setting_source, lsb, lsb_source)
     if len(tau) < 6:
         grid = np.asarray(curve.tau_s, dtype=float)
         first = float(tau[0]) if len(tau) else (float(grid[0]) if len(grid) else math.nan)
-        return _front_end("none", None, None, first, None,
-                          cutoff_hz, setting_source, "too few points to look for a front end", t0)
+        return make("none", None, None, first, "too few points to look for a front end", None)
     pts = (tau, y, s)
     # candidates: the points within the search decades that leave a decade of curve to fit
     last = int(np.searchsorted(tau, min(tau[0] * 10**_SEARCH_DECADES, tau[-1] / 10.0), side="right"))
@@ -216,26 +259,31 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
             e = next((k for k in range(1, last) if ok(k)), 0)
     fit = cache[e][1]
     tail = fit.front_end_tail_s
+    white = fit.terms.white.value
     known_e = 0
     if cutoff_hz is not None:
         t_known = 1.0 / (2 * math.pi * cutoff_hz)
-        pole = math.exp(-t0 / t_known)
-        ratio = np.sqrt(lowpass_white_avar(np.round(tau / t0), 1.0, t0, pole) * tau)
+        ratio = np.sqrt(lowpass_white_avar(np.round(tau / t0), 1.0, t0, math.exp(-t0 / t_known)) * tau)
         short = np.flatnonzero(ratio < 1 - _KNOWN_DEFICIT)
         known_e = int(short[-1]) + 1 if short.size else 0
     start = max(e, known_e)
+    quant = _quantization_span(fit, tau) if e == 0 else None
     if start == 0 and tail is None:
+        if quant is not None:
+            return _quantization_front_end(make, fit, tau, quant)
         words = "the curve follows the IEEE 952 terms from its shortest tau (no front end seen)"
         if cutoff_hz is not None:
             words += f"; the given low-pass of {cutoff_hz:g} Hz leaves no visible mark"
-        return _front_end("none", None, None, float(tau[0]), None, cutoff_hz, setting_source, words, t0)
+        return make("none", None, None, float(tau[0]), words, white)
     below = y[:max(e, 1)] - 0.5 * np.log(np.maximum(_white_line(fit, tau[:max(e, 1)]), 1e-300))
     if known_e == 0 and not below[0] < -max(_MIN_DEFICIT, 2.0 * s[0]):
+        if quant is not None:
+            return _quantization_front_end(make, fit, tau, quant)
         # no start agreed from tau0, yet the shortest tau is not below the white line: nothing a
         # low-pass explains; the terms are read from tau0 (the fit's own misfit says the rest)
-        return _front_end("none", None, None, float(tau[0]), None, cutoff_hz, setting_source,
-                          f"the curve is not below the white-noise line at its shortest tau "
-                          f"({tau[0]:.3g} s): no low-pass front end", t0)
+        return make("none", None, None, float(tau[0]),
+                    f"the curve is not below the white-noise line at its shortest tau "
+                    f"({tau[0]:.3g} s): no low-pass front end", white)
     parts = []
     if e > 0:
         parts.append(f"the curve lies below the white-noise line at {tau[0]:.3g}-{tau[e - 1]:.3g} s "
@@ -246,37 +294,128 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
     if cutoff_hz is not None:
         parts.append(f"low-pass setting {cutoff_hz:g} Hz ({setting_source or 'given'}) governs up to "
                      f"{tau[max(known_e - 1, 0)]:.3g} s (first-order ADEV 5 % short)")
-    t_eq = None
+    t_eq, front, hold = None, "low_pass", None
     if cutoff_hz is not None:
         t_eq = 1.0 / (2 * math.pi * cutoff_hz)
-    elif fit.terms.white.value is not None and e > 0:
-        t_eq = _first_order_time_constant(tau[:e + 2], y[:e + 2], s[:e + 2], fit.terms.white.value, t0)
-        parts.append(f"equivalent first-order low-pass fitted to the points below: T = {t_eq:.3g} s")
-    return _front_end("low_pass", float(tau[0]), float(tau[max(start - 1, 0)]), float(tau[start]), tail,
-                      cutoff_hz, setting_source, "; ".join(parts), t0, t_eq)
+    elif white is not None and e > 0:
+        sl = slice(0, e + 2)
+        t_eq, cost_lp = _first_order_time_constant(tau[sl], y[sl], s[sl], white, t0)
+        hold, cost_hold = _hold_samples(tau[sl], y[sl], s[sl], white, t0)
+        # a hold names the front end when it follows the points (reduced chi2 at most 3, as a start
+        # of the fit must) and beats the first-order low-pass clearly
+        if hold is not None and cost_hold + _HOLD_MARGIN < cost_lp and cost_hold <= _MAX_REDUCED_CHI2 * (e + 2):
+            held = repeat_fraction is None or repeat_fraction >= _HOLD_REPEATS * (hold - 1) / hold
+            front = "sample_and_hold" if held else "low_pass"
+            parts.append(f"the points below match white noise held for {hold} samples ({hold * t0:.3g} s; "
+                         f"chi2 {cost_hold:.3g} against {cost_lp:.3g} for a first-order low-pass)"
+                         + ("" if repeat_fraction is None else
+                            f", {100 * repeat_fraction:.0f} % of successive samples repeat"
+                            + ("" if held else f" (a hold repeats {100 * (hold - 1) / hold:.0f} %): "
+                               f"a moving average of {hold} samples, the same shape")))
+        else:
+            hold = None
+            parts.append(f"equivalent first-order low-pass fitted to the points below: T = {t_eq:.3g} s")
+    return make(front, float(tau[0]), float(tau[max(start - 1, 0)]), float(tau[start]), "; ".join(parts),
+                white, tail=tail, t_eq=t_eq, hold=hold)
 
 
-def _first_order_time_constant(tau, y, s, white, t0) -> float:
-    """T [s] of the first-order digital low-pass whose filtered white noise (density ``white``)
-    best matches the points (weighted least squares in ln ADEV over a grid of T/tau0)."""
+def _quantization_span(fit, tau) -> Optional[int]:
+    """The index of the last of the shortest taus where the fit's Q holds at least half the model
+    AVAR (IEEE 952 order: quantization governs first), or None when it does not hold it at the
+    shortest tau."""
+    terms = {t.name: t.value for t in fit.terms}
+    if terms["quantization"] is None:
+        return None
+    total = sum(terms[n] ** 2 * AVAR_BASIS[n](tau) for n in TERM_NAMES if terms[n] is not None)
+    governs = terms["quantization"] ** 2 * AVAR_BASIS["quantization"](tau) >= 0.5 * total
+    if not governs[0]:
+        return None
+    return int(np.argmin(governs)) - 1 if not governs.all() else len(tau) - 1
+
+
+def _quantization_front_end(make, fit, tau, last: int) -> FrontEnd:
+    q = float(fit.terms.quantization.value)
+    step = quantization_step(q)
+    unit, rate = TERM_UNITS[make.kind]["quantization"], RATE_UNITS[make.kind]
+    words = (f"the curve falls as 1/tau (slope -1) at {tau[0]:.3g}-{tau[last]:.3g} s, where the fit's "
+             f"quantization Q = {q:.3g} {unit} holds most of the AVAR (IEEE 952 C.1, fitted from the "
+             f"shortest tau with the other terms): a step sqrt(12) Q = {step:.3g} {unit}, "
+             f"{step / make.t0:.3g} {rate} per sample")
+    if make.lsb is not None:
+        ratio = step / make.t0 / make.lsb
+        words += (f", {ratio:.3g} times the converter's LSB of {make.lsb:.3g} {rate} ({make.lsb_source}); "
+                  + ("the step of an output that integrates before it rounds" if 0.5 <= ratio <= 2.0 else
+                     "not the LSB: something else (time-stamp jitter, a differenced signal) falls as 1/tau"))
+    return make("quantization", float(tau[0]), float(tau[last]), float(tau[0]), words,
+                fit.terms.white.value, quantization=q)
+
+
+class _Maker:
+    """Builds the FrontEnd of one channel with what every kind shares (the setting, the LSB)."""
+
+    def __init__(self, kind, t0, cutoff_hz, setting_source, lsb, lsb_source):
+        self.kind, self.t0, self.cutoff_hz, self.setting_source = kind, t0, cutoff_hz, setting_source
+        self.lsb, self.lsb_source = lsb, lsb_source
+
+    def __call__(self, front, tau_from, tau_to, analysed_from, found, white, *, tail=None, t_eq=None,
+                 hold=None, quantization=None) -> FrontEnd:
+        share = None
+        if self.lsb is not None and white:
+            share = float(lsb_white_avar(self.lsb, self.t0, 1.0)) / white**2
+            found += (f"; rounding each sample to the LSB of {self.lsb:.3g} {RATE_UNITS[self.kind]} "
+                      f"({self.lsb_source}) adds {100 * share:.2g} % to the white AVAR (white, slope -1/2: "
+                      "part of N, no front end of its own)")
+        known = self.cutoff_hz is not None
+        return FrontEnd(kind=front, tau_from_s=tau_from, tau_to_s=tau_to, analysed_from_s=analysed_from,
+                        tail_s=tail, correlation_time_s=t_eq,
+                        corner_hz=None if t_eq is None else 1.0 / (2 * math.pi * t_eq),
+                        setting_hz=self.cutoff_hz, setting_source=self.setting_source if known else None,
+                        found=found, lowpass_pole=math.exp(-self.t0 / t_eq) if t_eq else 0.0,
+                        found_by=(self.setting_source or "given") if known and front != "none" else "curve",
+                        sensor=self.kind, hold_samples=hold, hold_time_s=None if hold is None else hold * self.t0,
+                        quantization=quantization,
+                        quantization_step=None if quantization is None else quantization_step(quantization),
+                        lsb=self.lsb, lsb_source=self.lsb_source if self.lsb is not None else None,
+                        lsb_white_fraction=share)
+
+
+def _shape_cost(model, y, s) -> float:
+    """chi2 in ln ADEV of a front end's shape against the points, its level free: the white
+    density of the fit is known to a few 0.1 %, the short-tau points often better, and the
+    shape, not that level, tells the kinds apart."""
+    r = model - y
+    w = 1.0 / s**2
+    return float(np.sum(w * (r - np.sum(w * r) / np.sum(w)) ** 2))
+
+
+def _first_order_time_constant(tau, y, s, white, t0) -> tuple[float, float]:
+    """(T [s], chi2) of the first-order digital low-pass whose filtered white noise (density
+    ``white``) best matches the points (weighted least squares in ln ADEV over a grid of T/tau0);
+    the chi2 is the least one of the shape alone (:func:`_shape_cost`), what a hold is weighed
+    against."""
     m = np.round(tau / t0)
-    best, best_t = math.inf, t0
+    best, best_t, shape = math.inf, t0, math.inf
     for t in t0 * np.geomspace(0.05, 100.0, 121):
         model = 0.5 * np.log(lowpass_white_avar(m, white, t0, math.exp(-t0 / t)))
         cost = float(np.sum(((model - y) / s) ** 2))
         if cost < best:
             best, best_t = cost, float(t)
-    return best_t
+        shape = min(shape, _shape_cost(model, y, s))
+    return best_t, shape
+
+
+def _hold_samples(tau, y, s, white, t0) -> tuple[Optional[int], float]:
+    """(H, chi2) of the hold of white noise (density ``white``) for H = 2 ... samples that best
+    matches the points (as :func:`_first_order_time_constant`), or (None, inf)."""
+    m = np.round(tau / t0)
+    best, best_h = math.inf, None
+    for h in range(2, int(min(_MAX_HOLD, max(m))) + 1):
+        cost = _shape_cost(0.5 * np.log(hold_white_avar(m, white, t0, h)), y, s)
+        if cost < best:
+            best, best_h = cost, h
+    return best_h, best
 
 
 def _white_line(fit, tau):
     w = fit.terms.white.value
     return (w**2 / tau) if w is not None else np.full(len(tau), np.nan)
-
-
-def _front_end(kind, tau_from, tau_to, analysed_from, tail, cutoff_hz, source, found, t0, t_eq=None):
-    return FrontEnd(kind=kind, tau_from_s=tau_from, tau_to_s=tau_to, analysed_from_s=analysed_from,
-                    tail_s=tail, correlation_time_s=t_eq,
-                    corner_hz=None if t_eq is None else 1.0 / (2 * math.pi * t_eq),
-                    setting_hz=cutoff_hz, setting_source=source if cutoff_hz is not None else None,
-                    found=found, lowpass_pole=math.exp(-t0 / t_eq) if t_eq else 0.0)

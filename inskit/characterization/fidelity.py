@@ -10,11 +10,12 @@ from typing import Optional
 import numpy as np
 
 from ..allan.fit import FOLLOW_RATIO
-from ..errors import InputError
+from ..errors import ConfigError, InputError
 from ..io.mpu6050.registers import DLPF_CFG_BY_ACCEL_BW_HZ, DLPF_CFG_BY_GYRO_BW_HZ
+from ..io.presets import accel_lsb_per_m_s2, gyro_lsb_per_rad_s, load_preset
 
-__all__ = ["MIN_ANALYSED_SPAN", "incomplete_reason", "lowpass_setting", "misfit_warning", "model_warnings",
-           "other_sensor_hint", "refuse_empty_models"]
+__all__ = ["MIN_ANALYSED_SPAN", "incomplete_reason", "lowpass_setting", "lsb_setting", "misfit_warning",
+           "model_warnings", "other_sensor_hint", "refuse_empty_models", "repeat_fraction"]
 
 
 def other_sensor_hint(log, bad_kinds: set) -> str:
@@ -92,7 +93,7 @@ def lowpass_setting(log, kind: str, dlpf_hz: Optional[float]):
     in the source details), or an MPU6050 ``DLPF_CFG`` register value in a CSV header (the
     datasheet bandwidth of that setting, io/presets)."""
     if dlpf_hz is not None:
-        return float(dlpf_hz), "given as dlpf_hz"
+        return float(dlpf_hz), "given: dlpf_hz (--dlpf-hz)"
     det = log.source.details or {}
     hz = det.get(f"{kind}_lowpass_hz")
     if isinstance(hz, (int, float)) and hz > 0:
@@ -107,8 +108,49 @@ def lowpass_setting(log, kind: str, dlpf_hz: Optional[float]):
                 return None, None
             bw = {v: k for k, v in table.items()}.get(cfg)
             if bw is not None:
-                return float(bw), f"MPU6050 DLPF_CFG = {cfg} in the log header (datasheet bandwidth)"
+                return float(bw), (f"log header DLPF_CFG = {cfg} (MPU6050 register map §4.3: {kind} "
+                                   f"bandwidth {bw} Hz)")
     return None, None
+
+
+def lsb_setting(log, kind: str):
+    """(rate LSB [rad/s or m/s^2], where from) of the log's converter, or (None, None).
+
+    An MPU6050 ``FS_SEL``/``AFS_SEL`` in a CSV header (what inskit's recorder writes), or a log of
+    raw counts scaled with a sensor preset at a known range (``<kind>_unit`` lsb and
+    ``gyro_range_dps``/``accel_range_g`` in the source details): one count of the preset's
+    sensitivity at that range (docs/datasheet-mpu6050.md §2, §3)."""
+    det = log.source.details or {}
+    head = {str(k).strip().upper(): v for k, v in dict(det.get("header") or {}).items()}
+    field, option = ("FS_SEL", "gyro_range_dps") if kind == "gyro" else ("AFS_SEL", "accel_range_g")
+    ranges = "ranges_dps" if kind == "gyro" else "ranges_g"
+    try:
+        if field in head:
+            preset = load_preset("mpu6050")
+            sel = int(str(head[field]).strip())
+            rng = preset[kind][ranges][sel]
+            where = f"log header {field} = {sel} (MPU6050 at ±{rng:g} {'deg/s' if kind == 'gyro' else 'g'})"
+        elif det.get(f"{kind}_unit") == "lsb" and det.get(option) is not None:
+            preset = load_preset(log.source.sensor)
+            rng = det[option]
+            where = f"raw counts at ±{rng:g} {'deg/s' if kind == 'gyro' else 'g'} ({log.source.sensor} preset)"
+        else:
+            return None, None
+        per_si = gyro_lsb_per_rad_s(preset, rng) if kind == "gyro" else accel_lsb_per_m_s2(preset, rng)
+    except (ConfigError, ValueError, IndexError, KeyError):  # a header value no MPU6050 has
+        return None, None
+    return 1.0 / per_si, where
+
+
+def repeat_fraction(data, segments) -> float:
+    """The fraction of successive samples (within gap-free segments) that are equal: a log that
+    repeats a slower sensor's values H times has (H - 1)/H."""
+    same = total = 0
+    for a, b in segments:
+        d = np.diff(data[a:b])
+        same += int(np.count_nonzero(d == 0))
+        total += d.size
+    return same / total if total else 0.0
 
 
 def model_warnings(log, results, allow_incomplete: bool) -> list[str]:

@@ -27,7 +27,8 @@ from ..errors import ConfigError, InputError, TooShortError
 from ..io.log import ImuLog, QualityReport, SourceInfo
 from ..model.choice import choose_terms
 from ..model.errormodel import ErrorModel, ModelCheck, check_model, model_from_terms
-from .fidelity import lowpass_setting, model_warnings, other_sensor_hint, refuse_empty_models
+from .fidelity import (lowpass_setting, lsb_setting, model_warnings, other_sensor_hint, refuse_empty_models,
+                       repeat_fraction)
 from .motion import Stationarity, detect_motion, static_part
 from ..progress import Progress, ProgressCallback, report
 from ..io.channelstats import ChannelStats, channel_statistics
@@ -272,7 +273,9 @@ def _rest_and_temperature(log: ImuLog, static: str, allow_motion: bool, compensa
 def characterize_channel(curve: AllanCurve, name: str, kind: str,
                          statistics: Optional[ChannelStats] = None,
                          deviations: Sequence[DeviationCurve] = (), *, cutoff_hz: Optional[float] = None,
-                         setting_source: Optional[str] = None) -> ChannelResult:
+                         setting_source: Optional[str] = None, lsb: Optional[float] = None,
+                         lsb_source: Optional[str] = None,
+                         repeat_fraction: Optional[float] = None) -> ChannelResult:
     """Front end, regions, graphical read-off, fit, error model, its check and the advice of one
     channel.
 
@@ -293,6 +296,9 @@ def characterize_channel(curve: AllanCurve, name: str, kind: str,
         Single-channel modified/Hadamard/total deviations to keep beside the Allan curve.
     cutoff_hz : float, optional
         A known low-pass setting of the sensor [Hz]; ``setting_source`` says where it came from.
+    lsb, lsb_source, repeat_fraction : optional
+        The converter's rate step [SI rate unit] and where it came from, and the fraction of
+        successive samples that repeat (:func:`inskit.allan.frontend.find_front_end`).
     """
     regions = find_regions(curve)
     graphical = graphical_terms(curve, kind, regions)
@@ -300,11 +306,13 @@ def characterize_channel(curve: AllanCurve, name: str, kind: str,
     # order): the fit is not offered Q either, so that both speak of the same curve
     offered = tuple(n for n in TERM_NAMES
                     if not (n == "quantization" and graphical.quantization.code == "out_of_order"))
-    front = find_front_end(curve, kind, cutoff_hz=cutoff_hz, setting_source=setting_source, terms=offered)
+    front = find_front_end(curve, kind, cutoff_hz=cutoff_hz, setting_source=setting_source, terms=offered,
+                           lsb=lsb, lsb_source=lsb_source, repeat_fraction=repeat_fraction)
     above = curve.from_tau(front.analysed_from_s) if np.isfinite(front.analysed_from_s) else curve
     # the fit the front end's search accepted (the same call): the white shaping of the pole only
     # matters at the taus below it, which the fit leaves out
-    fit = fit_terms(curve, kind, tau_from_s=front.analysed_from_s, front_end_tail=front.kind == "low_pass",
+    fit = fit_terms(curve, kind, tau_from_s=front.analysed_from_s,
+                    front_end_tail=front.kind in ("low_pass", "sample_and_hold"),
                     terms=offered)
     graphical_above = graphical if above is curve else graphical_terms(above, kind)
     model = model_from_terms(graphical_above, fit, above, kind,
@@ -326,8 +334,11 @@ def _analyse_block(log, kind, data, axes, curves, deviations, confidence, dlpf_h
         data, log.sample_rate_hz, curves.tau_s, kind=k, segments=log.segments,
         confidence=confidence, alpha=curves.alpha) for k in deviations]
     hz, where = lowpass_setting(log, kind, dlpf_hz)
+    lsb, lsb_where = lsb_setting(log, kind)
     return [characterize_channel(curves.channel(i), f"{kind}_{axis}", kind, channel_statistics(data[:, i]),
-                                 [d.channel(i) for d in others], cutoff_hz=hz, setting_source=where)
+                                 [d.channel(i) for d in others], cutoff_hz=hz, setting_source=where,
+                                 lsb=lsb, lsb_source=lsb_where,
+                                 repeat_fraction=repeat_fraction(data[:, i], log.segments))
             for i, axis in enumerate(axes)]
 
 

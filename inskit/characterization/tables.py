@@ -35,6 +35,11 @@ def format_terms_table(char) -> str:
         fe = ch.front_end
         if fe is not None and fe.kind != "none":
             corner = f", equivalent first-order corner {fe.corner_hz:.3g} Hz" if fe.corner_hz else ""
+            if fe.hold_samples:
+                corner = f", held {fe.hold_samples} samples ({fe.hold_time_s:.3g} s)" + corner
+            if fe.quantization_step is not None:
+                corner = (f", quantization step {fe.quantization_step:.3g} "
+                          f"{'rad' if ch.kind == 'gyro' else 'm/s'}")
             setting = f", setting {fe.setting_hz:g} Hz ({fe.setting_source})" if fe.setting_hz else ""
             lines.append(f"  front end {fe.kind} at {fe.tau_from_s:.3g}-{fe.tau_to_s:.3g} s{corner}{setting}; "
                          f"fit and model from {fe.analysed_from_s:.3g} s")

@@ -52,10 +52,15 @@ def cut_warnings(log) -> list[str]:
 # ----------------------------------------------------------------------------- the recorder's CSV
 
 
-def test_recorder_csv_cut_at_every_byte_of_the_last_two_rows_keeps_every_complete_row(tmp_path):
+#: the MPU6050 recorder's key,value lines above its header (its chip settings)
+MPU_PREAMBLE = (("DLPF_CFG", 3), ("SMPLRT_DIV", 19), ("FS_SEL", 0), ("AFS_SEL", 0))
+
+
+@pytest.mark.parametrize("preamble", [(), MPU_PREAMBLE])
+def test_recorder_csv_cut_at_every_byte_of_the_last_two_rows_keeps_every_complete_row(tmp_path, preamble):
     full = tmp_path / "rec.csv"
     rows = recorder_rows()
-    with CanonicalCsvWriter(full) as w:  # the writer the MPU6050 recorder uses
+    with CanonicalCsvWriter(full, preamble=preamble) as w:  # the writer the MPU6050 recorder uses
         w.write_rows(rows)
     raw = full.read_bytes()
     cut_path = tmp_path / "cut.csv"
@@ -63,7 +68,7 @@ def test_recorder_csv_cut_at_every_byte_of_the_last_two_rows_keeps_every_complet
     assert len(offsets) > 2 * 100  # two rows of 8 long reprs
     for cut in offsets:
         cut_path.write_bytes(raw[:cut])
-        want = data_lines_before(raw[:cut])
+        want = data_lines_before(raw[:cut]) - len(preamble)
         log = read_csv(cut_path)
         assert log.samples == want, cut
         # t_s is the log's fit of the sample clock to the stamps: equal to 1e-9 s (the fit's
@@ -76,7 +81,7 @@ def test_recorder_csv_cut_at_every_byte_of_the_last_two_rows_keeps_every_complet
         if raw[cut - 1:cut] == b"\n":
             assert msgs == []  # cut between rows: nothing was cut short
         else:
-            assert len(msgs) == 1 and msgs[0].startswith(f"{cut_path}: line {want + 2}: last line cut "
+            assert len(msgs) == 1 and msgs[0].startswith(f"{cut_path}: line {want + 2 + len(preamble)}: last line cut "
                                                          "short (no line end, ")
             assert msgs[0].endswith("): dropped; the rows before it are kept")
 

@@ -135,3 +135,16 @@ def test_bad_input_errors(tmp_path):
         w.write_rows(np.zeros((1, 8)))
     with pytest.raises(InputError):
         CanonicalCsvWriter(tmp_path / "y.csv", flush_interval_s=0)
+
+
+def test_preamble_lines_are_read_back_as_the_header_metadata(tmp_path):
+    from inskit.io.csv import read_csv
+
+    path = tmp_path / "p.csv"
+    with CanonicalCsvWriter(path, ("t_s", "gyro_x_rad_s"), preamble=(("DLPF_CFG", 3), ("rate_hint", 0.5))) as w:
+        w.write_rows(np.column_stack([np.arange(200) / 50.0, np.random.default_rng(0).normal(0, 1e-3, 200)]))
+    assert path.read_text().splitlines()[:3] == ["DLPF_CFG,3", "rate_hint,0.5", "t_s,gyro_x_rad_s"]
+    assert read_csv(path).source.details["header"] == {"DLPF_CFG": "3", "rate_hint": "0.5"}
+    for bad in ((("two words", 1),), (("K", float("nan")),), (("K", True),), (("3", 1),)):
+        with pytest.raises(InputError, match="preamble line"):
+            CanonicalCsvWriter(tmp_path / "bad.csv", preamble=bad)

@@ -54,9 +54,22 @@ def index_source(first, n, *_):
 
 
 def read_csv(path):
+    """(header, data) of a recorded CSV, below its key,value preamble (read_preamble)."""
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
-    return rows[0], np.array([[float(x) for x in r] for r in rows[1:]]).reshape(-1, 8)
+    h = next(i for i, r in enumerate(rows) if r and r[0] == "t_s")
+    return rows[h], np.array([[float(x) for x in r] for r in rows[h + 1:]]).reshape(-1, 8)
+
+
+def read_preamble(path) -> dict:
+    """The key,value lines above a recorded CSV's header, as plain text parsing reads them."""
+    out = {}
+    with open(path, newline="") as f:
+        for r in csv.reader(f):
+            if r and r[0] == "t_s":
+                return out
+            out[r[0]] = int(r[1])
+    raise AssertionError(f"{path}: no header row")
 
 
 def decode_index(data, gyro_range_dps=250):
@@ -576,3 +589,29 @@ def test_recording_reads_back_through_the_csv_reader_with_its_gap(tmp_path):
     log = csvlog.read_csv(path)
     assert log.samples == s.samples and log.sample_rate_hz == 50.0
     assert [(g.index, g.missing_samples) for g in log.quality.gaps] == list(s.gaps)
+
+
+@pytest.mark.parametrize("rate,dlpf_hz,gyro_range_dps,accel_range_g", [
+    (50.0, 42, 250, 2), (200.0, 98, 1000, 8), (1000.0, None, 2000, 16), (100.0, 5, 500, 4)])
+def test_recording_says_which_filter_rate_and_ranges_made_it(tmp_path, rate, dlpf_hz, gyro_range_dps,
+                                                            accel_range_g):
+    """The preamble above the header holds the chip's DLPF_CFG, SMPLRT_DIV, FS_SEL and AFS_SEL:
+    the values of the datasheet tables (RM 4.2-4.5, written out above) and the ones in the
+    emulated chip's own registers after recording; the CSV reader keeps them."""
+    from inskit.io.csv.reader import read_csv as inskit_read_csv
+
+    clock = VirtualClock()
+    emu = EmulatedMpu6050(clock=clock, seed=2)
+    s, header, data = record(tmp_path, emu, clock, duration_s=2.0, sample_rate_hz=rate, dlpf_hz=dlpf_hz,
+                             gyro_range_dps=gyro_range_dps, accel_range_g=accel_range_g)
+    cfg = DLPF_TABLE[256 if dlpf_hz is None else dlpf_hz]
+    want = {"DLPF_CFG": cfg, "SMPLRT_DIV": round(gyro_output_rate(cfg) / rate) - 1,
+            "FS_SEL": sorted(GYRO_LSB_PER_DPS).index(gyro_range_dps),
+            "AFS_SEL": sorted(ACCEL_LSB_PER_G).index(accel_range_g)}
+    assert read_preamble(tmp_path / "rec.csv") == want
+    assert want == {"DLPF_CFG": emu.regs[CONFIG] & 0x07, "SMPLRT_DIV": emu.regs[SMPLRT_DIV],
+                    "FS_SEL": (emu.regs[GYRO_CONFIG] >> 3) & 3, "AFS_SEL": (emu.regs[ACCEL_CONFIG] >> 3) & 3}
+    assert header == HEADER and len(data) == s.samples == round(2.0 * rate)
+    log = inskit_read_csv(tmp_path / "rec.csv")
+    assert log.samples == s.samples
+    assert {k: int(v) for k, v in log.source.details["header"].items()} == want

@@ -19,7 +19,8 @@ What counts as cut, with ``n`` the header's field count:
   width of them all;
 * any last line without a line end under the header of inskit's own recorders
   (:data:`~inskit.io.csv.writer.CANONICAL_COLUMNS`, as :class:`~inskit.io.csv.writer.CanonicalCsvWriter`
-  writes it): that writer ends every row, so such a line was cut, maybe inside its last field.
+  writes it, under its ``key,value`` preamble if any): that writer ends every row, so such a line
+  was cut, maybe inside its last field.
 
 The choice left: in another writer's file, a last field cut between two digits of a number of
 varying length (``0.12`` of ``0.1234``) looks whole, and is kept. Dropping every unended last
@@ -92,7 +93,7 @@ def cut_reason(line: str, before: list[str], header: str, header_row: int, ncols
                   before[-_BEFORE:], d)
     if why:
         return f"no line end, its last field {last!r} {why}"
-    if header_row == 0 and header.strip() == _RECORDER_HEADER:
+    if header.strip() == _RECORDER_HEADER:  # below the recorder's key,value preamble, if any
         return (f"no line end, and the inskit recorder ends every row: its last field {last!r} "
                 "may be cut")
     return None

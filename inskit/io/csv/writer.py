@@ -9,7 +9,9 @@ with Python's shortest round-trip ``repr``, so ``float(text) == value`` exactly.
 from __future__ import annotations
 
 import errno
+import math
 import os
+import re
 import time
 from typing import Callable, Sequence
 
@@ -32,6 +34,21 @@ CANONICAL_COLUMNS = (
 )
 
 
+def _checked_preamble(path: str, preamble) -> list:
+    """The preamble's (key, number) pairs, refused when the CSV reader could not read them back
+    as ``key,value`` lines (a key of one word that is no number, a finite number)."""
+    out = []
+    for item in preamble:
+        key, value = item
+        if (not isinstance(key, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", key)
+                or isinstance(value, bool) or not isinstance(value, (int, float))
+                or not math.isfinite(value)):
+            raise InputError(f"cannot write {path}: preamble line {item!r} must be a word key and a "
+                             "finite number")
+        out.append((key, value))
+    return out
+
+
 #: fsync of a character device or pipe (``/dev/null``, ``/dev/stdout``) is refused: no error
 _NO_SYNC = frozenset({errno.EINVAL, errno.EROFS, errno.ENOTSUP})
 
@@ -52,6 +69,10 @@ class CanonicalCsvWriter:
     clock : callable
         Returns a monotonic time [s]; defaults to :func:`time.monotonic` (the recorder passes its own
         clock so that the policy follows a virtual clock in tests).
+    preamble : sequence of (str, int or float)
+        ``key,value`` lines written above the header row, the settings a recorder knows (the
+        MPU6050's ``DLPF_CFG``, ``SMPLRT_DIV``, ``FS_SEL``, ``AFS_SEL``); :func:`~inskit.io.csv.read_csv`
+        keeps them as ``source.details["header"]`` (docs/conventions.md §5).
 
     Notes
     -----
@@ -70,6 +91,7 @@ class CanonicalCsvWriter:
         *,
         flush_interval_s: float = 0.5,
         clock: Callable[[], float] | None = None,
+        preamble: Sequence[tuple[str, float]] = (),
     ) -> None:
         self.path = os.fspath(path)
         self.columns = tuple(columns)
@@ -79,6 +101,7 @@ class CanonicalCsvWriter:
             raise InputError(f"flush_interval_s must be positive, got {flush_interval_s}")
         self.flush_interval_s = float(flush_interval_s)
         self._clock = clock if clock is not None else time.monotonic
+        lines = [f"{key},{value!r}\n" for key, value in _checked_preamble(self.path, preamble)]
         directory = os.path.dirname(os.path.abspath(self.path))
         if not os.path.isdir(directory):
             raise MissingFileError(f"cannot write {self.path}: directory {directory} does not exist")
@@ -90,7 +113,7 @@ class CanonicalCsvWriter:
         self._pending: list[str] = []
         self._rows = 0
         self._closed = False
-        self._write_all((",".join(self.columns) + "\n").encode("ascii"))
+        self._write_all(("".join(lines) + ",".join(self.columns) + "\n").encode("ascii"))
         self._last_flush_s = self._clock()
 
     @property

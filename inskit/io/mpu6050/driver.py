@@ -243,6 +243,16 @@ class Mpu6050:
         self._pending_gap = 0
         self._reset_fifo()
 
+    def register_settings(self) -> tuple[tuple[str, int], ...]:
+        """The configuration fields as written and read back by :meth:`configure` (RM 4.2-4.5):
+        ``DLPF_CFG`` (CONFIG bits 2:0), ``SMPLRT_DIV``, ``FS_SEL`` (GYRO_CONFIG bits 4:3) and
+        ``AFS_SEL`` (ACCEL_CONFIG bits 4:3), in that order; what a recorder writes above its rows
+        so that the log says which filter and ranges made it (docs/datasheet-mpu6050.md §7)."""
+        if not self._gyro_scale:
+            raise ConfigError("the MPU6050 is not configured yet: call configure() first")
+        return (("DLPF_CFG", int(self.dlpf_cfg)), ("SMPLRT_DIV", int(self.smplrt_div)),
+                ("FS_SEL", _FS_SEL_BY_DPS[self.gyro_range_dps]), ("AFS_SEL", _AFS_SEL_BY_G[self.accel_range_g]))
+
     @staticmethod
     def _dlpf_cfg(dlpf_hz) -> int:
         if dlpf_hz is None:

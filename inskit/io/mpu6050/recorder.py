@@ -105,6 +105,8 @@ def record_mpu6050(
         Ignored with ``emulate=True``.
     out_path : str or os.PathLike
         CSV to write (columns ``t_s, gyro_*_rad_s, accel_*_m_s2, temp_c``); replaced if it exists.
+        Above the header, ``key,value`` lines give the chip's settings as read back from it:
+        ``DLPF_CFG``, ``SMPLRT_DIV``, ``FS_SEL``, ``AFS_SEL`` (:meth:`Mpu6050.register_settings`).
     address, sample_rate_hz, gyro_range_dps, accel_range_g, dlpf_hz
         See :meth:`Mpu6050.configure`; the rate must be achievable exactly [Hz].
     duration_s : float, optional
@@ -219,8 +221,9 @@ def _run(mpu: Mpu6050, out_path: str, duration_s, clock, progress) -> RecordSumm
     error: DeviceError | None = None
 
     # SIGINT/SIGTERM only set stop.signum: the batch in hand is written, then the file closed
-    with StopRequest() as stop, CanonicalCsvWriter(out_path, CANONICAL_COLUMNS,
-                                                   clock=clock.monotonic) as writer:
+    # the chip's filter and ranges above the rows: characterize takes the DLPF as the known front end
+    with StopRequest() as stop, CanonicalCsvWriter(out_path, CANONICAL_COLUMNS, clock=clock.monotonic,
+                                                   preamble=mpu.register_settings()) as writer:
         next_poll_s = clock.monotonic()
         try:
             while target is None or slot < target:
