@@ -15,12 +15,21 @@ characterized (``--static auto``) and the drift of the second half validated aga
 
 The same table follows for synthetic logs passed through a DLPF-like filter with known terms
 (tests/support/synth.front_end_log: N 1e-3 rad/s/sqrt(Hz), B 3e-4 rad/s (flicker), K 3e-5
-rad/s^2/sqrt(Hz), a 4 Hz two-pole Butterworth run at 80 Hz and read at 20 Hz; 12 h, so each half
-holds a decade of K), with the bounds of issue 14: N within 5 %, B within 25 %, K within 30 %. The
-"N model" column gives the model's N against the truth (synthetic) or against the graphical -1/2
-line (real logs); a model with no white density (cannot serve a filter) shows '-'.
+rad/s^2/sqrt(Hz), a 4 Hz two-pole Butterworth run at 80 Hz and read at 20 Hz), with the bounds of
+issue 14: N within 5 %, B within 25 %, K within 30 %. The "N model" column gives the model's N
+against the truth (synthetic) or against the graphical -1/2 line (real logs); a model with no white
+density (cannot serve a filter) shows '-'. "K sigma" is the fit's own 1-sigma of K, and on the
+synthetic logs the error of K in units of it (z).
 
-Run: PYTHONPATH=. python benchmarks/bench_real_models.py   (prints; asserts nothing; ~1-2 min)
+Why 16 h: K's error is what its standard error says (seeds 1000-1019 of 12-h logs: the spread of
+(K - truth) / sigma_K over the 58 axes with a fitted K was 1.17, mean +0.07; 40 seeds of 3-h logs,
+78 axes: 1.06, mean +0.40), and
+on a 6-h half that sigma is 11 % of K, so a 30 % bound sat at 2.6 sigma and one axis in about a
+hundred missed it with a correct fit (seed 2's gyro_y, -31 %, was -2.9 sigma). sigma_K falls as
+one over the square root of the record (more clusters at the K taus), so 8-h halves bring it to
+about 10 % and the bound to 3 sigma. The z column says it for each axis either way.
+
+Run: PYTHONPATH=. python benchmarks/bench_real_models.py   (prints; asserts nothing; ~1 min)
 """
 
 from __future__ import annotations
@@ -82,7 +91,7 @@ def slope_point_rule(curve):
 
 def _said(exc) -> str:
     """The first line of an error, with paths relative to the repository."""
-    return str(exc).splitlines()[0].replace(str(ROOT) + "/", "")[:160]
+    return str(exc).splitlines()[0].replace(str(ROOT) + "/", "")[:300]
 
 
 def _fmt(v, ref=None):
@@ -104,18 +113,26 @@ def _row(name, ch, truth=None):
     g = ch.graphical
     b = ch.fit.terms.bias_instability.value or g.bias_instability.value
     k = ch.fit.terms.random_walk.value
+    k_sig = ch.fit.terms.random_walk.sigma
     front = "none" if fe.kind == "none" else f"to {fe.tau_to_s:.3g} s"
     t = truth or {}
     n_model = ch.model.white_si_per_sqrt_hz or None  # 0: no white density (an incomplete model)
+    if k and k_sig:
+        k_sigma = f"{100 * k_sig / k:.0f}%" + (f" (z {(k - t['random_walk']) / k_sig:+.1f})" if truth else "")
+    else:
+        k_sigma = "-"
     return [name, ch.name, _fmt(n_model, t.get("white", g.white.value)), _fmt(g.white.value),
             _fmt(n_s), _fmt(b, t.get("bias_instability")), _fmt(b_s),
-            _fmt(k, t.get("random_walk")), _fmt(k_s), front, f"{ch.check.worst_ratio:.2f}",
+            _fmt(k, t.get("random_walk")), k_sigma, _fmt(k_s), front, f"{ch.check.worst_ratio:.2f}",
             "yes" if ch.check.follows else "NO", _fmt(ch.fit.reduced_chi2),
             "yes" if all(gm.correlation_time_s >= 20 / ch.curve.sample_rate_hz for gm in ch.model.gauss_markov)
             else "NO"]
 
 
-HEAD = ["log", "axis", "N model", "N graph", "N slope-pt", "B", "B slope-pt", "K", "K slope-pt",
+#: length of each synthetic log [h]: its 8-h halves put K's 1-sigma near 10 % (module docstring)
+HOURS = 16.0
+
+HEAD = ["log", "axis", "N model", "N graph", "N slope-pt", "B", "B slope-pt", "K", "K sigma", "K slope-pt",
         "front end", "worst ratio", "follows", "chi2/dof", "GM>=20 smp"]
 
 
@@ -123,7 +140,9 @@ def _validate(second, report_path, duration_s):
     model = load_model(report_path)
     cal = max(1.0, min(60.0, duration_s / 16))
     r = validate_drift(second, model, calibration_s=cal, static="auto")
-    return f"{'pass' if r.passed else 'FAIL'} (p = {r.p_value:.2g}, {len(r.horizons)} horizons, cal {cal:.3g} s)"
+    why = [w for w in r.warnings if w.startswith("the log's noise is not the model's")]
+    return (f"{'pass' if r.passed else 'FAIL'} (p = {r.p_value:.2g}, {len(r.horizons)} horizons, cal {cal:.3g} s)"
+            + (f"; {why[0]}" if why else ""))
 
 
 def real_table(tmp: Path):
@@ -150,7 +169,7 @@ def synthetic_table(tmp: Path, seeds=(0, 1, 2)):
     truth = {"white": 1e-3, "bias_instability": 3e-4, "random_walk": 3e-5}
     fs = 20.0
     for seed in seeds:
-        gyro = np.column_stack([synth.front_end_log(10 * seed + a, fs_hz=fs, hours=12.0, cutoff_hz=4.0)
+        gyro = np.column_stack([synth.front_end_log(10 * seed + a, fs_hz=fs, hours=HOURS, cutoff_hz=4.0)
                                 for a in range(3)])
         n = gyro.shape[0]
         t = np.arange(n) / fs
@@ -161,7 +180,7 @@ def synthetic_table(tmp: Path, seeds=(0, 1, 2)):
         rep = tmp / f"synthetic-{seed}.json"
         write_report(char, rep)
         rows += [_row(f"synthetic seed {seed}", ch, truth) for ch in char.channels]
-        verdicts.append(f"synthetic seed {seed}: validate: {_validate(logs[1], rep, 6 * 3600.0)}")
+        verdicts.append(f"synthetic seed {seed}: validate: {_validate(logs[1], rep, HOURS / 2 * 3600.0)}")
     return rows, verdicts
 
 

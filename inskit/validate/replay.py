@@ -265,14 +265,38 @@ def _default_horizon_samples(log, model, names, cal_n: int, calibration_s: float
         top = max(int(min(taus) * fs), hor_n[0])
         hor_n = np.unique(np.round(np.geomspace(hor_n[0], top, horizon_count)).astype(int))
     if hor_n.size == 0:
-        longest = max(b - a for a, b in log.segments)
-        need = min_windows * (cal_n + max(int(round(fs)), 10))
-        raise TooShortError(
-            f"{_where(log)}: too short to validate with a {calibration_s:g} s calibration: "
-            f"{min_windows} independent windows of calibration + 1 s need {need / fs:.4g} s of "
-            f"gap-free log, it has {longest / fs:.4g} s in its longest stretch; give a shorter "
-            "calibration_s or a longer log")
+        _refuse_too_short(log, cal_n, calibration_s, min_windows)
     return hor_n
+
+
+def refuse_short_log(log, calibration_s: float, min_windows: int) -> None:
+    """Refuse, before its static stretches are looked for, a log too short for the drift windows
+    as it is: cutting out the static stretches only shortens a log, and the reason to give is the
+    windows', not the at-rest test's (which needs five 1-s windows of its own). Arguments out of
+    range are left to :func:`validate_drift`'s checks, which name them."""
+    ok = (isinstance(calibration_s, (int, float, np.integer, np.floating)) and not isinstance(calibration_s, bool)
+          and math.isfinite(calibration_s) and calibration_s > 0
+          and isinstance(min_windows, (int, np.integer)) and not isinstance(min_windows, bool) and min_windows >= 1
+          and getattr(log, "segments", None))
+    if not ok:
+        return
+    _refuse_too_short(log, _calibration_samples(log, calibration_s), calibration_s, min_windows)
+
+
+def _refuse_too_short(log, cal_n: int, calibration_s: float, min_windows: int) -> None:
+    """Refuse a log whose gap-free stretches hold fewer than ``min_windows`` windows of the
+    calibration and the shortest default horizon (1 s), saying what they need."""
+    fs = float(log.sample_rate_hz)
+    lo = max(int(round(fs)), 10)
+    if count_windows(log.segments, cal_n + lo) >= min_windows:
+        return
+    longest = max(b - a for a, b in log.segments)
+    need = min_windows * (cal_n + lo)
+    raise TooShortError(
+        f"{_where(log)}: too short to validate with a {calibration_s:g} s calibration: "
+        f"{min_windows} independent windows of calibration + 1 s need {need / fs:.4g} s of "
+        f"gap-free log, it has {longest / fs:.4g} s in its longest stretch; give a shorter "
+        "calibration_s or a longer log")
 
 
 def _given_horizon_samples(log, horizons_s, cal_n: int, calibration_s: float,
@@ -408,6 +432,8 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
     _check_arguments(log, model, calibration_s=calibration_s, horizons_s=horizons_s,
                      horizon_count=horizon_count, min_windows=min_windows, significance=significance,
                      confidence=confidence)
+    if static != "require" and horizons_s is None:
+        refuse_short_log(log, calibration_s, min_windows)
     log, static_warnings = static_stretches(log, static)
     axes, models = _gyro_axes(log, model)
     # before the rest test, whose noise floor would be 0 rad/s

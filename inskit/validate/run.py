@@ -154,9 +154,11 @@ def run_validation(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
         check = validate_gravity(log, model, sensor=sensor or "mpu6050", significance=significance)
         return ValidationResult(drift=None, gravity=check, ekf=None, verdict=check.verdict)
     from .ekf import ekf_consistency
-    from .replay import validate_drift
+    from .replay import refuse_short_log, validate_drift
     from .static import static_stretches
 
+    if static != "require" and horizons_s is None:
+        refuse_short_log(log, calibration_s, min_windows)
     log, said = static_stretches(log, static)  # the EKF runs on the same stretches as the drift
     drift = validate_drift(log, model, calibration_s=calibration_s, horizons_s=horizons_s,
                            min_windows=min_windows, significance=significance, confidence=confidence)

@@ -39,3 +39,17 @@ def test_static_all_validates_the_stretches_and_require_refuses():
     assert any(w.startswith("validated all 2 static stretches") for w in res.drift.warnings)
     # no window spans the turn: the stretches are segments of their own
     assert res.drift.horizons[-1].windows >= 4
+
+
+def test_a_log_too_short_for_the_windows_is_refused_for_that_not_for_the_rest_test():
+    # 3.25 s at 100 Hz: four windows of a 1 s calibration + 1 s need 8 s, and the at-rest test's
+    # five 1-s windows would not fit either; the reason to give is the one that cannot be helped by
+    # static='require' (the windows), with the lengths in seconds
+    model = ImuErrorModel.from_characterization(
+        inskit.characterize(_log_with_a_turn(1), sensors=("gyro",), static="all"))
+    short = inskit.ImuLog(t_s=np.arange(325) / FS, sample_rate_hz=FS,
+                          gyro_rad_s=np.random.default_rng(3).normal(0.0, 2e-3, (325, 3)))
+    from inskit.errors import TooShortError
+    with pytest.raises(TooShortError, match=r"too short to validate with a 1 s calibration: 4 independent "
+                                            r"windows of calibration \+ 1 s need 8 s of gap-free log, it has 3\.25 s"):
+        run_validation(short, model, calibration_s=1.0, static="auto")
