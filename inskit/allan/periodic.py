@@ -19,7 +19,7 @@ than the 1e-3 family-wise point of chi-squared with the Welch estimate's equival
 freedom, 36 K^2 / (19 K - 1) for K Hann segments at 50 % overlap (Percival & Walden, *Spectral
 Analysis for Physical Applications*, 1993, eq. 292b; Welch, IEEE Trans. Audio Electroacoust.
 15(2), 1967), Bonferroni-corrected over the bins tested. The fit (:mod:`inskit.allan.fit`) then
-takes each line's AVAR as a column of its own (``docs/theory.md`` §11.5).
+takes each line's AVAR as a column of its own (``docs/theory.md`` §11.6).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Periodic disturbances: the sinusoid's AVAR in closed form, the spectral-line test, and the fit
-that carries a line as a column of its own (docs/theory.md §11.5).
+that carries a line as a column of its own (docs/theory.md §11.6).
 
 Synthetic logs here have the sensor's front end (a two-pole low-pass run faster and decimated,
 tests/support/synth.dlpf) and quantization to an LSB, as the real ones do."""

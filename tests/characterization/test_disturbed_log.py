@@ -2,7 +2,7 @@
 (tests/data/sunsided-sensor-fusion/unmoved-z-pointing-left, "disturbed x/z gyro").
 
 Its z gyro carries a tone near 31.7 Hz (the spectrum's line stands ~100 x over the floor) and its
-x gyro one near 20 Hz (docs/theory.md §11.5). Before the fit carried lines, the z gyro's reduced
+x gyro one near 20 Hz (docs/theory.md §11.6). Before the fit carried lines, the z gyro's reduced
 chi2 was 84 and the x gyro's model took the -1 fall of the tone as quantization from the graphical
 read-off, 2.6 x the measured ADEV at tau0."""
 

@@ -1,5 +1,5 @@
 """Does a model follow its curve? The true model of a record must, though one realization of an
-overlapping ADEV curve wanders off its expectation over whole runs of tau (docs/theory.md §11.4).
+overlapping ADEV curve wanders off its expectation over whole runs of tau (docs/theory.md §11.5).
 
 The records are seeded Monte Carlo draws of white noise through a low-pass front end and
 quantized to an LSB; the model is the truth, so every "does not follow" is a false alarm."""
