@@ -240,15 +240,11 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
     last = int(np.searchsorted(tau, min(tau[0] * 10**_SEARCH_DECADES, tau[-1] / 10.0), side="right"))
     last = max(0, min(last, len(tau) - 4))
 
-    def fit_from(e):
-        return fit_terms(curve, kind, tau_from_s=float(tau[e]), front_end_tail=True, terms=terms,
-                         periodic=periodic)
-
     cache = {}
 
     def ok(e):
         if e not in cache:
-            f = fit_from(e)
+            f = fit_terms(curve, kind, tau_from_s=float(tau[e]), front_end_tail=True, terms=terms, periodic=periodic)
             cache[e] = (_agrees(f, pts, e, t0), f)
         return cache[e][0]
 
