@@ -118,6 +118,7 @@ def _resync(buf, pos: int, end: int, w: Walk) -> int:
             nxt = _inner_start(buf, rec) if rec[0] == _CHUNK else rec[2]
             if nxt >= end or _at(buf, nxt, end, w, False) is not None:
                 return s
+        w.release(buf, lo, hi - 8)
         lo = hi - 8
     return end
 
@@ -162,7 +163,7 @@ def _walk(buf, pos: int, end: int, w: Walk) -> None:
             pos = q
             continue
         op, c, e = rec
-        w.tick(pos)
+        w.tick(pos, buf)
         if op == _MESSAGE:
             w.message(_u16(buf, c)[0], _u64(buf, c + 6)[0], bytes(buf[c + 22:e]))
             pos = e
@@ -217,7 +218,7 @@ def recover_mcap(path: Path, mm, size: int, progress) -> RecoveredBag:
     """Every intact message of an MCAP file (see the module's docstring)."""
     if mm[:len(_MAGIC)] != _MAGIC:
         raise FormatError(f"{path}: no MCAP magic at the start: not an MCAP file")
-    w = Walk(progress, size)
+    w = Walk(progress, size, mm)
     _walk(mm, len(_MAGIC), size, w)
     for cid, (topic, sid) in w.channels.items():
         if sid in w.schemas:

@@ -171,15 +171,16 @@ def _leaf_cells(pg: _Pages, start: int):
 def _candidates(mm, lo: int, hi: int, u: int) -> np.ndarray:
     """Offsets in ``[lo, hi)`` that could start a table leaf page: the type byte, a cell count
     the page can hold, a content start after the pointers and inside the page."""
-    b = np.frombuffer(mm, np.uint8, hi - lo + 8, lo) if hi + 8 <= len(mm) else \
-        np.frombuffer(mm, np.uint8, len(mm) - lo, lo)
+    n_bytes = min(hi - lo + 8, len(mm) - lo)
+    b = np.frombuffer(mm, np.uint8, n_bytes, lo)
     m = len(b) - 8
     if m <= 0:
         return np.empty(0, dtype=np.int64)
-    n = b[3:3 + m].astype(np.int32) << 8 | b[4:4 + m]
-    content = b[5:5 + m].astype(np.int32) << 8 | b[6:6 + m]
-    ok = (b[:m] == _LEAF) & (n > 0) & (8 + 2 * n <= content) & (content < u)
-    return lo + np.flatnonzero(ok)
+    k = np.flatnonzero(b[:m] == _LEAF)  # the type byte first: few positions are left
+    n = b[k + 3].astype(np.int32) << 8 | b[k + 4]
+    content = b[k + 5].astype(np.int32) << 8 | b[k + 6]
+    ok = (n > 0) & (8 + 2 * n <= content) & (content < u)
+    return lo + k[ok]
 
 
 def _zero_blocks(mm, lo: int, hi: int, page: int) -> int:
@@ -234,7 +235,7 @@ def _sqlite_tables(path: Path):
 
 def recover_sqlite(path: Path, mm, size: int, progress) -> RecoveredBag:
     """Every intact row of the messages table (see the module's docstring)."""
-    w = Walk(progress, size)
+    w = Walk(progress, size, mm)
     pg = _Pages(mm, size)
     rows: dict[int, tuple] = {}
     pages: list[int] = []  # where pages of message rows were found
@@ -252,7 +253,7 @@ def recover_sqlite(path: Path, mm, size: int, progress) -> RecoveredBag:
                 elif _is_topic(v):
                     carved_topics.setdefault(rowid, (v[1], v[2]))
         w.padding += _zero_blocks(mm, pos, hi, pg.page)
-        w.tick(hi)
+        w.tick(hi, mm)
         pos = hi
     topics, counts = _sqlite_tables(path)
     w.conns = topics if topics else carved_topics

@@ -26,6 +26,7 @@ says it; zeros-only stretches are counted as padding, not damage.
 from __future__ import annotations
 
 import bz2
+import mmap
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -123,7 +124,7 @@ class RecoveredBag:
 class Walk:
     """What a walk collects: connections, messages by connection id, index counts, damage."""
 
-    def __init__(self, progress=None, size: int = 0):
+    def __init__(self, progress=None, size: int = 0, mm=None):
         self.conns: dict[int, tuple[str, str]] = {}
         self.msgs: dict[int, list] = {}
         self.expected: dict[int, int] = {}
@@ -134,6 +135,19 @@ class Walk:
         self.schemas: dict[int, str] = {}  # MCAP: schema id -> message type
         self.last: int | None = None  # connection id of the last message kept (None: no message)
         self.progress, self.size, self._next = progress, size, _STEP
+        self.mm, self._released = mm, 0  # the file's mmap, and how far the walk gave it back
+
+    def release(self, buf, lo: int, hi: int) -> None:
+        """Give the kernel back the mmap's pages inside ``[lo, hi)`` (clean pages of a file:
+        read again if touched), so that walking or scanning a file costs memory bounded by a
+        few windows, not the file's size (a no-op on a decompressed chunk or without madvise)."""
+        dontneed = getattr(mmap, "MADV_DONTNEED", None)
+        if buf is not self.mm or dontneed is None or not hasattr(buf, "madvise"):
+            return
+        lo += -lo % mmap.PAGESIZE
+        hi -= hi % mmap.PAGESIZE
+        if hi - lo >= mmap.PAGESIZE:
+            buf.madvise(dontneed, lo, hi - lo)
 
     def message(self, conn: int, recv_ns: int, raw: bytes) -> None:
         self.msgs.setdefault(conn, []).append((recv_ns, raw))
@@ -152,6 +166,7 @@ class Walk:
         nonzero = 0
         for a in range(lo, hi, _STEP):
             nonzero += int(np.count_nonzero(np.frombuffer(buf, np.uint8, min(hi, a + _STEP) - a, a)))
+            self.release(buf, a, min(hi, a + _STEP))
         zeros = hi - lo - nonzero
         if not nonzero:
             self.padding += hi - lo
@@ -168,8 +183,11 @@ class Walk:
             self.suspect += 1
         self.last = None
 
-    def tick(self, pos: int) -> None:
+    def tick(self, pos: int, buf=None) -> None:
         if pos >= self._next:
+            if buf is not None and pos - _STEP > self._released:  # the walk is past them
+                self.release(buf, self._released, pos - _STEP)
+                self._released = pos - _STEP
             report(self.progress, min(pos, self.size), self.size, "B", "recovering")
             self._next = pos + _STEP
 
@@ -264,13 +282,17 @@ def _record(buf, pos: int, end: int):
     return op, fields, dstart, dstart + dlen
 
 
-def _resync_ros1(buf, pos: int, end: int) -> int:
+def _resync_ros1(buf, pos: int, end: int, w: Walk) -> int:
     """The first offset at or after ``pos`` where a valid record starts that is followed by
-    another valid record (or by the end); ``end`` when there is none."""
-    while True:
-        h = buf.find(b"op=", pos, end)
+    another valid record (or by the end); ``end`` when there is none. Searched a window at a
+    time, each window's pages given back after it."""
+    while pos < end:
+        stop = min(end, pos + _STEP)
+        h = buf.find(b"op=", pos, min(end, stop + 2))
         if h < 0:
-            return end
+            w.release(buf, pos, stop - _BACK)
+            pos = stop
+            continue
         if h >= 8 and _u32(buf, h - 4)[0] == 4:  # the op field is "op=X": 4 bytes
             for s in range(max(h - 8 - _BACK, 0), h - 7):
                 hlen = _u32(buf, s)[0]
@@ -281,6 +303,7 @@ def _resync_ros1(buf, pos: int, end: int) -> int:
                                         or (rec[0] == _CHUNK and _record(buf, rec[2], end))):
                     return s
         pos = h + 1
+    return end
 
 
 def _decompress(comp: bytes, data: bytes, size: int) -> bytes:
@@ -331,12 +354,12 @@ def _walk_ros1(buf, pos: int, end: int, w: Walk) -> None:
             if cut is not None and cut[0] in _NEEDS:  # the last record, cut short
                 w.truncated += end - pos
                 return
-            q = _resync_ros1(buf, pos + 1, end)
+            q = _resync_ros1(buf, pos + 1, end, w)
             w.skip(buf, pos, q)
             pos = q
             continue
         op, fields, dstart, dend = rec
-        w.tick(pos)
+        w.tick(pos, buf)
         if op == _MSGDATA:
             sec, nsec = struct.unpack("<II", fields[b"time"])
             w.message(_u32(fields[b"conn"])[0], sec * 1_000_000_000 + nsec, bytes(buf[dstart:dend]))
@@ -373,6 +396,6 @@ def recover_ros1(path: Path, mm, size: int, progress) -> RecoveredBag:
     """Every intact message of a ROS 1 bag (see the module's docstring)."""
     if mm[:len(_ROS1_MAGIC)] != _ROS1_MAGIC:
         raise FormatError(f"{path}: no '#ROSBAG V2.0' line at the start: not a ROS 1 bag (2.0)")
-    w = Walk(progress, size)
+    w = Walk(progress, size, mm)
     _walk_ros1(mm, len(_ROS1_MAGIC), size, w)
     return w.result(size)

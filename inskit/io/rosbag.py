@@ -261,9 +261,6 @@ def _recovered_topics(p: Path, progress, first: FormatError | None):
     files = [p] if p.is_file() else sorted(q for q in p.iterdir() if q.suffix.lower() in (".mcap", ".db3"))
     counts = _metadata_counts(p)
     walked = [_recover_file(f, progress) for f in files]
-    size = sum(w.size for w in walked)
-    padding = sum(w.damage.padding_bytes for w in walked)
-    damaged = sum(w.damage.damaged_bytes for w in walked)
     if not any(w.topics for w in walked):
         raise first or FormatError(f"{p}: no intact ROS bag record found")
     missing = sum(w.damage.missing_rows for w in walked)
@@ -271,9 +268,10 @@ def _recovered_topics(p: Path, progress, first: FormatError | None):
     if missing > found:
         raise _NotLocal(f"{p}: {missing} rows of the messages table are missing and {found} are intact: "
                           "the damage is not local, so nothing of it is trusted")
-    if damaged > (size - padding) / 2:
-        raise _NotLocal(f"{p}: {damaged} of the bag's {size - padding} non-zero bytes hold no intact "
-                          "record: the damage is not local, so nothing of it is trusted")
+    ranges = sum(w.damage.ranges for w in walked)
+    if ranges * _SPREAD > found:
+        raise _NotLocal(f"{p}: {ranges} damaged stretches among {found} intact messages: the damage is "
+                        "spread through the bag, not local, so nothing of it is trusted")
     merged: dict[str, list] = {}
     for w in walked:
         for t in w.topics:
@@ -315,6 +313,9 @@ def _recovered_topics(p: Path, progress, first: FormatError | None):
     return out, warns
 
 
+#: more damaged stretches than one per this many intact messages: the damage is not local
+_SPREAD = 20
+
 _REPAIR = {".bag": "`rosbag reindex`", ".mcap": "`mcap recover`", "": "sqlite3 .recover"}
 
 
@@ -332,6 +333,9 @@ def _read_walked(p: Path, topic: str | None, progress, first: FormatError | None
         recv, raws = recv[fits], [r for r, ok in zip(raws, fits) if ok]
     if not raws:
         raise first or FormatError(f"{p}: no intact message on {chosen.topic}")
+    if expected is not None and 2 * len(raws) < expected:
+        raise _NotLocal(f"{p}: {expected - len(raws)} of the {expected} messages on {chosen.topic} (the "
+                        "bag's own count) are lost to the damage: it is not local, so nothing of it is trusted")
     if expected is not None and expected > len(raws):
         warns.append(f"{chosen.topic}: {expected - len(raws)} of {expected} message(s) lost to the damage "
                      "(the count from the bag's own index)")
