@@ -175,15 +175,19 @@ def _walk(buf, pos: int, end: int, w: Walk) -> None:
             if comp == b"":
                 pos = start  # its records are walked like the file's own
                 continue
+            mark = w.mark()
             try:
                 inner = _decompress(comp, bytes(buf[start:e]), _u64(buf, c + 16)[0], _u32(buf, c + 24)[0])
             except Exception:  # a damaged compressed chunk: its messages are lost, counted
-                w.lost_chunks += 1
-                w.ranges += 1
-                w.damaged += e - start
+                w.lose_chunk(mark, e - start)
             else:
                 _walk(inner, 0, len(inner), w)
                 w.other()
+                # without a CRC (0: not written) damaged bytes may decompress: a record that does
+                # not walk or a message logged outside the chunk's own time range tells them
+                t0, t1 = _u64(buf, c)[0], _u64(buf, c + 8)[0]
+                if w.ranges != mark[1] or w.truncated != mark[5] or not _within(w, mark, t0, t1):
+                    w.lose_chunk(mark, e - start)
         elif op == _SCHEMA:
             name = _string(buf, c + 2, e)[0]
             w.schemas[_u16(buf, c)[0]] = name.decode(errors="replace")
@@ -198,6 +202,11 @@ def _walk(buf, pos: int, end: int, w: Walk) -> None:
                 pos += len(_MAGIC)
             continue
         pos = e
+
+
+def _within(w: Walk, mark: tuple, t0: int, t1: int) -> bool:
+    """Whether every message kept since ``mark`` was logged in ``[t0, t1]``."""
+    return all(t0 <= t <= t1 for c, v in w.msgs.items() for t, _ in v[mark[0].get(c, 0):])
 
 
 def _statistics(buf, c: int, e: int, w: Walk) -> None:

@@ -34,6 +34,7 @@ __all__ = ["screened"]
 
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _FOOTER_OP = 0x02
+_CHUNK_OP = 0x06
 _CHUNK = 1 << 20
 #: a zero tail shorter than this is left to the reader (SQLite pages, block alignment)
 _MIN_TAIL = 4096
@@ -56,8 +57,8 @@ def _zero_tail(f, size: int) -> int:
 
 
 def _mcap_end(f, path: Path, size: int, progress) -> tuple[int, bool]:
-    """(offset just past the closing magic of an MCAP file, whether a record of opcode 0 was
-    met), walking its records. The file's size when a record runs past its end (a file cut
+    """(offset just past the closing magic of an MCAP file, whether its records must be walked:
+    a record of opcode 0 was met, or a compressed chunk has no CRC), walking its records. The file's size when a record runs past its end (a file cut
     short) or at an opcode 0, which no MCAP record has (zeros or garbage inside the file: rosbags
     would read a length from them and allocate without bound, so the records are walked instead,
     :mod:`inskit.io._bag_mcap`)."""
@@ -66,20 +67,28 @@ def _mcap_end(f, path: Path, size: int, progress) -> tuple[int, bool]:
         raise FormatError(f"{path}: no MCAP magic at the start: not an MCAP file")
     p = len(_MCAP_MAGIC)
     next_report = _CHUNK
+    unchecked = False
     while p + 9 <= size:
         f.seek(p)
         op, length = struct.unpack("<BQ", f.read(9))
         if op == 0:
             return size, True
         if p + 9 + length > size:
-            return size, False  # a record cut by the end of the file: cut short, rosbags says so
+            return size, unchecked  # a record cut by the end of the file: cut short, rosbags says so
+        if op == _CHUNK_OP and length >= 32:
+            # a compressed chunk without its CRC (0: not written, as rosbags' own writer does):
+            # damaged bytes in it can decompress to wrong messages that rosbags would take; the
+            # walk checks each such chunk's records and times instead
+            head = f.read(32)
+            crc, clen = struct.unpack_from("<II", head, 24)
+            unchecked = unchecked or (crc == 0 and clen > 0)
         p += 9 + length
         if op == _FOOTER_OP:
-            return p + len(_MCAP_MAGIC), False
+            return p + len(_MCAP_MAGIC), unchecked
         if p >= next_report:
             report(progress, p, size, "B", "screening")
             next_report = p + _CHUNK
-    return size, False  # cut short: rosbags says so
+    return size, unchecked  # cut short: rosbags says so
 
 
 def _screen_file(path: Path, progress) -> tuple[int, int, bool]:

@@ -183,6 +183,23 @@ class Walk:
             self.suspect += 1
         self.last = None
 
+    def mark(self) -> tuple:
+        """The state before a compressed chunk is walked (see :meth:`lose_chunk`)."""
+        return ({c: len(v) for c, v in self.msgs.items()}, self.ranges, self.damaged, self.padding,
+                self.suspect, self.truncated)
+
+    def lose_chunk(self, mark: tuple, nbytes: int) -> None:
+        """Drop every message a compressed chunk gave since ``mark``: damage inside compressed
+        bytes spreads to everything decompressed after it (lz4 and zstd copy earlier output), and
+        where it starts cannot be told, so the chunk is lost whole and counted."""
+        lengths, self.ranges, self.damaged, self.padding, self.suspect, self.truncated = mark
+        for c, v in self.msgs.items():
+            del v[lengths.get(c, 0):]
+        self.lost_chunks += 1
+        self.ranges += 1
+        self.damaged += nbytes
+        self.last = None
+
     def tick(self, pos: int, buf=None) -> None:
         if pos >= self._next:
             if buf is not None and pos - _STEP > self._released:  # the walk is past them
@@ -370,15 +387,16 @@ def _walk_ros1(buf, pos: int, end: int, w: Walk) -> None:
             pos = dstart  # its records are walked like the file's own
             continue
         if op == _CHUNK:
+            mark = w.mark()
             try:
                 inner = _decompress(fields[b"compression"], bytes(buf[dstart:dend]), _u32(fields[b"size"])[0])
             except Exception:  # a damaged compressed chunk: its messages are lost, counted
-                w.lost_chunks += 1
-                w.ranges += 1
-                w.damaged += dend - dstart
+                w.lose_chunk(mark, dend - dstart)
             else:
                 _walk_ros1(inner, 0, len(inner), w)
                 w.other()
+                if w.ranges != mark[1] or w.truncated != mark[5]:  # decompressed, but damaged
+                    w.lose_chunk(mark, dend - dstart)
         elif op == _CONNECTION:
             topic = fields[b"topic"].decode(errors="replace")
             msgtype = _conn_data(bytes(buf[dstart:dend]))

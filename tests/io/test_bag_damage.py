@@ -166,3 +166,53 @@ def test_damage_that_is_not_local_is_refused_in_one_line(tmp_path, bag):
         _read(tmp_path, bag, blob)
     msg = str(e.value)
     assert "not local" in msg and "damaged" in msg and "\n" not in msg, msg
+
+
+def _chunks(kind: str, data: bytes, path) -> list[tuple[int, int, int, int]]:
+    """(start, end, first, last receive time [ns]) of each chunk of the clean file: for ROS 1 from
+    rosbags' own reading of the chunk info records, for MCAP from the chunk records' headers
+    (``message_start_time u64, message_end_time u64`` after ``opcode u8, length u64``, MCAP
+    specification), both independent of the reader under test."""
+    if kind == "ros1":
+        from rosbags.rosbag1 import Reader
+
+        with Reader(path) as r:
+            infos = sorted(r.chunk_infos, key=lambda c: c.pos)
+        ends = [c.pos for c in infos[1:]] + [len(data)]
+        return [(c.pos, e, c.start_time, c.end_time - 1) for c, e in zip(infos, ends)]
+    out, p = [], 8
+    while p + 9 <= len(data):
+        op, length = int(data[p]), int.from_bytes(data[p + 1:p + 9], "little")
+        if op == 0x06:
+            t0, t1 = (int.from_bytes(data[p + 9 + k:p + 17 + k], "little") for k in (0, 8))
+            out.append((p, p + 9 + length, t0, t1))
+        p += 9 + length
+    return out
+
+
+@pytest.mark.parametrize("kind,compression", [("ros1", "bz2"), ("ros1", "lz4"), ("mcap", "zstd")])
+def test_a_damaged_compressed_chunk_costs_its_messages_only(tmp_path, kind, compression):
+    n = 6000  # an MCAP chunk holds about 1 MiB: several chunks
+    rng = np.random.default_rng(41)
+    stamps = T0 + np.arange(n, dtype=np.int64) * 5_000_000
+    g, a = rng.normal(0, 0.01, (n, 3)), rng.normal(0, 0.05, (n, 3)) + [0, 0, 9.81]
+    path = write_bag(tmp_path / ("c.bag" if kind == "ros1" else "c"), {"/imu": (stamps, g, a, (np.zeros(9),) * 2)},
+                     kind=kind, compression=compression, chunk_bytes=64 << 10, receive_delay_ns=0)
+    storage = path if kind == "ros1" else next(path.glob("*.mcap"))
+    assert _kept(read_rosbag(storage), (stamps, g, a)) == set(range(n))  # undamaged: all of it
+    data = storage.read_bytes()
+    chunks = _chunks(kind, data, storage)
+    assert len(chunks) >= 3
+    lo, hi, t0, t1 = chunks[len(chunks) // 2]
+    at = (lo + hi) // 2  # inside its compressed bytes
+    junk = rng.integers(0, 256, 64, dtype=np.uint8).tobytes()
+    damaged = tmp_path / f"d{storage.suffix}"
+    damaged.write_bytes(data[:at] + junk + data[at + len(junk):])
+    log = read_rosbag(damaged)
+    kept = _kept(log, (stamps, g, a))
+    lost = set(np.flatnonzero((stamps >= t0) & (stamps <= t1)).tolist())
+    assert lost and kept == set(range(n)) - lost
+    text = " ".join(log.quality.warnings)
+    assert "1 compressed chunk(s) would not decompress" in text, text
+    m = re.search(r"(\d+) of (\d+) message\(s\) lost to the damage", text)
+    assert m and (int(m[1]), int(m[2])) == (len(lost), n), text

@@ -30,21 +30,31 @@ def _messages(store, stamps_ns, gyro, accel, frame, cov):
 
 
 def write_bag(path, topics, *, kind="ros1", frame="imu_link", extra_topics=(), receive_delay_ns=300_000,
-              receive_ns=None):
+              receive_ns=None, compression=None, chunk_bytes=None):
     """topics: {name: (stamps_ns, gyro (n,3) rad/s, accel (n,3) m/s^2, (gyro_cov9, accel_cov9))}.
 
     kind: "ros1" (.bag), "sqlite3" or "mcap" (a ROS 2 folder). Bag receive stamps are the header
     stamps plus ``receive_delay_ns`` (or ``receive_ns``, one array for every topic). extra_topics: names of std_msgs/String topics to add.
+    compression: "bz2" or "lz4" chunks (ros1), "zstd" chunks (mcap); chunk_bytes: a ROS 1 chunk's
+    size threshold (rosbags' default 1 MiB; an MCAP chunk is always about 1 MiB).
     """
     path = Path(path)
     store = get_typestore(Stores.ROS1_NOETIC if kind == "ros1" else Stores.ROS2_HUMBLE)
     if kind == "ros1":
         writer = Writer1(path)
         ser = store.serialize_ros1
+        if compression:
+            writer.set_compression(Writer1.CompressionFormat[compression.upper()])
+        if chunk_bytes:
+            writer.chunk_threshold = chunk_bytes
     else:
         plugin = StoragePlugin.MCAP if kind == "mcap" else StoragePlugin.SQLITE3
         writer = Writer2(path, version=9, storage_plugin=plugin)
         ser = store.serialize_cdr
+        if compression:
+            from rosbags.rosbag2 import CompressionFormat, CompressionMode
+
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat[compression.upper()])
     with writer:
         for name, (stamps, gyro, accel, cov) in topics.items():
             conn = writer.add_connection(name, IMU, typestore=store)
