@@ -126,7 +126,16 @@ def check_values(values: np.ndarray | None, limit: float, kind: str, where: str,
 SPIKE_STEPS = 50.0
 
 
-def stamp_spikes(t_s: np.ndarray) -> np.ndarray:
+def median_step(t_s: np.ndarray) -> float | None:
+    """The median of the positive finite steps of ``t_s`` [s] (None when there is none): the
+    step :func:`stamp_spikes` and :func:`out_of_place` judge by, computed once for both."""
+    with np.errstate(invalid="ignore"):
+        d = np.diff(np.asarray(t_s, dtype=np.float64))
+        pos = d[np.isfinite(d) & (d > 0)]
+    return float(np.median(pos)) if pos.size else None
+
+
+def stamp_spikes(t_s: np.ndarray, step: float | None = None) -> np.ndarray:
     """Mask of single records whose stamp is implausible against their neighbours.
 
     Record ``i`` is a spike when its two neighbours agree with each other (they advance by at
@@ -134,18 +143,18 @@ def stamp_spikes(t_s: np.ndarray) -> np.ndarray:
     the interval they span: one damaged stamp (a flipped bit), not a clock that runs backwards
     or a real gap (the neighbours of a gap disagree). The first and last records are judged by
     the two records next to them. Non-finite stamps are not spikes (dropped elsewhere).
+    ``step``: :func:`median_step` of ``t_s`` when the caller has it already.
     """
     t = np.asarray(t_s, dtype=np.float64)
     n = t.size
     out = np.zeros(n, dtype=bool)
     if n < 5:
         return out
-    with np.errstate(invalid="ignore"):
-        d = np.diff(t)
-        pos = d[np.isfinite(d) & (d > 0)]
-        if pos.size == 0:
+    if step is None:
+        step = median_step(t)
+        if step is None:
             return out
-        step = float(np.median(pos))
+    with np.errstate(invalid="ignore"):
         tol = SPIKE_STEPS * step
         lo, hi = t[:-2], t[2:]
         agree = (hi >= lo) & (hi - lo <= 4 * step)
@@ -159,22 +168,25 @@ def stamp_spikes(t_s: np.ndarray) -> np.ndarray:
     return out
 
 
-def out_of_place(t_s: np.ndarray, swaps: bool = True) -> np.ndarray:
+def out_of_place(t_s: np.ndarray, swaps: bool = True, step: float | None = None) -> np.ndarray:
     """Mask of single samples outside the interval of their two neighbours, which are in order
     and close (at most 4 median steps): a damaged stamp, even one too near to be a
     :func:`stamp_spikes` spike. With ``swaps``, two such samples side by side are taken for a
     swapped pair (delivered out of order, both stamps right) and left to be put in order; a
-    source that never reorders (one PX4 topic instance) passes ``swaps=False``."""
+    source that never reorders (one PX4 topic instance) passes ``swaps=False``. ``step``: the
+    :func:`median_step` of finite ``t_s`` when the caller has it (the same step: NaN steps are
+    not positive, and finite stamps have no infinite step)."""
     t = np.asarray(t_s, dtype=np.float64)
     out = np.zeros(t.size, dtype=bool)
     if t.size < 5:
         return out
     with np.errstate(invalid="ignore"):
-        d = np.diff(t)
-        pos = d[d > 0]
-        if pos.size == 0:
-            return out
-        step = float(np.median(pos))
+        if step is None:
+            d = np.diff(t)
+            pos = d[d > 0]
+            if pos.size == 0:
+                return out
+            step = float(np.median(pos))
         lo, mid, hi = t[:-2], t[1:-1], t[2:]
         agree = (hi >= lo) & (hi - lo <= 4 * step)
         out[1:-1] = agree & ((mid < lo) | (mid > hi))

@@ -60,6 +60,8 @@ def sample_index_label(i: int) -> str:
 
 
 def _check_finite(name: str, arr: np.ndarray, label: Callable[[int], str]) -> None:
+    if arr.size and np.isfinite(np.add.reduce(arr, axis=None)):
+        return  # a NaN or an inf makes the sum non-finite: one pass, no mask, on clean data
     bad = ~np.isfinite(arr)
     if bad.any():
         rows = np.nonzero(bad.reshape(arr.shape[0], -1).any(axis=1))[0]
@@ -72,6 +74,9 @@ def _check_finite(name: str, arr: np.ndarray, label: Callable[[int], str]) -> No
 
 def _check_temperature(temp: np.ndarray, label: Callable[[int], str]) -> None:
     lo, hi = TEMP_RANGE_C
+    t_min, t_max = (float(temp.min()), float(temp.max())) if temp.size else (lo, lo)
+    if lo <= t_min and t_max <= min(hi, IMU_HOTTEST_C):
+        return  # within range, and no median can be hotter than the hottest value
     bad = (temp < lo) | (temp > hi)
     if bad.any():
         i = int(np.argmax(bad))

@@ -146,12 +146,16 @@ def _sample_clock(h: np.ndarray, channels, min_samples: int, label: Label = _ind
     if not period > 0:
         raise TimestampError("sample-clock stamps do not advance; cannot derive a sample rate")
     span = float(h[-1] - h[0])
-    missing_steps = np.zeros(dt.size, dtype=np.int64)
+    # only the steps over GAP_FACTOR periods count missing samples: work on those alone (the
+    # same numbers as the whole-array expression, a few passes fewer over a long log)
+    at = np.zeros(0, dtype=np.int64)
+    lost = np.zeros(0, dtype=np.int64)
     for _ in range(3):
-        big = dt > GAP_FACTOR * period
-        missing_steps = np.where(big, np.rint(dt / period).astype(np.int64) - 1, 0)
-        missing_steps = np.maximum(missing_steps, 0)
-        period = span / (dt.size + int(missing_steps.sum()))
+        at = np.flatnonzero(dt > GAP_FACTOR * period)
+        lost = np.maximum(np.rint(dt[at] / period).astype(np.int64) - 1, 0)
+        period = span / (dt.size + int(lost.sum()))
+    missing_steps = np.zeros(dt.size, dtype=np.int64)
+    missing_steps[at] = lost
     return keep, period, missing_steps, dropped
 
 

@@ -38,7 +38,7 @@ from ..._frozen import ValueEquality
 from ...errors import FormatError, InskitError
 from ..log import ImuLog
 from ...units import RAD_PER_DEG
-from .dataflash_fast import DataflashFormat
+from .dataflash_fast import Columns, DataflashFormat
 from .dataflash_tables import OFFSET, LogTables, load_fast, load_pymavlink
 from .messages import DATAFLASH_NAME_RE as _NAME_RE
 from .messages import DATAFLASH_RANK as _RANK
@@ -292,6 +292,9 @@ def _read_tables(log: LogTables, path, message, imu, fast):
             out = np.empty((t_s.size, 3))
             for k, n in enumerate(names):
                 f = _factor(log, fmt, n, kind, warns)
+                if spec.rows is None and isinstance(cols, Columns):
+                    cols.convert_into(n, out[:, k], f)  # no float64 copy of the column first
+                    continue
                 out[:, k] = sel(cols[n]) if f == 1.0 else sel(cols[n]) * f
                 del cols[n]
             kw[kind] = out

@@ -569,6 +569,22 @@ class Columns(MutableMapping):
             self._done[name] = _convert(self._rec[f"f{i}"], self._format[i])
         return self._done[name]
 
+    def convert_into(self, name, out: np.ndarray, factor: float = 1.0) -> None:
+        """Write ``self[name] * factor`` (float64) into ``out`` and drop the column: a float
+        field goes from the packed records to ``out`` in one pass (the same values: the float32
+        to float64 cast is exact and the product is taken in float64)."""
+        if name in self._done or self._format[self._fields[name]] not in "fgd":
+            v = self[name]
+            out[...] = v if factor == 1.0 else v * factor
+        else:
+            raw = self._rec[f"f{self._fields[name]}"]
+            with np.errstate(invalid="ignore"):  # signalling NaNs in damaged logs: cast quietly
+                if factor == 1.0:
+                    out[...] = raw
+                else:
+                    np.multiply(raw, factor, out=out, dtype=np.float64)
+        del self[name]
+
     def __setitem__(self, name, value) -> None:
         self._done[name] = value
 

@@ -13,7 +13,7 @@ from ..log import ImuLog, SourceInfo
 from ..quality import make_log
 from .._errors import as_id as _as_id, named
 from ...limits import ACCEL_LIMIT_M_S2, GYRO_LIMIT_RAD_S
-from ..plausible import SPIKE_STEPS, out_of_place, stamp_spikes  # noqa: F401 (re-exported)
+from ..plausible import SPIKE_STEPS, median_step, out_of_place, stamp_spikes  # noqa: F401 (re-exported)
 from ..quality import TEMP_RANGE_C
 from .messages import TLOG_IMU_MESSAGES
 
@@ -129,6 +129,10 @@ def damaged_temperatures(temp: np.ndarray) -> np.ndarray:
     more than :data:`TEMP_JUMP_C` away from both neighbours, which agree with each other."""
     t = np.asarray(temp, dtype=np.float64)
     lo, hi = TEMP_RANGE_C
+    if t.size and lo <= t.min() and t.max() <= hi and t.max() - t.min() <= TEMP_JUMP_C:
+        # every value in range and none more than TEMP_JUMP_C from any other: nothing to mark
+        # (a NaN fails the comparisons and takes the full test)
+        return np.zeros(t.size, dtype=bool)
     with np.errstate(invalid="ignore"):
         out = np.isfinite(t) & ((t < lo) | (t > hi))
         if t.size >= 3:
@@ -147,19 +151,31 @@ def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_
     warnings = list(warnings)
     cols = [a for a in (gyro, accel) if a is not None]
     ok = np.isfinite(t_s)
-    spikes = stamp_spikes(np.where(ok, t_s, np.nan))
-    if not reorders:
+    finite = bool(ok.all())
+    stamps = t_s if finite else np.where(ok, t_s, np.nan)
+    # every stamp finite: both checks judge by the same median step, taken once (without a
+    # positive step, or under 5 stamps, neither marks anything)
+    step = median_step(stamps) if finite and stamps.size >= 5 else None
+    judged = step is not None or not finite
+    spikes = stamp_spikes(stamps, step=step) if judged else np.zeros(ok.size, dtype=bool)
+    if not reorders and judged:
         # a stream written in order (a DataFlash message type): one stamp outside the interval
         # of its two agreeing neighbours is damaged, even a few ms off; a clock that really
         # runs backwards moves its neighbours too and is left to the time base to refuse
-        spikes |= out_of_place(np.where(ok, t_s, np.nan), swaps=False)
+        spikes |= out_of_place(stamps, swaps=False, step=step)
     if spikes.any():
         first = int(np.flatnonzero(spikes)[0])
         warnings.append(f"{path}: {int(spikes.sum())} record(s) with a time stamp implausible "
                         f"against its neighbours dropped as damaged, first at record index "
                         f"{first} ({t_s[first]:.9g} s)")
         ok &= ~spikes
-    for a in cols:
+    # a clean array (every value finite and within its limit: NaN fails both comparisons)
+    # needs none of the column masks below: two reductions instead of a dozen passes
+    clean = [a.size == 0 or (a.max() <= limit and a.min() >= -limit)
+             for a, limit in ((gyro, GYRO_LIMIT_RAD_S), (accel, ACCEL_LIMIT_M_S2)) if a is not None]
+    for a, fine in zip(cols, clean):
+        if fine:
+            continue
         for k in range(a.shape[1]):  # column by column: a reduction over rows of 3 is slow
             ok &= np.isfinite(a[:, k])
     if temp is not None:
@@ -171,7 +187,7 @@ def finish(*, path, fmt, details, t_s, gyro=None, accel=None, temp=None, sample_
     absurd = np.zeros(ok.size, dtype=bool)
     with np.errstate(invalid="ignore"):  # NaN rows are already out
         for a, limit in ((gyro, GYRO_LIMIT_RAD_S), (accel, ACCEL_LIMIT_M_S2)):
-            if a is not None:
+            if a is not None and not (a.size == 0 or (a.max() <= limit and a.min() >= -limit)):
                 for k in range(a.shape[1]):
                     absurd |= np.abs(a[:, k]) > limit
     absurd &= ok
