@@ -21,6 +21,7 @@ from ..errors import ConfigError, InputError, TooShortError
 from ..model.imu import refuse_noise_free
 from ._sim import predicted_sigma_rad
 from ..characterization.motion import detect_motion
+from .noise import NoiseComparison, compare_noise
 from .static import static_stretches
 from .statistic import RatioTest, variance_ratio_test
 from .windows import count_windows, window_errors
@@ -87,6 +88,10 @@ class DriftValidation(ValueEquality):
     time_range : dict or None
         The part of the log used (``start_s``, ``end_s`` [s] from its first sample,
         ``first_sample_s`` [s] on the source's clock), None for the whole log.
+    noise : NoiseComparison or None
+        The log's own Allan deviation against the model's over the model's tau range up to the
+        longest horizon (:mod:`.noise`); where it departs and the verdict fails, ``warnings`` says
+        so. None when that range holds no averaging time.
     """
 
     verdict: str
@@ -106,6 +111,7 @@ class DriftValidation(ValueEquality):
     #: the part of the log used (:func:`inskit.io.timerange.time_range`): start_s, end_s [s] from
     #: its first sample, first_sample_s [s] on the source's clock; None for the whole log
     time_range: dict | None = None
+    noise: NoiseComparison | None = None
 
     @property
     def passed(self) -> bool:
@@ -259,14 +265,38 @@ def _default_horizon_samples(log, model, names, cal_n: int, calibration_s: float
         top = max(int(min(taus) * fs), hor_n[0])
         hor_n = np.unique(np.round(np.geomspace(hor_n[0], top, horizon_count)).astype(int))
     if hor_n.size == 0:
-        longest = max(b - a for a, b in log.segments)
-        need = min_windows * (cal_n + max(int(round(fs)), 10))
-        raise TooShortError(
-            f"{_where(log)}: too short to validate with a {calibration_s:g} s calibration: "
-            f"{min_windows} independent windows of calibration + 1 s need {need / fs:.4g} s of "
-            f"gap-free log, it has {longest / fs:.4g} s in its longest stretch; give a shorter "
-            "calibration_s or a longer log")
+        _refuse_too_short(log, cal_n, calibration_s, min_windows)
     return hor_n
+
+
+def refuse_short_log(log, calibration_s: float, min_windows: int) -> None:
+    """Refuse, before its static stretches are looked for, a log too short for the drift windows
+    as it is: cutting out the static stretches only shortens a log, and the reason to give is the
+    windows', not the at-rest test's (which needs five 1-s windows of its own). Arguments out of
+    range are left to :func:`validate_drift`'s checks, which name them."""
+    ok = (isinstance(calibration_s, (int, float, np.integer, np.floating)) and not isinstance(calibration_s, bool)
+          and math.isfinite(calibration_s) and calibration_s > 0
+          and isinstance(min_windows, (int, np.integer)) and not isinstance(min_windows, bool) and min_windows >= 1
+          and getattr(log, "segments", None))
+    if not ok:
+        return
+    _refuse_too_short(log, _calibration_samples(log, calibration_s), calibration_s, min_windows)
+
+
+def _refuse_too_short(log, cal_n: int, calibration_s: float, min_windows: int) -> None:
+    """Refuse a log whose gap-free stretches hold fewer than ``min_windows`` windows of the
+    calibration and the shortest default horizon (1 s), saying what they need."""
+    fs = float(log.sample_rate_hz)
+    lo = max(int(round(fs)), 10)
+    if count_windows(log.segments, cal_n + lo) >= min_windows:
+        return
+    longest = max(b - a for a, b in log.segments)
+    need = min_windows * (cal_n + lo)
+    raise TooShortError(
+        f"{_where(log)}: too short to validate with a {calibration_s:g} s calibration: "
+        f"{min_windows} independent windows of calibration + 1 s need {need / fs:.4g} s of "
+        f"gap-free log, it has {longest / fs:.4g} s in its longest stretch; give a shorter "
+        "calibration_s or a longer log")
 
 
 def _given_horizon_samples(log, horizons_s, cal_n: int, calibration_s: float,
@@ -402,6 +432,8 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
     _check_arguments(log, model, calibration_s=calibration_s, horizons_s=horizons_s,
                      horizon_count=horizon_count, min_windows=min_windows, significance=significance,
                      confidence=confidence)
+    if static != "require" and horizons_s is None:
+        refuse_short_log(log, calibration_s, min_windows)
     log, static_warnings = static_stretches(log, static)
     axes, models = _gyro_axes(log, model)
     # before the rest test, whose noise floor would be 0 rad/s
@@ -427,10 +459,16 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
                          f"{', '.join(empty)} (no noise term): there is nothing to validate")
     horizons, errors, p_family = _test_horizons(log, axes, hor_n, sig_h, cal_n, confidence,
                                                 significance)
+    noise = compare_noise(log, axes, models, names, float(hor_s[-1]))
+    if p_family < significance and noise is not None and noise.findings():
+        # the first question after a failed verdict: is the log's noise the model's at all?
+        warnings.append("the log's noise is not the model's: " + "; ".join(noise.findings())
+                        + ": the log carries noise or motion the model does not (a rate signal the "
+                        "at-rest test did not see, another pose or state of the sensor, another sensor)")
     return DriftValidation(
         verdict="pass" if p_family >= significance else "fail", p_value=float(p_family),
         significance=float(significance), axes=names, horizons=horizons, calibration_s=float(cal_s),
         sample_rate_hz=fs, duration_s=float(log.duration_s), curve_time_s=t_curve,
         curve_sigma_rad=curve, window_errors_rad=tuple(errors), log_path=log.source.path,
         model_path=str(getattr(model, "report_path", "") or ""), warnings=tuple(warnings),
-        time_range=_time_range(log))
+        time_range=_time_range(log), noise=noise)
