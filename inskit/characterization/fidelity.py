@@ -15,7 +15,7 @@ from ..io.mpu6050.registers import DLPF_CFG_BY_ACCEL_BW_HZ, DLPF_CFG_BY_GYRO_BW_
 from ..io.presets import accel_lsb_per_m_s2, gyro_lsb_per_rad_s, load_preset
 
 __all__ = ["MIN_ANALYSED_SPAN", "incomplete_reason", "lowpass_setting", "lsb_setting", "misfit_warning",
-           "model_warnings", "other_sensor_hint", "refuse_empty_models", "repeat_fraction"]
+           "model_warnings", "other_sensor_hint", "refuse_empty_models", "repeat_fraction", "value_grid"]
 
 
 def other_sensor_hint(log, bad_kinds: set) -> str:
@@ -113,13 +113,42 @@ def lowpass_setting(log, kind: str, dlpf_hz: Optional[float]):
     return None, None
 
 
-def lsb_setting(log, kind: str):
+#: samples of each axis the value grid is read from (a static log repeats its values long before)
+_GRID_SAMPLES = 100_000
+#: a grid's step must leave every sample within this fraction of a step of a whole multiple
+_GRID_TOLERANCE = 0.01
+#: more steps than this from zero is no converter's count (a 24-bit one has 2^23)
+_GRID_MAX_COUNT = 2**23
+
+
+def value_grid(x) -> Optional[float]:
+    """The step every value of ``x`` is a whole multiple of (the converter's LSB of a log of
+    scaled counts, written in any unit), or None: the least difference between distinct values,
+    refined by least squares over the counts it gives, accepted when every sample lies within
+    1 % of a step of a whole multiple. Floats of a filtered output lie on no such grid."""
+    x = np.asarray(x, dtype=float)[:_GRID_SAMPLES]
+    x = x[np.isfinite(x)]
+    u = np.unique(x)
+    if u.size < 8:
+        return None
+    first = float(np.min(np.diff(u)))
+    k = np.round(x / first)
+    if not first > 0 or np.max(np.abs(k)) > _GRID_MAX_COUNT or not np.any(k):
+        return None
+    step = float(np.sum(k * x) / np.sum(k * k))
+    off = np.abs(x / step - np.round(x / step))
+    return step if step > 0 and float(np.max(off)) <= _GRID_TOLERANCE else None
+
+
+def lsb_setting(log, kind: str, data=None):
     """(rate LSB [rad/s or m/s^2], where from) of the log's converter, or (None, None).
 
     An MPU6050 ``FS_SEL``/``AFS_SEL`` in a CSV header (what inskit's recorder writes), or a log of
     raw counts scaled with a sensor preset at a known range (``<kind>_unit`` lsb and
     ``gyro_range_dps``/``accel_range_g`` in the source details): one count of the preset's
-    sensitivity at that range (docs/datasheet-mpu6050.md §2, §3)."""
+    sensitivity at that range (docs/datasheet-mpu6050.md §2, §3). Else, with the sensor's
+    columns ``data``, the one :func:`value_grid` all its axes share (a log of scaled counts
+    written in deg/s or g)."""
     det = log.source.details or {}
     head = {str(k).strip().upper(): v for k, v in dict(det.get("header") or {}).items()}
     field, option = ("FS_SEL", "gyro_range_dps") if kind == "gyro" else ("AFS_SEL", "accel_range_g")
@@ -135,11 +164,20 @@ def lsb_setting(log, kind: str):
             rng = det[option]
             where = f"raw counts at ±{rng:g} {'deg/s' if kind == 'gyro' else 'g'} ({log.source.sensor} preset)"
         else:
-            return None, None
+            return _shared_grid(data)
         per_si = gyro_lsb_per_rad_s(preset, rng) if kind == "gyro" else accel_lsb_per_m_s2(preset, rng)
     except (ConfigError, ValueError, IndexError, KeyError):  # a header value no MPU6050 has
         return None, None
     return 1.0 / per_si, where
+
+
+def _shared_grid(data):
+    if data is None:
+        return None, None
+    steps = [value_grid(data[:, i]) for i in range(data.shape[1])]
+    if not steps or any(st is None for st in steps) or max(steps) > min(steps) * (1 + 1e-6):
+        return None, None
+    return float(np.median(steps)), f"the log's values (every sample of its {len(steps)} axes a whole multiple of it)"
 
 
 def repeat_fraction(data, segments) -> float:

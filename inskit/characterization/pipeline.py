@@ -334,7 +334,7 @@ def _analyse_block(log, kind, data, axes, curves, deviations, confidence, dlpf_h
         data, log.sample_rate_hz, curves.tau_s, kind=k, segments=log.segments,
         confidence=confidence, alpha=curves.alpha) for k in deviations]
     hz, where = lowpass_setting(log, kind, dlpf_hz)
-    lsb, lsb_where = lsb_setting(log, kind)
+    lsb, lsb_where = lsb_setting(log, kind, data)
     return [characterize_channel(curves.channel(i), f"{kind}_{axis}", kind, channel_statistics(data[:, i]),
                                  [d.channel(i) for d in others], cutoff_hz=hz, setting_source=where,
                                  lsb=lsb, lsb_source=lsb_where,

@@ -72,3 +72,26 @@ def test_px4_log_without_the_parameters_is_found_from_the_curve():
         assert 0 < fe.corner_hz < nyquist_hz  # a corner the log's rate can show
         assert fe.tau_from_s == pytest.approx(ch.curve.tau_s[0]) and fe.analysed_from_s > fe.tau_to_s
         assert not any(g.correlation_time_s < 20 / char.sample_rate_hz for g in ch.model.gauss_markov)
+
+
+def test_lsb_read_from_the_value_grid_of_a_log_in_deg_s_and_g():
+    """The sunsided MPU6050 log is written in deg/s and g with no range: its values lie on the
+    grid of one count, which is the datasheet's sensitivity at ±250 deg/s (131 LSB/(deg/s)) for
+    the gyro and at ±8 g (4096 LSB/g, AFS_SEL = 2) for the accelerometer."""
+    char = inskit.characterize(DATA / "sunsided-sensor-fusion" / "unmoved-with-x-pointing-forward-10min"
+                               / "mpu6050.csv")
+    for ch in char.channels:
+        fe = ch.front_end
+        want = math.radians(1 / GYRO_LSB_PER_DPS) if ch.kind == "gyro" else G0 / 4096.0
+        assert fe.lsb == pytest.approx(want, rel=1e-6) and "whole multiple" in fe.lsb_source
+        assert fe.kind == "none" and fe.lsb_white_fraction < 1e-3
+
+
+def test_filtered_floats_lie_on_no_grid():
+    from inskit.characterization.fidelity import value_grid
+
+    char = inskit.characterize(ULOG, static="auto")
+    assert all(ch.front_end.lsb is None for ch in char.channels)
+    rng = np.random.default_rng(0)
+    assert value_grid(rng.normal(0, 1e-3, 1000)) is None
+    assert value_grid(np.round(rng.normal(0, 10, 1000)) * 0.37) == pytest.approx(0.37)
