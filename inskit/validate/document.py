@@ -76,6 +76,7 @@ def validation_to_dict(result, ekf=None) -> dict:
             "horizon_s": _num(h.horizon_s),
             "windows": int(h.windows),
             "degrees_of_freedom": int(t.dof),
+            "effective_degrees_of_freedom": _q(t.effective_dof, "1"),
             "variance_ratio": _q(t.ratio, "1"),
             "variance_ratio_interval": {"low": _num(t.low), "high": _num(t.high), "unit": "1",
                                         "confidence": _num(t.confidence)},
@@ -83,6 +84,7 @@ def validation_to_dict(result, ekf=None) -> dict:
             "accepted": bool(h.accepted),
             "predicted_sigma": _per_axis(axes, h.predicted_sigma_rad, "rad"),
             "measured_rms": _per_axis(axes, h.measured_rms_rad, "rad"),
+            "prediction_relative_sd": _per_axis(axes, h.prediction_rel_sd or (0.0,) * len(axes), "1"),
         })
     return {
         "schema": SCHEMA,
@@ -93,8 +95,11 @@ def validation_to_dict(result, ekf=None) -> dict:
         "statistic": {
             "name": "variance ratio per horizon, Bonferroni over horizons",
             "description": ("R(h) = mean over windows and axes of (theta / sigma_predicted(h))^2; "
-                            "nu R ~ chi^2_nu under the model, nu = axes x independent windows; the "
-                            "family p-value is min(1, J min_j p_j) over the J horizons"),
+                            "nu R ~ chi^2_nu under the model, nu = axes x independent windows; with "
+                            "the prediction's own relative variance delta^2 per axis, nu_eff R ~ "
+                            "chi^2_nu_eff, nu_eff = 2 / Var R (Satterthwaite); the family p-value is "
+                            "min(1, J min_j p_j) over the J horizons"),
+            "prediction_uncertainty": getattr(result, "prediction_uncertainty", ""),
             "p_value": _q(result.p_value, "1"),
             "significance": _q(result.significance, "1"),
         },

@@ -23,7 +23,8 @@ from ._sim import predicted_sigma_rad
 from ..characterization.motion import detect_motion
 from .noise import NoiseComparison, compare_noise
 from .static import static_stretches
-from .statistic import RatioTest, variance_ratio_test
+from .statistic import RatioTest, effective_dof, variance_ratio_test
+from .uncertainty import report_relative_variance
 from .windows import count_windows, window_errors
 
 __all__ = ["DriftValidation", "HorizonResult", "validate_drift"]
@@ -49,6 +50,9 @@ class HorizonResult:
         RMS of the measured errors per axis over the windows [rad].
     accepted : bool
         The model is not rejected at this horizon (p-value >= significance / J).
+    prediction_rel_sd : tuple of float
+        Per axis, the relative std delta of the predicted drift *variance* that the characterized
+        curve allows (:mod:`.uncertainty`) [1]; zeros for a model taken as exact.
     """
 
     horizon_s: float
@@ -57,6 +61,7 @@ class HorizonResult:
     predicted_sigma_rad: tuple[float, ...]
     measured_rms_rad: tuple[float, ...]
     accepted: bool
+    prediction_rel_sd: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,6 +93,9 @@ class DriftValidation(ValueEquality):
     time_range : dict or None
         The part of the log used (``start_s``, ``end_s`` [s] from its first sample,
         ``first_sample_s`` [s] on the source's clock), None for the whole log.
+    prediction_uncertainty : str
+        Where the predictions' own uncertainty came from (the report's Allan curves), or why the
+        model was taken as exact.
     noise : NoiseComparison or None
         The log's own Allan deviation against the model's over the model's tau range up to the
         longest horizon (:mod:`.noise`); where it departs and the verdict fails, ``warnings`` says
@@ -112,6 +120,7 @@ class DriftValidation(ValueEquality):
     #: its first sample, first_sample_s [s] on the source's clock; None for the whole log
     time_range: dict | None = None
     noise: NoiseComparison | None = None
+    prediction_uncertainty: str = ""
 
     @property
     def passed(self) -> bool:
@@ -360,7 +369,7 @@ def _predictions(models, axes, hor_s, t_curve, cal_s: float, fs: float):
             np.column_stack([predict(i)[1] for i in axes]))
 
 
-def _test_horizons(log, axes, hor_n, sig_h, cal_n: int, confidence: float, significance: float):
+def _test_horizons(log, axes, hor_n, sig_h, rel_var, cal_n: int, confidence: float, significance: float):
     """Each horizon's variance-ratio test; the Bonferroni family p-value over them."""
     fs = float(log.sample_rate_hz)
     results, errors, pvals = [], [], []
@@ -368,16 +377,18 @@ def _test_horizons(log, axes, hor_n, sig_h, cal_n: int, confidence: float, signi
         theta = window_errors(log.gyro_rad_s[:, axes], log.segments, fs, cal_n, int(n))
         sigma = sig_h[j]
         z2 = (theta / sigma) ** 2
-        test = variance_ratio_test(float(z2.sum()), int(z2.size), confidence)
+        nu_eff = effective_dof(theta.shape[0], rel_var[j])
+        test = variance_ratio_test(float(z2.sum()), int(z2.size), confidence, effective_dof=nu_eff)
         pvals.append(test.p_value)
-        results.append((n / fs, theta.shape[0], test, sigma, np.sqrt(np.mean(theta**2, axis=0))))
+        results.append((n / fs, theta.shape[0], test, sigma, np.sqrt(np.mean(theta**2, axis=0)), rel_var[j]))
         errors.append(theta)
     level = significance / len(hor_n)
     horizons = tuple(HorizonResult(horizon_s=float(h), windows=int(m), test=t,
                                    predicted_sigma_rad=tuple(float(s) for s in sig),
                                    measured_rms_rad=tuple(float(r) for r in rms),
-                                   accepted=bool(t.p_value >= level))
-                     for h, m, t, sig, rms in results)
+                                   accepted=bool(t.p_value >= level),
+                                   prediction_rel_sd=tuple(float(math.sqrt(d)) for d in rel))
+                     for h, m, t, sig, rms, rel in results)
     return horizons, errors, min(1.0, len(hor_n) * min(pvals))
 
 
@@ -457,7 +468,8 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
     if empty:
         raise InputError(f"the model ({model.report_path or 'in memory'}) predicts no drift for "
                          f"{', '.join(empty)} (no noise term): there is nothing to validate")
-    horizons, errors, p_family = _test_horizons(log, axes, hor_n, sig_h, cal_n, confidence,
+    rel_var, uncertainty = report_relative_variance(model, names, hor_s, cal_s)
+    horizons, errors, p_family = _test_horizons(log, axes, hor_n, sig_h, rel_var, cal_n, confidence,
                                                 significance)
     noise = compare_noise(log, axes, models, names, float(hor_s[-1]))
     if p_family < significance and noise is not None and noise.findings():
@@ -471,4 +483,4 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
         sample_rate_hz=fs, duration_s=float(log.duration_s), curve_time_s=t_curve,
         curve_sigma_rad=curve, window_errors_rad=tuple(errors), log_path=log.source.path,
         model_path=str(getattr(model, "report_path", "") or ""), warnings=tuple(warnings),
-        time_range=_time_range(log), noise=noise)
+        time_range=_time_range(log), noise=noise, prediction_uncertainty=uncertainty)
