@@ -22,6 +22,7 @@ import numpy as np
 
 from ._points import curve_points, nonnegative_lstsq
 from .covariance import estimate_correlation, rate_spectrum
+from .edf import edf_greenhall
 from .periodic import line_avar
 from .terms import (AVAR_BASIS, NO_POINTS, TERM_NAMES, DroppedTerm, FitResult, NoiseTerms, TermEstimate,
                     absent_term, term_units)
@@ -46,6 +47,12 @@ _MIN_SHARE = 0.5
 _MIN_SHARE_B = 1.0 / 3.0
 
 
+#: the power-law exponent (fractional frequency) of each term's noise, for its edf (IEEE 952 C;
+#: NIST SP 1065 Table 5): white angle = white PM, white rate = white FM, flicker FM, random-walk FM;
+#: the ramp, a drift, is counted with the random walk
+_MODEL_ALPHA = {"quantization": 2, "white": 0, "bias_instability": -1, "random_walk": -2, "ramp": -2}
+
+
 def _min_share(col: int) -> float:
     return _MIN_SHARE_B if col == TERM_NAMES.index("bias_instability") else _MIN_SHARE
 
@@ -67,9 +74,10 @@ def _name(col: int) -> str:
 class _Gls:
     """The whitened problem of one curve: design, data, and the covariance from a model."""
 
-    def __init__(self, tau, v, rel_v, m, n_terms, t0, lowpass_pole, lines=()):
+    def __init__(self, tau, v, rel_v, m, n_terms, t0, lowpass_pole, lines=(), alpha=None, overlapping=True):
         self.tau, self.v, self.rel_v = tau, v, rel_v
         self.m, self.n_terms, self.t0, self.pole = m, n_terms, t0, lowpass_pole
+        self.alpha, self.overlapping = alpha, overlapping
         # the five terms, then the tail of a low-pass front end: AVAR = N^2/tau - N^2 c/tau^2,
         # then one column per periodic line (its AVAR per unit squared amplitude)
         line_cols = [line_avar(m, ln.frequency_hz, t0, ln.bin_hz) for ln in lines]
@@ -89,6 +97,31 @@ class _Gls:
         # a tiny ridge keeps the Cholesky factor of nearly collinear neighbours finite
         cov[np.diag_indices_from(cov)] *= 1.0 + 1e-6
         return np.linalg.cholesky(cov)
+
+    def use_model_edf(self, coef_all) -> None:
+        """Rescale the points' standard deviations to the noise the model says makes up each
+        tau, instead of the one type identified from the samples at each tau: the lag-1
+        identification of a few dozen clusters flips at random (white FM read as flicker PM
+        gives 5 x the edf, an interval sqrt(5) too narrow), and one such point dominates chi2.
+        The relative variance 2/edf of a point becomes the share-weighted mean of those of its
+        terms' noise types (Greenhall's edf for each alpha, on one stretch of as many terms)."""
+        if self.alpha is None:
+            return
+        parts = np.where(self.full[:, :_TAIL] * coef_all[None, :_TAIL] > 0,
+                         self.full[:, :_TAIL] * coef_all[None, :_TAIL], 0.0)
+        total = parts.sum(axis=1)
+        if not np.any(total > 0):
+            return
+        scale = np.ones(len(self.tau))
+        for i, (a_id, m, nt) in enumerate(zip(self.alpha, self.m, self.n_terms)):
+            if not total[i] > 0:
+                continue
+            n_phase = int(nt + 2 * m)
+            inv = sum(parts[i, c] / total[i] / edf_greenhall(_MODEL_ALPHA[TERM_NAMES[c]], int(m), n_phase,
+                                                                self.overlapping)
+                      for c in range(_TAIL) if parts[i, c] > 0)
+            scale[i] = math.sqrt(edf_greenhall(int(a_id), int(m), n_phase, self.overlapping) * inv)
+        self.rel_v = self.rel_v * scale
 
     def shares(self, cols, coef) -> np.ndarray:
         """The largest fraction of the model AVAR each column holds over the points."""
@@ -150,7 +183,11 @@ def _select(gls, offered, lines=()):
     lines = list(lines)
     if not offered:
         return [], np.zeros(0), float("nan"), None, None, []
-    _, _, _, chol = gls.solve(offered + lines, None, passes=_PASSES)
+    coef0, _, _, _ = gls.solve(offered + lines, None, passes=_PASSES)
+    full0 = np.zeros(gls.ncols)
+    full0[offered + lines] = coef0
+    gls.use_model_edf(full0)
+    _, _, _, chol = gls.solve(offered + lines, None, passes=2)
     best_with = {a: None for a in offered}   # the best score of a valid subset holding the term
     weak_share = {a: 0.0 for a in offered}
     positive = set()
@@ -310,7 +347,10 @@ def fit_terms(curve, kind: str, *, tau_from_s: Optional[float] = None, lowpass_p
     # a line needs points of its own: with too few, the strongest ones only (they come sorted)
     room = len(tau) - len(terms) - (1 if front_end_tail else 0) - 2
     periodic = tuple(periodic)[:max(room, 0)]
-    gls = _Gls(tau, v, rel_v, m_all[idx], nt_all[idx], t0, lowpass_pole, periodic)
+    alpha = getattr(curve, "alpha", None)
+    alpha = None if alpha is None else np.asarray(alpha, dtype=float).reshape(-1)[idx]
+    gls = _Gls(tau, v, rel_v, m_all[idx], nt_all[idx], t0, lowpass_pole, periodic, alpha=alpha,
+               overlapping=bool(getattr(curve, "overlapping", True)))
     active = [TERM_NAMES.index(n) for n in terms] + ([_TAIL] if front_end_tail else [])
     line_cols = [_TAIL + 1 + j for j in range(len(periodic))]
     dropped: list[DroppedTerm] = [DroppedTerm(n, "not_fitted", "not offered to the fit")

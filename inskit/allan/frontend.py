@@ -281,6 +281,8 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
         return make("none", None, None, float(tau[0]), words, white)
     below = y[:max(e, 1)] - 0.5 * np.log(np.maximum(_white_line(fit, tau[:max(e, 1)]), 1e-300))
     if known_e == 0 and not below[0] < -max(_MIN_DEFICIT, 2.0 * s[0]):
+        if quant is None and e > 0:  # a later start agreed, above a -1 stretch: Q read from tau0
+            fit, quant = cache[0][1], _quantization_span(cache[0][1], tau)
         if quant is not None:
             return _quantization_front_end(make, fit, tau, quant)
         # no start agreed from tau0, yet the shortest tau is not below the white line: nothing a
