@@ -1,6 +1,7 @@
 """Every command that reads a file, every format it may be given in, every way the file can be
 wrong: one line on stderr naming the file and what is wrong with it, exit 2, no traceback
-(issue 19, class 4: "a missing file through one path, a format refusal through another").
+(issue 19, class 4: "a missing file through one path, a format refusal through another"); and
+every output option sent where no file can be written (no such folder, a folder, under a file).
 
 The table is built from the commands' own vocabularies (the log suffixes ``inskit.load``
 dispatches on, the document suffixes, every ``export-ekf-config --format``), so a new format or
@@ -17,7 +18,7 @@ import numpy as np
 import pytest
 
 from inskit.cli import main
-from inskit.export import FORMATS
+from inskit.export import FORMATS, target
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -111,3 +112,54 @@ def test_characterize_many_names_the_pattern(tmp_path, capsys, kind):
     line = _check(capsys, tmp_path, ["characterize-many", "FILE", "-o", str(tmp_path / "fleet"), "-q"], path,
                   "other-format")
     assert "no log file matches" in line
+
+
+# ----------------------------------------------------------------------------------- outputs
+
+def _out_slots(report: Path):
+    """(argv with OUT where the output goes, the suffix it takes)"""
+    log = ["characterize", str(LOG), "--sensors", "gyro", "-q"]
+    yield [*log, "-o", "OUT"], ".json"
+    yield [*log, "--plot", "OUT"], ".png"
+    yield [*log, "--html", "OUT"], ".html"
+    yield [*log, "--curve-csv", "OUT"], ".csv"
+    for fmt in FORMATS:
+        yield ["export-ekf-config", str(report), "--format", fmt, "-o", "OUT"], target(fmt).SUFFIXES[0]
+    sim = ["simulate", str(report), "--analytic-only", "-q"]
+    yield [*sim, "-o", "OUT"], ".json"
+    yield [*sim, "--plot", "OUT"], ".png"
+    yield [*sim, "--html", "OUT"], ".html"
+    val = ["validate", str(LOG), "--model", str(report), "-q"]
+    yield [*val, "-o", "OUT"], ".json"
+    yield [*val, "--plot", "OUT"], ".png"
+    yield ["html", str(report), "-o", "OUT"], ".html"
+    yield ["record", "mpu6050", "--emulate", "--duration-s", "1", "--out", "OUT", "-q"], ".csv"
+    yield ["record", "mavlink", "--connect", "udpin:127.0.0.1:0", "--duration-s", "1", "--out", "OUT", "-q"], ".tlog"
+
+
+#: where the output is sent, and the words that must say what is wrong with it
+OUT_KINDS = {"no-directory": ("does not exist",), "a-directory": ("directory",),
+             "under-a-file": ("not a directory",)}
+
+
+@pytest.mark.parametrize("kind", sorted(OUT_KINDS))
+def test_every_output_slot(tmp_path, capsys, report, kind):
+    (tmp_path / "plain").write_text("x")
+    for argv, suffix in _out_slots(report):
+        if kind == "no-directory":
+            out = tmp_path / "missing" / f"out{suffix}"
+        elif kind == "a-directory":
+            out = tmp_path / f"folder{suffix}"
+            out.mkdir(exist_ok=True)
+        else:
+            out = tmp_path / "plain" / f"out{suffix}"
+        argv = [str(out) if a == "OUT" else a for a in argv]
+        code = main(argv)
+        err = capsys.readouterr().err
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        where = f"{' '.join(argv)}\n{err}"
+        assert code == 2 and len(lines) == 1 and "Traceback" not in err, where
+        assert str(out) in lines[0], where
+        said = lines[0].replace(str(out), "OUT")
+        assert any(w in said for w in OUT_KINDS[kind]), where
+        assert not (tmp_path / "missing").exists()

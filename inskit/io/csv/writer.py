@@ -104,7 +104,8 @@ class CanonicalCsvWriter:
         lines = [f"{key},{value!r}\n" for key, value in _checked_preamble(self.path, preamble)]
         directory = os.path.dirname(os.path.abspath(self.path))
         if not os.path.isdir(directory):
-            raise MissingFileError(f"cannot write {self.path}: directory {directory} does not exist")
+            why = "is a file, not a directory" if os.path.exists(directory) else "does not exist"
+            raise MissingFileError(f"cannot write {self.path}: directory {directory} {why}")
         try:
             self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         except OSError as exc:

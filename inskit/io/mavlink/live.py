@@ -52,6 +52,10 @@ class _TlogWriter:
     """
 
     def __init__(self, path: str) -> None:
+        directory = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(directory):  # said as the CSV writer says it, not as errno does
+            why = "is a file, not a directory" if os.path.exists(directory) else "does not exist"
+            raise MissingFileError(f"cannot create the tlog {path}: directory {directory} {why}")
         try:
             self._f = open(path, "wb", buffering=0)  # noqa: SIM115 (closed in close())
         except OSError as exc:
