@@ -32,6 +32,7 @@ from ..docfile import quantity
 from ..errors import ConfigError
 from ._points import curve_points
 from .fit import fit_terms
+from .periodic import line_avar
 from .frontforms import hold_white_avar, lowpass_white_avar, lsb_white_avar, quantization_step
 from .terms import AVAR_BASIS, RATE_UNITS, TERM_NAMES, TERM_UNITS
 
@@ -162,7 +163,7 @@ class FrontEnd(ValueEquality):
         }
 
 
-def _agrees(fit, curve_pts, e) -> bool:
+def _agrees(fit, curve_pts, e, t0) -> bool:
     """Whether the fit started at point ``e`` follows the curve (reduced chi2 at most 3), its first
     two points in particular, and needs little tail."""
     tau, y, s = curve_pts
@@ -176,6 +177,8 @@ def _agrees(fit, curve_pts, e) -> bool:
     for n in TERM_NAMES:
         if terms[n] is not None:
             model = model + terms[n] ** 2 * AVAR_BASIS[n](t2)
+    for ln in fit.periodic:  # a periodic disturbance the fit carries (docs/theory.md §11.6)
+        model = model + ln.amplitude_si**2 * line_avar(np.round(t2 / t0), ln.frequency_hz, t0, ln.bin_hz)
     if fit.front_end_tail_s is not None:
         if fit.front_end_tail_s / tau[e] > _MAX_TAIL_FRACTION:
             return False
@@ -188,7 +191,8 @@ def _agrees(fit, curve_pts, e) -> bool:
 
 def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
                    setting_source: Optional[str] = None, terms=TERM_NAMES, lsb: Optional[float] = None,
-                   lsb_source: Optional[str] = None, repeat_fraction: Optional[float] = None) -> FrontEnd:
+                   lsb_source: Optional[str] = None, repeat_fraction: Optional[float] = None,
+                   periodic=()) -> FrontEnd:
     """The front end of one channel's curve (the module docstring says how).
 
     Parameters
@@ -210,6 +214,9 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
     repeat_fraction : float, optional
         The fraction of successive samples that are equal: a hold repeats (H - 1)/H of them, a
         moving average of the same shape none; without it a hold's shape names a hold.
+    periodic : sequence of PeriodicLine
+        Periodic disturbances of the samples (:mod:`inskit.allan.periodic`), given to the fits as
+        their own columns: a sinusoid's bump is not a front end.
 
     Returns
     -------
@@ -233,15 +240,12 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
     last = int(np.searchsorted(tau, min(tau[0] * 10**_SEARCH_DECADES, tau[-1] / 10.0), side="right"))
     last = max(0, min(last, len(tau) - 4))
 
-    def fit_from(e):
-        return fit_terms(curve, kind, tau_from_s=float(tau[e]), front_end_tail=True, terms=terms)
-
     cache = {}
 
     def ok(e):
         if e not in cache:
-            f = fit_from(e)
-            cache[e] = (_agrees(f, pts, e), f)
+            f = fit_terms(curve, kind, tau_from_s=float(tau[e]), front_end_tail=True, terms=terms, periodic=periodic)
+            cache[e] = (_agrees(f, pts, e, t0), f)
         return cache[e][0]
 
     e = 0
