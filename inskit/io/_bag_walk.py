@@ -75,6 +75,9 @@ class BagDamage:
         damaged pages).
     grid_shifts : int
         SQLite: places where the pages move off the page grid (bytes inserted or cut out).
+    orphan_messages : int
+        Messages of a connection (channel, topic id) whose own record did not survive: their
+        topic and type are unknown, so they are not read.
     """
 
     ranges: int = 0
@@ -85,6 +88,7 @@ class BagDamage:
     truncated_bytes: int = 0
     missing_rows: int = 0
     grid_shifts: int = 0
+    orphan_messages: int = 0
 
 
 @dataclass(frozen=True)
@@ -212,9 +216,11 @@ class Walk:
         """Messages grouped by topic (connections of one topic joined, file order kept)."""
         by_topic: dict[str, list] = {}
         types: dict[str, str] = {}
+        orphans = 0
         for cid, items in self.msgs.items():
             if cid not in self.conns:
-                continue  # a connection whose record did not survive: its type is unknown
+                orphans += len(items)  # a connection whose record did not survive: its type is unknown
+                continue
             topic, msgtype = self.conns[cid]
             by_topic.setdefault(topic, []).extend(items)
             types[topic] = msgtype
@@ -232,7 +238,7 @@ class Walk:
                                       tuple(raw for _, raw in items), expected.get(t))
                        for t, items in sorted(by_topic.items()))
         damage = BagDamage(self.ranges, self.damaged, self.padding, self.suspect, self.lost_chunks,
-                           self.truncated, self.missing_rows, self.grid_shifts)
+                           self.truncated, self.missing_rows, self.grid_shifts, orphans)
         return RecoveredBag(topics, damage, size, self.indexed)
 
 

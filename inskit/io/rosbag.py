@@ -105,6 +105,7 @@ class _Bag:
         self.path = path  # what rosbags reads (a copy without zero padding, perhaps)
         self.shown = shown or path  # what messages name
         self.reader = None
+        self.short = False  # an IMU topic gave fewer messages than the index counts
 
     def __enter__(self):
         try:
@@ -140,6 +141,7 @@ class _Bag:
                 if info.msgtype == IMU_MSGTYPE:
                     stamps = np.array([ts for _, ts, _ in self.reader.messages(connections=info.connections)],
                                       dtype=np.float64) * _NS
+                    self.short = self.short or stamps.size < int(info.msgcount or 0)
                     if stamps.size > 1 and stamps[-1] > stamps[0]:
                         rate = float((stamps.size - 1) / (stamps[-1] - stamps[0]))
                 out.append(BagTopic(name, str(info.msgtype), int(info.msgcount or 0), rate))
@@ -171,16 +173,23 @@ def list_bag_topics(path) -> list[BagTopic]:
     MissingFileError, FormatError
     """
     p = _bag_path(path)
+    listed, first = None, None
     with screened(p) as (q, _, damaged):
         if not damaged:
             try:
                 with _Bag(q, p) as bag:
-                    return bag.topics()
+                    listed = bag.topics()
+                    if not bag.short:
+                        return listed
             except _Unreadable as e:
                 first = e
-        else:
-            first = None
-    return [t for t, _ in _recovered_topics(p, None, first)]
+    try:  # damaged: the topics and counts of the records that are intact
+        found, _ = _recovered_topics(p, None, first)
+    except FormatError:
+        if listed is None:
+            raise
+        return listed  # what the index says, when nothing better can be read
+    return [t for t, _ in found]
 
 
 def _choose_topic(p: Path, topics, imu, topic: str | None):
@@ -300,6 +309,9 @@ def _recovered_topics(p: Path, progress, first: FormatError | None):
         if d.missing_rows:
             warns.append(f"{f}: {d.missing_rows} row(s) of the messages table on damaged pages lost "
                          "(missing from the run of row ids); every intact page was read")
+        if d.orphan_messages:
+            warns.append(f"{f}: {d.orphan_messages} message(s) of a connection whose own record was lost "
+                         "(its topic and type unknown) skipped")
         if d.grid_shifts:
             warns.append(f"{f}: the pages move off SQLite's page grid at {d.grid_shifts} place(s) "
                          "(bytes inserted or cut out); the pages were read where they are")

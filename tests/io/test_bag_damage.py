@@ -19,7 +19,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosbagwrite import IMU, _messages, write_bag
 
 from inskit.errors import FormatError
-from inskit.io.rosbag import read_rosbag
+from inskit.io.rosbag import list_bag_topics, read_rosbag
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -216,3 +216,17 @@ def test_a_damaged_compressed_chunk_costs_its_messages_only(tmp_path, kind, comp
     assert "1 compressed chunk(s) would not decompress" in text, text
     m = re.search(r"(\d+) of (\d+) message\(s\) lost to the damage", text)
     assert m and (int(m[1]), int(m[2])) == (len(lost), n), text
+
+
+def test_topics_of_a_damaged_bag_are_listed_from_its_records(tmp_path, bag):
+    kind, data, suffix, spans, _ = bag
+    lo = spans[700][0] + 40
+    path = tmp_path / f"listed{suffix}"
+    path.write_bytes(data[:lo] + bytes(5000) + data[lo + 5000:])
+    topics = {t.topic: t for t in list_bag_topics(path)}
+    assert set(topics) == {"/imu", "/chatter"}
+    hit = _hit(bag, lo, lo + 5000)
+    count = topics["/imu"].count
+    assert topics["/imu"].msgtype == IMU and count == read_rosbag(path).samples  # as a read finds
+    assert count == N - len(hit) if kind != "sqlite3" else N - len(hit) <= count < N
+    assert topics["/imu"].rate_hz == pytest.approx(200.0, rel=0.02)
