@@ -154,7 +154,8 @@ def run_validation(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
         check = validate_gravity(log, model, sensor=sensor or "mpu6050", significance=significance)
         return ValidationResult(drift=None, gravity=check, ekf=None, verdict=check.verdict)
     from .ekf import ekf_consistency
-    from .replay import refuse_short_log, validate_drift
+    from .horizons import refuse_short_log
+    from .replay import validate_drift
     from .static import static_stretches
 
     if static != "require" and horizons_s is None:

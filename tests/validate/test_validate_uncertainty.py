@@ -18,7 +18,6 @@ from inskit.validate.statistic import effective_dof, variance_ratio_test
 from inskit.validate.uncertainty import prediction_relative_variance
 
 from validate_helpers import static_log
-import synth
 
 
 def test_effective_dof_matches_the_variance_of_the_mixture():
