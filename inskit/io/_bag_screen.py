@@ -58,7 +58,8 @@ def _zero_tail(f, size: int) -> int:
 
 def _mcap_end(f, path: Path, size: int, progress) -> tuple[int, bool]:
     """(offset just past the closing magic of an MCAP file, whether its records must be walked:
-    a record of opcode 0 was met, or a compressed chunk has no CRC), walking its records. The file's size when a record runs past its end (a file cut
+    a record of opcode 0 or one running past the end was met, or a compressed chunk has no CRC),
+    walking its records. The file's size when a record runs past its end (a file cut
     short) or at an opcode 0, which no MCAP record has (zeros or garbage inside the file: rosbags
     would read a length from them and allocate without bound, so the records are walked instead,
     :mod:`inskit.io._bag_mcap`)."""
@@ -74,7 +75,9 @@ def _mcap_end(f, path: Path, size: int, progress) -> tuple[int, bool]:
         if op == 0:
             return size, True
         if p + 9 + length > size:
-            return size, unchecked  # a record cut by the end of the file: cut short, rosbags says so
+            # a record running past the end: cut short, or a damaged length (rosbags would read
+            # around it by the summary and say nothing): the records are walked and it is said
+            return size, True
         if op == _CHUNK_OP and length >= 32:
             # a compressed chunk without its CRC (0: not written, as rosbags' own writer does):
             # damaged bytes in it can decompress to wrong messages that rosbags would take; the

@@ -230,3 +230,28 @@ def test_topics_of_a_damaged_bag_are_listed_from_its_records(tmp_path, bag):
     assert topics["/imu"].msgtype == IMU and count == read_rosbag(path).samples  # as a read finds
     assert count == N - len(hit) if kind != "sqlite3" else N - len(hit) <= count < N
     assert topics["/imu"].rate_hz == pytest.approx(200.0, rel=0.02)
+
+
+@pytest.mark.parametrize("where", ["index", "chunk header"])
+def test_damage_outside_every_message_costs_no_message(tmp_path, where):
+    """Garbage over the bag's index at its end, or over a chunk's own header (a ROS 1 bag of
+    64 KiB chunks; an MCAP file's summary), loses no message: each is still found by walking."""
+    stamps, g, a = _truth(7)
+    rng = np.random.default_rng(43)
+    for kind in ("ros1", "mcap"):
+        path = write_bag(tmp_path / (f"{where[:5]}.bag" if kind == "ros1" else f"{where[:5]}_mcap"),
+                         {"/imu": (stamps, g, a, (np.zeros(9),) * 2)}, kind=kind, chunk_bytes=64 << 10)
+        storage = path if kind == "ros1" else next(path.glob("*.mcap"))
+        data = storage.read_bytes()
+        if where == "index":
+            lo, hi = len(data) - 600, len(data) - 40  # the summary / index records, before the end
+        else:
+            lo = _chunks(kind, data, storage)[-1][0]  # the last chunk's record header
+            hi = lo + 30
+        blob = data[:lo] + rng.integers(0, 256, hi - lo, dtype=np.uint8).tobytes() + data[hi:]
+        damaged = tmp_path / f"d{where[:5]}{storage.suffix}"
+        damaged.write_bytes(blob)
+        log = read_rosbag(damaged)
+        assert _kept(log, (stamps, g, a)) == set(range(N)), (kind, log.quality.warnings)
+        text = " ".join(log.quality.warnings)
+        assert "damaged stretch" in text, (kind, text)  # said even when it cost nothing
