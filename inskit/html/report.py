@@ -164,7 +164,7 @@ def _temperature(doc: Mapping) -> str:
 
 
 def _front_end(doc: Mapping) -> str:
-    """The sensor's front end (its low-pass): a ``front_end`` block per channel (and/or one for
+    """The sensor's front end (a low-pass, a hold, quantization): a ``front_end`` block per channel (and/or one for
     the log), shown key by key; a number's unit is its key's suffix."""
     blocks = [(name, c["front_end"]) for name, c in (doc.get("channels") or {}).items()
               if isinstance(c.get("front_end"), Mapping)]
@@ -185,7 +185,7 @@ def _front_end(doc: Mapping) -> str:
                     cells.append("—" if v is None else str(v))
             rows.append(cells)
         out += table(["axis"] + [k.replace("_", " ") for k in keys], rows, cls="front-end",
-                     caption="the sensor's front end (low-pass) found on each axis")
+                     caption="the sensor's front end (low-pass, sample-and-hold or quantization) found on each axis")
     fe = doc.get("front_end")
     if fe:
         rows = kv_rows(fe, root="front_end/") if isinstance(fe, Mapping) else [("front_end", f"<td>{esc(fe)}</td>")]

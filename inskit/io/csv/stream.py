@@ -334,7 +334,7 @@ class TextLog:
             start = end[k:k + exc.start].decode("utf-8")
             if start.lstrip().startswith("#"):
                 return raw[:k]  # a comment cut short: skipped as any comment, no row lost
-            if _tail.cut_reason(start, [], _header_text(head), head.row + head.skipped, len(head.names),
+            if _tail.cut_reason(start, [], _header_text(head), _header_row(head), len(head.names),
                                 head.delimiter, head.trailing) is None:
                 return raw
             reason = "no line end, a character cut in two"
@@ -342,7 +342,7 @@ class TextLog:
             context = (self._tail + end[:k]).decode("utf-8", "replace")
             before = [b for b in context.replace("\r\n", "\n").replace("\r", "\n").split("\n")
                       if b.strip() and not b.lstrip().startswith("#")]
-            reason = _tail.cut_reason(last, before, _header_text(head), head.row + head.skipped, len(head.names),
+            reason = _tail.cut_reason(last, before, _header_text(head), _header_row(head), len(head.names),
                                       head.delimiter, head.trailing)
         if reason is None:
             return raw
@@ -351,6 +351,12 @@ class TextLog:
         self.warnings.append(f"{self.where}: line {at}: last line cut short ({reason}): dropped; "
                              "the rows before it are kept")
         return raw[:k]
+
+
+def _header_row(head) -> int:
+    """The header's line index in the file without the ``key,value`` preamble above it (the
+    recorder's settings), as :func:`inskit.io.csv.tail.cut_reason` takes it."""
+    return head.row - len(head.meta) + head.skipped
 
 
 def _header_text(head: Head) -> str:

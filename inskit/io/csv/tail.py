@@ -54,7 +54,8 @@ def cut_reason(line: str, before: list[str], header: str, header_row: int, ncols
     before : list of str
         The data lines just before it (blank and comment lines left out), oldest first.
     header, header_row : str, int
-        The header line's text and its index in the file's lines (0: the first line).
+        The header line's text and its index in the file's lines, not counting the ``key,value``
+        preamble lines above it (0: the first line after them).
     ncols : int
         Fields in the header.
     d : str or None
@@ -93,7 +94,7 @@ def cut_reason(line: str, before: list[str], header: str, header_row: int, ncols
                   before[-_BEFORE:], d)
     if why:
         return f"no line end, its last field {last!r} {why}"
-    if header.strip() == _RECORDER_HEADER:  # below the recorder's key,value preamble, if any
+    if header_row == 0 and header.strip() == _RECORDER_HEADER:
         return (f"no line end, and the inskit recorder ends every row: its last field {last!r} "
                 "may be cut")
     return None
