@@ -34,7 +34,7 @@ pytestmark = pytest.mark.timeout(120)
 
 ROOT = Path(__file__).resolve().parents[2]
 MIB = 1 << 20
-SMALL, BIG = 16 * MIB, 160 * MIB
+SMALL, BIG = 16 * MIB, 320 * MIB
 FORMATS = (".bin", ".tlog", ".ulg", ".bag", ".mcap", ".db3")
 
 _CHILD = r"""
@@ -95,9 +95,10 @@ def test_peak_memory_does_not_follow_the_padding(tmp_path, clean, suffix):
     small = _child(_padded(tmp_path / f"small{suffix}", data, SMALL))
     big = _child(_padded(tmp_path / f"big{suffix}", data, BIG))
     assert big["samples"] == small["samples"] > 0
-    # far below the file (a reader holding what it touched peaks at 160 MiB or more) ...
+    # far below the file (a reader holding what it touched peaks at 320 MiB or more; the readers'
+    # working sets are fixed windows, tens of MiB at most) ...
     assert big["grew_mib"] < BIG / MIB / 4, big
-    # ... and not growing with the padding: 144 MiB more zeros, a few MiB of working set at most
+    # ... and not growing with the padding: 304 MiB more zeros, a few MiB more at most
     assert big["grew_mib"] - small["grew_mib"] < 16, (small, big)
 
 
