@@ -71,40 +71,78 @@ def run_stages(path: Path, out: Path) -> dict:
     from inskit.characterization.plot import plot_characterization
     from inskit.characterization.reportfile import write_report
 
+    import threading
+
+    import inskit.io.mavlink.dataflash as df
+
     spent: dict[str, float] = {}
+    # the resident memory sampled every 5 ms (/proc/self/statm), its peak kept per stage: the
+    # stage running when it was sampled (the innermost timed one)
+    stage = ["load"]
+    peaks: dict[str, int] = {}
+    done = threading.Event()
+    page = os.sysconf("SC_PAGE_SIZE")
+
+    def sample() -> None:
+        with open("/proc/self/statm", "rb") as f:
+            while not done.is_set():
+                f.seek(0)
+                rss = int(f.read().split()[1]) * page
+                peaks[stage[-1]] = max(peaks.get(stage[-1], 0), rss)
+                time.sleep(0.005)
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
 
     def timed(name, fn):
         def wrapper(*args, **kwargs):
             t0 = time.perf_counter()
+            stage.append(name)
             try:
                 return fn(*args, **kwargs)
             finally:
+                stage.pop()
                 spent[name] = spent.get(name, 0.0) + time.perf_counter() - t0
         return wrapper
+
+    # inside the read: the record walk, then the decode into columns, then the checks and the time base
+    df.load_fast = timed("  read: record walk (scan)", df.load_fast)
+    df.finish = timed("  read: checks, time base, quality", df.finish)
 
     # the pipeline's own steps, timed where characterize calls them (no step is run twice)
     pl._rest_and_temperature = timed("rest + temperature checks", pl._rest_and_temperature)
     pl.allan_deviation = timed("Allan sweeps (6 channels)", pl.allan_deviation)
     pl.characterize_channel = timed("regions, read-off, fit, model", pl.characterize_channel)
     pl.channel_statistics = timed("sample statistics", pl.channel_statistics)
+    read_name = "read (parse, timebase, quality)"
     t0 = time.perf_counter()
+    stage.append(read_name + ": decode")
     log = inskit.load(path)
+    stage.pop()
     t_read = time.perf_counter() - t0
+    read_parts = {k: spent.pop(k) for k in list(spent) if k.startswith("  read")}
     t0 = time.perf_counter()
+    stage.append("rest of characterize")
     char = pl.characterize(log)
     t_char = time.perf_counter() - t0
+    stage[-1] = "report"
     t0 = time.perf_counter()
     write_report(char, out / "report_stages.json")
     t_report = time.perf_counter() - t0
+    stage[-1] = "plot"
     t0 = time.perf_counter()
     plot_characterization(char, out / "adev_stages.png")
     t_plot = time.perf_counter() - t0
-    stages = {"read (parse, timebase, quality)": t_read, **spent}
+    done.set()
+    sampler.join()
+    peaks[read_name] = peaks.pop(read_name + ": decode", 0)
+    stages = {read_name: t_read, **read_parts, **spent}
     stages["rest of characterize"] = t_char - sum(spent.values())
     stages["report"], stages["plot"] = t_report, t_plot
-    return {"samples": int(log.samples), "stages": stages,
+    return {"samples": int(log.samples), "stages": stages, "peaks": peaks,
             "total_s": t_read + t_char + t_report + t_plot,
             "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}
+
 
 
 def run_child(args: list[str], timeout_s: float) -> tuple[float, float, int]:
@@ -157,9 +195,12 @@ def main() -> None:
     budget = 3 * n * 6 * 8
     print(f"{n} samples x 6 channels ({a.hours:g} h at {a.rate_hz:g} Hz), log "
           f"{path.stat().st_size / 1e9:.2f} GB; the samples as float64: {n * 48 / 1e9:.2f} GB")
-    print("library stages (one child process):")
+    print("library stages (one child process; peak resident memory while each ran, sampled every 5 ms):")
+    read_name = "read (parse, timebase, quality)"
     for name, t in res["stages"].items():
-        print(f"  {name:34s} {t:7.2f} s")
+        peak = res["peaks"].get(name)
+        mem = f"   peak {peak / 1e9:5.2f} GB = {peak / (n * 48):.2f}x" if peak else ""
+        print(f"  {name:34s} {t:7.2f} s{mem}{'  (decode: the rest of the read)' if name == read_name else ''}")
     print(f"  {'total':34s} {res['total_s']:7.2f} s   peak memory {res['peak_rss_bytes'] / 1e9:.2f} GB "
           f"= {res['peak_rss_bytes'] / (n * 48):.2f}x the samples")
     wall, rss, _ = run_child([sys.executable, "-m", "inskit", "characterize", str(path), "-q",

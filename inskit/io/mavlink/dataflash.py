@@ -140,6 +140,11 @@ def _sources(log: LogTables, unusable: list | None = None):
             rate = mean_rate(ends) * (tt.size - 1) if tt.size > 1 else 0.0
             out.append((ImuSource(base, inst, 0, 0, int(tt.size), rate),
                         _Spec(name, base, inst, mask)))
+        if isinstance(cols, Columns):
+            # the time and instance columns were needed here for a moment: the chosen source's
+            # columns are copied out of the records once, later (a long log's peak memory)
+            cols.forget(tcol)
+            cols.forget("I")
     if "ISBH" in log.formats and "ISBD" in log.formats:
         try:
             h = log.columns("ISBH")
@@ -275,9 +280,14 @@ def _read_tables(log: LogTables, path, message, imu, fast):
     log.drop_file_pages()  # the records are copied out: the file's pages are not needed now
     sel = (lambda a: a) if spec.rows is None else (lambda a: a[spec.rows])
     tcol = _time_col(spec.kind, cols)
-    t_s = sel(cols[tcol]).astype(np.float64) * _factor(log, fmt, tcol, "time", warns)
-    # each converted column is dropped once copied out (one float64 column at a time in memory)
-    del cols[tcol]
+    direct = spec.rows is None and isinstance(cols, Columns)  # straight from the packed records
+    if direct:
+        t_s = np.empty(cols.records)
+        cols.convert_into(tcol, t_s, _factor(log, fmt, tcol, "time", warns))
+    else:
+        t_s = sel(cols[tcol]).astype(np.float64) * _factor(log, fmt, tcol, "time", warns)
+        # each converted column is dropped once copied out (one float64 column at a time in memory)
+        del cols[tcol]
     details["time_field"] = tcol
     details.update(_lowpass_settings(log))
     if fmt.type not in log.fmtu:
@@ -292,7 +302,7 @@ def _read_tables(log: LogTables, path, message, imu, fast):
             out = np.empty((t_s.size, 3))
             for k, n in enumerate(names):
                 f = _factor(log, fmt, n, kind, warns)
-                if spec.rows is None and isinstance(cols, Columns):
+                if direct:
                     cols.convert_into(n, out[:, k], f)  # no float64 copy of the column first
                     continue
                 out[:, k] = sel(cols[n]) if f == 1.0 else sel(cols[n]) * f
@@ -303,8 +313,12 @@ def _read_tables(log: LogTables, path, message, imu, fast):
     tc = next((c for c in _TEMP_FIELDS if c in cols), None)
     if spec.kind == "IMU" and tc is not None:
         f = _factor(log, fmt, tc, "temp", warns)
-        temp = np.asarray(sel(cols[tc]), dtype=np.float64)
-        kw["temp"] = temp if f == 1.0 else temp * f
+        if direct:
+            kw["temp"] = np.empty(t_s.size)
+            cols.convert_into(tc, kw["temp"], f)
+        else:
+            temp = np.asarray(sel(cols[tc]), dtype=np.float64)
+            kw["temp"] = temp if f == 1.0 else temp * f
     # the arrays above are copies: the decoded tables and the file's pages can go before the
     # checks and the time base, which need as much memory again (issue 17: peak under 3x)
     del cols

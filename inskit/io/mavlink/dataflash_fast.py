@@ -304,10 +304,13 @@ def _releaser(buf):
 
 
 def _header_positions(b: np.ndarray, chunk: int = 1 << 24, progress=None,
-                      stage: str = "", release=None) -> np.ndarray:
+                      stage: str = "", release=None, types: list | None = None) -> np.ndarray:
     """Offsets p <= n - 4 with b[p] == 0xA3 and b[p + 1] == 0x95, found in chunks so that the
     temporary masks stay small on big logs (a progress event in bytes after each chunk); a
-    chunk of zeros is ``release``d at once (padding is never read again but to count it)."""
+    chunk of zeros is ``release``d at once (padding is never read again but to count it).
+    With ``types`` (a list), the type byte b[p + 2] of each offset is appended to it chunk by
+    chunk, and every chunk is released once read: a big file is not held resident by the scan
+    (its pages are read again from the page cache when a record is decoded)."""
     n = b.shape[0]
     out = []
     for s0 in range(0, n - 3, chunk):
@@ -318,6 +321,10 @@ def _header_positions(b: np.ndarray, chunk: int = 1 << 24, progress=None,
             hit = np.flatnonzero(seg[:-1] == HEAD1)
             hit = hit[seg[hit + 1] == HEAD2]
             out.append(hit.astype(np.int64) + s0)
+            if types is not None:
+                types.append(b[out[-1] + 2])
+                if release is not None:
+                    release(s0, s1)
         elif release is not None:
             release(s0, s1)
         report(progress, s1, n, "B", stage)
@@ -379,8 +386,10 @@ def scan_dataflash(buf, progress=None, stage: str = "reading") -> DataflashIndex
     if n < 4:
         return DataflashIndex(offsets={}, formats={}, size=n, trailing_bytes=n)
     release = _releaser(buf)
-    cand = _header_positions(b, progress=progress, stage=stage, release=release)
-    ctype = b[cand + 2].astype(np.int64)
+    types: list = []
+    cand = _header_positions(b, progress=progress, stage=stage, release=release, types=types)
+    ctype = np.concatenate(types).astype(np.int64) if types else np.zeros(0, dtype=np.int64)
+    del types
     is_fmt = ctype == FMT_TYPE
     fpos = cand[is_fmt]
     has_len = fpos + 4 < n
@@ -391,7 +400,7 @@ def scan_dataflash(buf, progress=None, stage: str = "reading") -> DataflashIndex
     cand_fmt_bad[np.flatnonzero(is_fmt)[~fmt_ok]] = True
 
     use = fmt_ok.copy()  # FMT records assumed on the chain in this round
-    chain_idx = None
+    chain_idx = valid = vidx = None
     for _ in range(_MAX_ROUNDS):
         lens = _lengths_for(cand, ctype, fpos[use], ftyp[use], flen[use])
         valid = (lens > 0) & ~cand_fmt_bad
@@ -411,19 +420,23 @@ def scan_dataflash(buf, progress=None, stage: str = "reading") -> DataflashIndex
         lens = _lengths_for(cand, ctype, fpos[use], ftyp[use], flen[use])
 
     pos = cand[chain_idx]
-    typ = ctype[chain_idx]
+    typ = ctype[chain_idx].astype(np.uint8)  # type ids are bytes
     ln = lens[chain_idx]
+    # the candidates' arrays are done with: a long log's scan holds a few arrays of one int64
+    # per record, not a dozen
+    del cand, ctype, lens, chain_idx, on_chain, valid, vidx
     gaps = np.diff(pos) - ln[:-1] if len(pos) > 1 else np.zeros(0, dtype=np.int64)
     lead = int(pos[0]) if len(pos) else n
     skipped_runs = int(np.count_nonzero(gaps > 0)) + int(0 < lead < n)
     skipped_bytes = int(gaps[gaps > 0].sum()) + (lead if lead < n else 0)
+    del gaps
     truncated = int(len(pos) > 0 and pos[-1] + ln[-1] > n)
     padding_runs, padding_bytes, tail_padding = zero_padding(b, pos, ln, release)
     if truncated:
         pos, typ, ln = pos[:-1], typ[:-1], ln[:-1]
     trailing = 0 if truncated else (n - int(pos[-1] + ln[-1]) if len(pos) else n)
 
-    order = np.argsort(typ.astype(np.uint8), kind="stable")  # type ids are bytes: a radix sort
+    order = np.argsort(typ, kind="stable")  # type ids are bytes: a radix sort
     styp = typ[order]
     bounds = np.flatnonzero(np.diff(styp)) + 1
     offsets = {}
@@ -500,6 +513,10 @@ def _unit_tables(b, offsets, formats):
     return units, mults, fmtu
 
 
+#: records copied out of the file at a time by :func:`decode_records`
+_DECODE_PIECE = 1 << 20
+
+
 def decode_records(buf, offsets: np.ndarray, fmt: DataflashFormat) -> "Columns":
     """Decode the records of one type at ``offsets`` into column arrays.
 
@@ -532,7 +549,21 @@ def decode_records(buf, offsets: np.ndarray, fmt: DataflashFormat) -> "Columns":
         # records (memcpy per row) instead of gathering byte by byte
         rows = np.lib.stride_tricks.as_strided(
             b, shape=(b.shape[0] - size + 1, size), strides=(1, 1), writeable=False)
-        rec = np.ascontiguousarray(rows[offsets + 3]).view(dt).reshape(-1)
+        rec = np.empty(len(offsets), dtype=dt)
+        out = rec.view(np.uint8).reshape(len(offsets), size)
+        # in pieces, each piece's file pages released once copied when the records are in file
+        # order (one type's offsets from scan_dataflash are): the copy and the file are not
+        # both resident in full (the pages are read again from the page cache if touched)
+        release = _releaser(buf) if offsets.size > _DECODE_PIECE and bool(np.all(offsets[1:] > offsets[:-1])) \
+            else None
+        done_to = 0
+        for a in range(0, len(offsets), _DECODE_PIECE):
+            z = min(a + _DECODE_PIECE, len(offsets))
+            out[a:z] = rows[offsets[a:z] + 3]
+            if release is not None:
+                nxt = int(offsets[z]) if z < len(offsets) else b.shape[0]
+                release(done_to, nxt)
+                done_to = nxt
     fields = {}
     for i in range(len(fmt.format)):
         name = fmt.columns[i] if i < len(fmt.columns) else f"f{i}"
@@ -569,11 +600,25 @@ class Columns(MutableMapping):
             self._done[name] = _convert(self._rec[f"f{i}"], self._format[i])
         return self._done[name]
 
+    def forget(self, name) -> None:
+        """Drop the converted array of ``name`` (converted again if used again): memory back
+        from a column that was needed only for a moment."""
+        if name in self._fields:
+            self._done.pop(name, None)
+
+    @property
+    def records(self) -> int:
+        """How many records the columns hold."""
+        return int(self._rec.shape[0])
+
     def convert_into(self, name, out: np.ndarray, factor: float = 1.0) -> None:
-        """Write ``self[name] * factor`` (float64) into ``out`` and drop the column: a float
-        field goes from the packed records to ``out`` in one pass (the same values: the float32
-        to float64 cast is exact and the product is taken in float64)."""
-        if name in self._done or self._format[self._fields[name]] not in "fgd":
+        """Write ``self[name] * factor`` (float64) into ``out`` and drop the column: a number
+        field without a multiplier goes from the packed records to ``out`` in one pass, with no
+        converted copy of the column (the same values: the field is cast to float64 as the
+        conversion then ``astype`` cast it, and the product is taken in float64)."""
+        c = self._format[self._fields[name]] if name in self._fields else ""
+        direct = c in "fgdbBhHiIqQ" and c != "" and _FORMAT_CHARS[c][1] is None
+        if name in self._done or not direct:
             v = self[name]
             out[...] = v if factor == 1.0 else v * factor
         else:
