@@ -75,6 +75,9 @@ class BagDamage:
         damaged pages).
     grid_shifts : int
         SQLite: places where the pages move off the page grid (bytes inserted or cut out).
+    orphan_messages : int
+        Messages of a connection (channel, topic id) whose own record did not survive: their
+        topic and type are unknown, so they are not read.
     """
 
     ranges: int = 0
@@ -85,6 +88,7 @@ class BagDamage:
     truncated_bytes: int = 0
     missing_rows: int = 0
     grid_shifts: int = 0
+    orphan_messages: int = 0
 
 
 @dataclass(frozen=True)
@@ -183,6 +187,23 @@ class Walk:
             self.suspect += 1
         self.last = None
 
+    def mark(self) -> tuple:
+        """The state before a compressed chunk is walked (see :meth:`lose_chunk`)."""
+        return ({c: len(v) for c, v in self.msgs.items()}, self.ranges, self.damaged, self.padding,
+                self.suspect, self.truncated)
+
+    def lose_chunk(self, mark: tuple, nbytes: int) -> None:
+        """Drop every message a compressed chunk gave since ``mark``: damage inside compressed
+        bytes spreads to everything decompressed after it (lz4 and zstd copy earlier output), and
+        where it starts cannot be told, so the chunk is lost whole and counted."""
+        lengths, self.ranges, self.damaged, self.padding, self.suspect, self.truncated = mark
+        for c, v in self.msgs.items():
+            del v[lengths.get(c, 0):]
+        self.lost_chunks += 1
+        self.ranges += 1
+        self.damaged += nbytes
+        self.last = None
+
     def tick(self, pos: int, buf=None) -> None:
         if pos >= self._next:
             if buf is not None and pos - _STEP > self._released:  # the walk is past them
@@ -195,9 +216,11 @@ class Walk:
         """Messages grouped by topic (connections of one topic joined, file order kept)."""
         by_topic: dict[str, list] = {}
         types: dict[str, str] = {}
+        orphans = 0
         for cid, items in self.msgs.items():
             if cid not in self.conns:
-                continue  # a connection whose record did not survive: its type is unknown
+                orphans += len(items)  # a connection whose record did not survive: its type is unknown
+                continue
             topic, msgtype = self.conns[cid]
             by_topic.setdefault(topic, []).extend(items)
             types[topic] = msgtype
@@ -215,7 +238,7 @@ class Walk:
                                       tuple(raw for _, raw in items), expected.get(t))
                        for t, items in sorted(by_topic.items()))
         damage = BagDamage(self.ranges, self.damaged, self.padding, self.suspect, self.lost_chunks,
-                           self.truncated, self.missing_rows, self.grid_shifts)
+                           self.truncated, self.missing_rows, self.grid_shifts, orphans)
         return RecoveredBag(topics, damage, size, self.indexed)
 
 
@@ -370,15 +393,16 @@ def _walk_ros1(buf, pos: int, end: int, w: Walk) -> None:
             pos = dstart  # its records are walked like the file's own
             continue
         if op == _CHUNK:
+            mark = w.mark()
             try:
                 inner = _decompress(fields[b"compression"], bytes(buf[dstart:dend]), _u32(fields[b"size"])[0])
             except Exception:  # a damaged compressed chunk: its messages are lost, counted
-                w.lost_chunks += 1
-                w.ranges += 1
-                w.damaged += dend - dstart
+                w.lose_chunk(mark, dend - dstart)
             else:
                 _walk_ros1(inner, 0, len(inner), w)
                 w.other()
+                if w.ranges != mark[1] or w.truncated != mark[5]:  # decompressed, but damaged
+                    w.lose_chunk(mark, dend - dstart)
         elif op == _CONNECTION:
             topic = fields[b"topic"].decode(errors="replace")
             msgtype = _conn_data(bytes(buf[dstart:dend]))

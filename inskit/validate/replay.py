@@ -17,14 +17,17 @@ import numpy as np
 
 from .._frozen import ValueEquality
 from ..allan.confidence import ONE_SIGMA
-from ..errors import ConfigError, InputError, TooShortError
+from ..errors import ConfigError, InputError
 from ..model.imu import refuse_noise_free
 from ._sim import predicted_sigma_rad
 from ..characterization.motion import detect_motion
 from .noise import NoiseComparison, compare_noise
 from .static import static_stretches
-from .statistic import RatioTest, variance_ratio_test
-from .windows import count_windows, window_errors
+from .statistic import RatioTest, effective_dof, variance_ratio_test
+from .uncertainty import report_relative_variance
+from .horizons import (_calibration_samples, _default_horizon_samples, _given_horizon_samples,
+                       refuse_short_log)
+from .windows import window_errors
 
 __all__ = ["DriftValidation", "HorizonResult", "validate_drift"]
 
@@ -49,6 +52,9 @@ class HorizonResult:
         RMS of the measured errors per axis over the windows [rad].
     accepted : bool
         The model is not rejected at this horizon (p-value >= significance / J).
+    prediction_rel_sd : tuple of float
+        Per axis, the relative std delta of the predicted drift *variance* that the characterized
+        curve allows (:mod:`.uncertainty`) [1]; zeros for a model taken as exact.
     """
 
     horizon_s: float
@@ -57,6 +63,7 @@ class HorizonResult:
     predicted_sigma_rad: tuple[float, ...]
     measured_rms_rad: tuple[float, ...]
     accepted: bool
+    prediction_rel_sd: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,6 +95,9 @@ class DriftValidation(ValueEquality):
     time_range : dict or None
         The part of the log used (``start_s``, ``end_s`` [s] from its first sample,
         ``first_sample_s`` [s] on the source's clock), None for the whole log.
+    prediction_uncertainty : str
+        Where the predictions' own uncertainty came from (the report's Allan curves), or why the
+        model was taken as exact.
     noise : NoiseComparison or None
         The log's own Allan deviation against the model's over the model's tau range up to the
         longest horizon (:mod:`.noise`); where it departs and the verdict fails, ``warnings`` says
@@ -112,6 +122,7 @@ class DriftValidation(ValueEquality):
     #: its first sample, first_sample_s [s] on the source's clock; None for the whole log
     time_range: dict | None = None
     noise: NoiseComparison | None = None
+    prediction_uncertainty: str = ""
 
     @property
     def passed(self) -> bool:
@@ -209,38 +220,6 @@ def _same_recording(log, model) -> bool:
     return bool(same) and all(same)
 
 
-def _default_horizons(segments, rate_hz: float, calibration_n: int, min_windows: int,
-                      count: int) -> np.ndarray:
-    """Log-spaced horizons [samples] from 1 s to the longest that leaves ``min_windows`` windows."""
-    lo = max(int(round(rate_hz)), 10)
-    if count_windows(segments, calibration_n + lo) < min_windows:
-        return np.empty(0, dtype=int)
-    # the longest horizon with enough windows, by bisection: the count falls as blocks lengthen
-    hi, top = lo, max(b - a for a, b in segments)
-    while top - hi > 1:
-        mid = (hi + top) // 2
-        if count_windows(segments, calibration_n + mid) >= min_windows:
-            hi = mid
-        else:
-            top = mid
-    return np.unique(np.round(np.geomspace(lo, hi, count)).astype(int))
-
-
-def _calibration_samples(log, calibration_s: float) -> int:
-    """The calibration window in samples, refused when under two samples or not shorter than the
-    log's longest gap-free stretch."""
-    fs = float(log.sample_rate_hz)
-    cal_n = int(round(calibration_s * fs))
-    longest = max(b - a for a, b in log.segments)
-    if cal_n < 2:
-        raise ConfigError(f"calibration of {calibration_s} s is under two samples at {fs:g} Hz")
-    if cal_n >= longest:
-        raise TooShortError(
-            f"{_where(log)}: the calibration window ({calibration_s:g} s) is not shorter than the log's "
-            f"longest gap-free stretch ({longest / fs:.3g} s); give a shorter calibration_s")
-    return cal_n
-
-
 def _refuse_motion(log) -> None:
     """A log that moves is refused by the library's one at-rest test, the one ``characterize``
     applies (:func:`inskit.characterization.motion.detect_motion`), with the stretches named."""
@@ -252,70 +231,6 @@ def _refuse_motion(log) -> None:
         raise InputError(
             f"{_where(log)}: not a static log: moving {st.describe_moving()}; drift validation "
             "needs the sensor at rest (static='all' validates its static stretches)")
-
-
-def _default_horizon_samples(log, model, names, cal_n: int, calibration_s: float, min_windows: int,
-                             horizon_count: int) -> np.ndarray:
-    fs = float(log.sample_rate_hz)
-    hor_n = _default_horizons(log.segments, fs, cal_n, min_windows, horizon_count)
-    # by default the horizons stay inside the tau range the model was fitted on: beyond it the
-    # prediction extrapolates the model, and a verdict there would judge the extrapolation
-    taus = [model[n].tau_max_s for n in names if math.isfinite(model[n].tau_max_s)]
-    if hor_n.size and taus and hor_n[-1] > min(taus) * fs:
-        top = max(int(min(taus) * fs), hor_n[0])
-        hor_n = np.unique(np.round(np.geomspace(hor_n[0], top, horizon_count)).astype(int))
-    if hor_n.size == 0:
-        _refuse_too_short(log, cal_n, calibration_s, min_windows)
-    return hor_n
-
-
-def refuse_short_log(log, calibration_s: float, min_windows: int) -> None:
-    """Refuse, before its static stretches are looked for, a log too short for the drift windows
-    as it is: cutting out the static stretches only shortens a log, and the reason to give is the
-    windows', not the at-rest test's (which needs five 1-s windows of its own). Arguments out of
-    range are left to :func:`validate_drift`'s checks, which name them."""
-    ok = (isinstance(calibration_s, (int, float, np.integer, np.floating)) and not isinstance(calibration_s, bool)
-          and math.isfinite(calibration_s) and calibration_s > 0
-          and isinstance(min_windows, (int, np.integer)) and not isinstance(min_windows, bool) and min_windows >= 1
-          and getattr(log, "segments", None))
-    if not ok:
-        return
-    _refuse_too_short(log, _calibration_samples(log, calibration_s), calibration_s, min_windows)
-
-
-def _refuse_too_short(log, cal_n: int, calibration_s: float, min_windows: int) -> None:
-    """Refuse a log whose gap-free stretches hold fewer than ``min_windows`` windows of the
-    calibration and the shortest default horizon (1 s), saying what they need."""
-    fs = float(log.sample_rate_hz)
-    lo = max(int(round(fs)), 10)
-    if count_windows(log.segments, cal_n + lo) >= min_windows:
-        return
-    longest = max(b - a for a, b in log.segments)
-    need = min_windows * (cal_n + lo)
-    raise TooShortError(
-        f"{_where(log)}: too short to validate with a {calibration_s:g} s calibration: "
-        f"{min_windows} independent windows of calibration + 1 s need {need / fs:.4g} s of "
-        f"gap-free log, it has {longest / fs:.4g} s in its longest stretch; give a shorter "
-        "calibration_s or a longer log")
-
-
-def _given_horizon_samples(log, horizons_s, cal_n: int, calibration_s: float,
-                           min_windows: int) -> np.ndarray:
-    fs = float(log.sample_rate_hz)
-    longest = max(b - a for a, b in log.segments)
-    h_long = max(horizons_s)
-    if h_long * fs > longest:
-        raise TooShortError(f"{_where(log)}: a horizon of {h_long:g} s (horizons_s) is longer than the log's "
-                            f"longest gap-free stretch ({longest / fs:.4g} s)")
-    hor_n = np.unique(np.round(np.asarray(horizons_s, dtype=float) * fs).astype(int))
-    if hor_n.size == 0 or hor_n[0] < 1:
-        raise ConfigError(f"horizons must be at least one sample ({1 / fs:g} s) long")
-    short = [n / fs for n in hor_n if count_windows(log.segments, cal_n + n) < min_windows]
-    if short:
-        raise TooShortError(f"{_where(log)}: horizons {', '.join(f'{h:g}' for h in short)} s leave "
-                            f"fewer than {min_windows} independent windows after a "
-                            f"{calibration_s:g} s calibration")
-    return hor_n
 
 
 def _model_warnings(log, model, names, hor_n: np.ndarray) -> list[str]:
@@ -360,7 +275,7 @@ def _predictions(models, axes, hor_s, t_curve, cal_s: float, fs: float):
             np.column_stack([predict(i)[1] for i in axes]))
 
 
-def _test_horizons(log, axes, hor_n, sig_h, cal_n: int, confidence: float, significance: float):
+def _test_horizons(log, axes, hor_n, sig_h, rel_var, cal_n: int, confidence: float, significance: float):
     """Each horizon's variance-ratio test; the Bonferroni family p-value over them."""
     fs = float(log.sample_rate_hz)
     results, errors, pvals = [], [], []
@@ -368,16 +283,18 @@ def _test_horizons(log, axes, hor_n, sig_h, cal_n: int, confidence: float, signi
         theta = window_errors(log.gyro_rad_s[:, axes], log.segments, fs, cal_n, int(n))
         sigma = sig_h[j]
         z2 = (theta / sigma) ** 2
-        test = variance_ratio_test(float(z2.sum()), int(z2.size), confidence)
+        nu_eff = effective_dof(theta.shape[0], rel_var[j])
+        test = variance_ratio_test(float(z2.sum()), int(z2.size), confidence, effective_dof=nu_eff)
         pvals.append(test.p_value)
-        results.append((n / fs, theta.shape[0], test, sigma, np.sqrt(np.mean(theta**2, axis=0))))
+        results.append((n / fs, theta.shape[0], test, sigma, np.sqrt(np.mean(theta**2, axis=0)), rel_var[j]))
         errors.append(theta)
     level = significance / len(hor_n)
     horizons = tuple(HorizonResult(horizon_s=float(h), windows=int(m), test=t,
                                    predicted_sigma_rad=tuple(float(s) for s in sig),
                                    measured_rms_rad=tuple(float(r) for r in rms),
-                                   accepted=bool(t.p_value >= level))
-                     for h, m, t, sig, rms in results)
+                                   accepted=bool(t.p_value >= level),
+                                   prediction_rel_sd=tuple(float(math.sqrt(d)) for d in rel))
+                     for h, m, t, sig, rms, rel in results)
     return horizons, errors, min(1.0, len(hor_n) * min(pvals))
 
 
@@ -457,7 +374,8 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
     if empty:
         raise InputError(f"the model ({model.report_path or 'in memory'}) predicts no drift for "
                          f"{', '.join(empty)} (no noise term): there is nothing to validate")
-    horizons, errors, p_family = _test_horizons(log, axes, hor_n, sig_h, cal_n, confidence,
+    rel_var, uncertainty = report_relative_variance(model, names, hor_s, cal_s)
+    horizons, errors, p_family = _test_horizons(log, axes, hor_n, sig_h, rel_var, cal_n, confidence,
                                                 significance)
     noise = compare_noise(log, axes, models, names, float(hor_s[-1]))
     if p_family < significance and noise is not None and noise.findings():
@@ -471,4 +389,4 @@ def validate_drift(log, model, *, calibration_s: float = 60.0, horizons_s=None, 
         sample_rate_hz=fs, duration_s=float(log.duration_s), curve_time_s=t_curve,
         curve_sigma_rad=curve, window_errors_rad=tuple(errors), log_path=log.source.path,
         model_path=str(getattr(model, "report_path", "") or ""), warnings=tuple(warnings),
-        time_range=_time_range(log), noise=noise)
+        time_range=_time_range(log), noise=noise, prediction_uncertainty=uncertainty)

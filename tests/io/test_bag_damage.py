@@ -19,7 +19,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosbagwrite import IMU, _messages, write_bag
 
 from inskit.errors import FormatError
-from inskit.io.rosbag import read_rosbag
+from inskit.io.rosbag import list_bag_topics, read_rosbag
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -166,3 +166,92 @@ def test_damage_that_is_not_local_is_refused_in_one_line(tmp_path, bag):
         _read(tmp_path, bag, blob)
     msg = str(e.value)
     assert "not local" in msg and "damaged" in msg and "\n" not in msg, msg
+
+
+def _chunks(kind: str, data: bytes, path) -> list[tuple[int, int, int, int]]:
+    """(start, end, first, last receive time [ns]) of each chunk of the clean file: for ROS 1 from
+    rosbags' own reading of the chunk info records, for MCAP from the chunk records' headers
+    (``message_start_time u64, message_end_time u64`` after ``opcode u8, length u64``, MCAP
+    specification), both independent of the reader under test."""
+    if kind == "ros1":
+        from rosbags.rosbag1 import Reader
+
+        with Reader(path) as r:
+            infos = sorted(r.chunk_infos, key=lambda c: c.pos)
+        ends = [c.pos for c in infos[1:]] + [len(data)]
+        return [(c.pos, e, c.start_time, c.end_time - 1) for c, e in zip(infos, ends)]
+    out, p = [], 8
+    while p + 9 <= len(data):
+        op, length = int(data[p]), int.from_bytes(data[p + 1:p + 9], "little")
+        if op == 0x06:
+            t0, t1 = (int.from_bytes(data[p + 9 + k:p + 17 + k], "little") for k in (0, 8))
+            out.append((p, p + 9 + length, t0, t1))
+        p += 9 + length
+    return out
+
+
+@pytest.mark.parametrize("kind,compression", [("ros1", "bz2"), ("ros1", "lz4"), ("mcap", "zstd")])
+def test_a_damaged_compressed_chunk_costs_its_messages_only(tmp_path, kind, compression):
+    n = 6000  # an MCAP chunk holds about 1 MiB: several chunks
+    rng = np.random.default_rng(41)
+    stamps = T0 + np.arange(n, dtype=np.int64) * 5_000_000
+    g, a = rng.normal(0, 0.01, (n, 3)), rng.normal(0, 0.05, (n, 3)) + [0, 0, 9.81]
+    path = write_bag(tmp_path / ("c.bag" if kind == "ros1" else "c"), {"/imu": (stamps, g, a, (np.zeros(9),) * 2)},
+                     kind=kind, compression=compression, chunk_bytes=64 << 10, receive_delay_ns=0)
+    storage = path if kind == "ros1" else next(path.glob("*.mcap"))
+    assert _kept(read_rosbag(storage), (stamps, g, a)) == set(range(n))  # undamaged: all of it
+    data = storage.read_bytes()
+    chunks = _chunks(kind, data, storage)
+    assert len(chunks) >= 3
+    lo, hi, t0, t1 = chunks[len(chunks) // 2]
+    at = (lo + hi) // 2  # inside its compressed bytes
+    junk = rng.integers(0, 256, 64, dtype=np.uint8).tobytes()
+    damaged = tmp_path / f"d{storage.suffix}"
+    damaged.write_bytes(data[:at] + junk + data[at + len(junk):])
+    log = read_rosbag(damaged)
+    kept = _kept(log, (stamps, g, a))
+    lost = set(np.flatnonzero((stamps >= t0) & (stamps <= t1)).tolist())
+    assert lost and kept == set(range(n)) - lost
+    text = " ".join(log.quality.warnings)
+    assert "1 compressed chunk(s) would not decompress" in text, text
+    m = re.search(r"(\d+) of (\d+) message\(s\) lost to the damage", text)
+    assert m and (int(m[1]), int(m[2])) == (len(lost), n), text
+
+
+def test_topics_of_a_damaged_bag_are_listed_from_its_records(tmp_path, bag):
+    kind, data, suffix, spans, _ = bag
+    lo = spans[700][0] + 40
+    path = tmp_path / f"listed{suffix}"
+    path.write_bytes(data[:lo] + bytes(5000) + data[lo + 5000:])
+    topics = {t.topic: t for t in list_bag_topics(path)}
+    assert set(topics) == {"/imu", "/chatter"}
+    hit = _hit(bag, lo, lo + 5000)
+    count = topics["/imu"].count
+    assert topics["/imu"].msgtype == IMU and count == read_rosbag(path).samples  # as a read finds
+    assert count == N - len(hit) if kind != "sqlite3" else N - len(hit) <= count < N
+    assert topics["/imu"].rate_hz == pytest.approx(200.0, rel=0.02)
+
+
+@pytest.mark.parametrize("where", ["index", "chunk header"])
+def test_damage_outside_every_message_costs_no_message(tmp_path, where):
+    """Garbage over the bag's index at its end, or over a chunk's own header (a ROS 1 bag of
+    64 KiB chunks; an MCAP file's summary), loses no message: each is still found by walking."""
+    stamps, g, a = _truth(7)
+    rng = np.random.default_rng(43)
+    for kind in ("ros1", "mcap"):
+        path = write_bag(tmp_path / (f"{where[:5]}.bag" if kind == "ros1" else f"{where[:5]}_mcap"),
+                         {"/imu": (stamps, g, a, (np.zeros(9),) * 2)}, kind=kind, chunk_bytes=64 << 10)
+        storage = path if kind == "ros1" else next(path.glob("*.mcap"))
+        data = storage.read_bytes()
+        if where == "index":
+            lo, hi = len(data) - 600, len(data) - 40  # the summary / index records, before the end
+        else:
+            lo = _chunks(kind, data, storage)[-1][0]  # the last chunk's record header
+            hi = lo + 30
+        blob = data[:lo] + rng.integers(0, 256, hi - lo, dtype=np.uint8).tobytes() + data[hi:]
+        damaged = tmp_path / f"d{where[:5]}{storage.suffix}"
+        damaged.write_bytes(blob)
+        log = read_rosbag(damaged)
+        assert _kept(log, (stamps, g, a)) == set(range(N)), (kind, log.quality.warnings)
+        text = " ".join(log.quality.warnings)
+        assert "damaged stretch" in text, (kind, text)  # said even when it cost nothing
