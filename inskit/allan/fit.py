@@ -344,9 +344,9 @@ def fit_terms(curve, kind: str, *, tau_from_s: Optional[float] = None, lowpass_p
     v = np.exp(2.0 * (y - shift))
     rel_v = 2.0 * s  # relative std of AVAR = 2 x relative std of ADEV = sqrt(2/edf)
     t0 = 1.0 / float(curve.sample_rate_hz)
-    # a line needs points of its own: with too few, the strongest ones only (they come sorted)
-    room = len(tau) - len(terms) - (1 if front_end_tail else 0) - 2
-    periodic = tuple(periodic)[:max(room, 0)]
+    # a line needs points of its own: with too few, the strongest ones only (they come sorted),
+    # so that a model of two terms and the lines keeps four degrees of freedom
+    periodic = tuple(periodic)[:max(len(tau) - 6, 0)]
     alpha = getattr(curve, "alpha", None)
     alpha = None if alpha is None else np.asarray(alpha, dtype=float).reshape(-1)[idx]
     gls = _Gls(tau, v, rel_v, m_all[idx], nt_all[idx], t0, lowpass_pole, periodic, alpha=alpha,

@@ -139,7 +139,8 @@ def find_periodic_lines(samples, sample_rate_hz: float, *,
     Returns
     -------
     tuple of PeriodicLine
-        At most :data:`MAX_LINES`, strongest first; empty when none passes the test or the record
+        At most :data:`MAX_LINES`, strongest in the Allan variance first (the largest
+        a^2/sin^2(pi f tau0), the envelope of its AVAR above the bump); empty when none passes the test or the record
         is too short for a spectrum of 64 bins.
     """
     from scipy.stats import chi2
@@ -183,5 +184,7 @@ def find_periodic_lines(samples, sample_rate_hz: float, *,
                                       amplitude_si=math.sqrt(2.0 * power),
                                       peak_to_floor=float(ratio[i:j + 1].max()), bin_hz=float(df)))
         i = j + 1
-    lines.sort(key=lambda ln: -ln.amplitude_si)
+    # strongest in the Allan variance first: above its bump a line's AVAR has the envelope
+    # a^2 (3/8) / (m^2 sin^2(pi f tau0)), so a slow tone weighs more than a fast one of equal a
+    lines.sort(key=lambda ln: -(ln.amplitude_si / math.sin(math.pi * ln.frequency_hz / fs)) ** 2)
     return tuple(lines[:MAX_LINES])
