@@ -13,7 +13,7 @@ import stat
 from importlib import resources
 from pathlib import Path
 
-from ..errors import ConfigError, FormatError, InskitError, MissingFileError
+from ..errors import ConfigError, FormatError, InputError, InskitError, MissingFileError
 from .log import ImuLog
 from .detect import TEXT_SUFFIXES, log_kind
 
@@ -272,11 +272,13 @@ def _call(reader, name: str, what: str, options: dict, suffix: str | None = None
             )
     try:
         return reader(name, **options)
-    except FormatError as exc:
-        hint = _content_hint(name, suffix)
-        if not hint or not os.path.isfile(name):
+    except (InputError, MissingFileError) as exc:  # about the file (an option's error: ConfigError)
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        named = text if name in text else f"{name}: {text}"  # every line names the file it blames
+        hint = _content_hint(name, suffix) if isinstance(exc, FormatError) and os.path.isfile(name) else ""
+        if named == text and not hint:
             raise
-        err = FormatError(f"{str(exc).strip().splitlines()[0]}{hint}")
+        err = type(exc)(f"{named}{hint}")
         err.sample_index = exc.sample_index
         raise err from None
 

@@ -141,7 +141,7 @@ def test_no_imu_topic_and_not_a_ulog(tmp_path):
         inskit.load(q)
     e = tmp_path / "empty.ulg"
     e.write_bytes(b"")
-    with pytest.raises(FormatError, match="not a PX4 ULog file"):
+    with pytest.raises(FormatError, match=r"empty\.ulg: empty file \(0 bytes\)"):  # whatever its suffix
         inskit.load(e)
 
 
