@@ -236,8 +236,13 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
         first = float(tau[0]) if len(tau) else (float(grid[0]) if len(grid) else math.nan)
         return make("none", None, None, first, "too few points to look for a front end", None)
     pts = (tau, y, s)
-    # candidates: the points within the search decades that leave a decade of curve to fit
-    last = int(np.searchsorted(tau, min(tau[0] * 10**_SEARCH_DECADES, tau[-1] / 10.0), side="right"))
+    # candidates: the points within the search decades that leave a decade of curve to fit; a log
+    # that repeats its samples H times may need more, to where the hold's tail c ~ H tau0/2 is
+    # a tenth of the white AVAR (theory.md §11.4)
+    reach = tau[0] * 10**_SEARCH_DECADES
+    if repeat_fraction is not None and 0.0 < repeat_fraction < 1.0:
+        reach = max(reach, 10.0 * t0 / (1.0 - repeat_fraction))
+    last = int(np.searchsorted(tau, min(reach, tau[-1] / 10.0), side="right"))
     last = max(0, min(last, len(tau) - 4))
 
     cache = {}
@@ -301,13 +306,20 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
     t_eq, front, hold = None, "low_pass", None
     if cutoff_hz is not None:
         t_eq = 1.0 / (2 * math.pi * cutoff_hz)
-    elif white is not None and e > 0:
-        sl = slice(0, e + 2)
-        t_eq, cost_lp = _first_order_time_constant(tau[sl], y[sl], s[sl], white, t0)
-        hold, cost_hold = _hold_samples(tau[sl], y[sl], s[sl], white, t0)
+    # the white density above the front end: that of the fit from the start the range keeps
+    # (the known setting's may lie above the curve's own, and a search that found no agreeing
+    # start leaves e = 0)
+    if start != e:
+        ok(start)  # the fit from there, cached
+    white_above = cache[start][1].terms.white.value
+    if white_above is not None and start > 0:
+        sl = slice(0, start + 2)
+        t_fit, cost_lp = _first_order_time_constant(tau[sl], y[sl], s[sl], white_above, t0)
+        t_eq = t_fit if t_eq is None else t_eq
+        hold, cost_hold = _hold_samples(tau[sl], y[sl], s[sl], white_above, t0)
         # a hold names the front end when it follows the points (reduced chi2 at most 3, as a start
         # of the fit must) and beats the first-order low-pass clearly
-        if hold is not None and cost_hold + _HOLD_MARGIN < cost_lp and cost_hold <= _MAX_REDUCED_CHI2 * (e + 2):
+        if hold is not None and cost_hold + _HOLD_MARGIN < cost_lp and cost_hold <= _MAX_REDUCED_CHI2 * (start + 2):
             held = repeat_fraction is None or repeat_fraction >= _HOLD_REPEATS * (hold - 1) / hold
             front = "sample_and_hold" if held else "low_pass"
             parts.append(f"the points below match white noise held for {hold} samples ({hold * t0:.3g} s; "
@@ -318,7 +330,8 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
                                f"a moving average of {hold} samples, the same shape")))
         else:
             hold = None
-            parts.append(f"equivalent first-order low-pass fitted to the points below: T = {t_eq:.3g} s")
+            if cutoff_hz is None:
+                parts.append(f"equivalent first-order low-pass fitted to the points below: T = {t_eq:.3g} s")
     return make(front, float(tau[0]), float(tau[max(start - 1, 0)]), float(tau[start]), "; ".join(parts),
                 white, tail=tail, t_eq=t_eq, hold=hold)
 
@@ -375,7 +388,8 @@ class _Maker:
                         corner_hz=None if t_eq is None else 1.0 / (2 * math.pi * t_eq),
                         setting_hz=self.cutoff_hz, setting_source=self.setting_source if known else None,
                         found=found, lowpass_pole=math.exp(-self.t0 / t_eq) if t_eq else 0.0,
-                        found_by=(self.setting_source or "given") if known and front != "none" else "curve",
+                        found_by=((self.setting_source or "given") if known and front == "low_pass"
+                                  else "curve"),
                         sensor=self.kind, hold_samples=hold, hold_time_s=None if hold is None else hold * self.t0,
                         quantization=quantization,
                         quantization_step=None if quantization is None else quantization_step(quantization),

@@ -67,3 +67,23 @@ def test_the_users_setting_wins_over_the_logs(tmp_path):
     record_mpu6050(EmulatedMpu6050(seed=5), path, duration_s=120.0, sample_rate_hz=100.0, dlpf_hz=42)
     ch = inskit.characterize(path, sensors="gyro", dlpf_hz=10.0).channels[0]
     assert ch.front_end.setting_hz == 10.0 and ch.front_end.found_by.startswith("given")
+
+
+def test_accelerometer_held_above_its_output_rate_is_a_sample_and_hold(tmp_path):
+    """With the DLPF off the chip samples at up to 8 kHz but its accelerometer outputs at 1 kHz
+    (RM §4.2): at 4 kHz each accelerometer value is read 4 times. The emulator follows the
+    register map; characterize names that front end a hold of 4 samples, 1 ms, from the curve
+    and the repeated samples, while the gyro, new every sample, keeps the DLPF setting."""
+    path = tmp_path / "rec.csv"
+    record_mpu6050(EmulatedMpu6050(seed=4), path, duration_s=15.0, sample_rate_hz=4000.0, dlpf_hz=None)
+    data = np.genfromtxt(path, delimiter=",", skip_header=5)  # the four settings and the header
+    assert np.mean(np.diff(data[:, 4]) == 0) == pytest.approx(3 / 4, abs=2e-3)
+    char = inskit.characterize(path)
+    for ch in char.channels:
+        fe = ch.front_end
+        if ch.kind == "accel":
+            assert fe.kind == "sample_and_hold" and fe.found_by == "curve"
+            assert fe.hold_samples == 4 and fe.hold_time_s == pytest.approx(1e-3)
+            assert fe.setting_hz == RM_DLPF_BW_HZ[0][0]
+        else:
+            assert fe.kind == "low_pass" and fe.setting_hz == RM_DLPF_BW_HZ[0][1] and fe.hold_samples is None

@@ -615,3 +615,25 @@ def test_recording_says_which_filter_rate_and_ranges_made_it(tmp_path, rate, dlp
     log = inskit_read_csv(tmp_path / "rec.csv")
     assert log.samples == s.samples
     assert {k: int(v) for k, v in log.source.details["header"].items()} == want
+
+
+@pytest.mark.parametrize("rate,div", [(8000.0, 0), (4000.0, 1)])
+def test_accelerometer_repeats_above_its_1khz_output_rate(tmp_path, rate, div):
+    """RM 4.2: the accelerometer outputs at 1 kHz, so above 1 kHz (the DLPF off) its samples
+    repeat: rate/1 kHz readings of each value, in order; the gyro is new every sample. Each held
+    value carries the datasheet density at 1 kHz: 400 ug/sqrt(Hz) * sqrt(1000 Hz) (PS 6.2), whose
+    std over 2000 updates is known to 1.6 % (5 % is three of that)."""
+    clock = VirtualClock()
+    s, _, data = record(tmp_path, EmulatedMpu6050(clock=clock, seed=8), clock, duration_s=2.0,
+                        sample_rate_hz=rate, dlpf_hz=None)
+    hold = int(rate / 1000)
+    ax = data[:, 4]
+    starts = np.flatnonzero(np.r_[True, np.diff(ax) != 0])
+    runs = np.diff(np.r_[starts, len(ax)])
+    # whole runs between the first and last (cut by the FIFO reset); two updates of equal counts
+    # by chance (a per-update std of 207 LSB: about 1 in 500) join into a run of 2 holds
+    assert np.all(runs[1:-1] % hold == 0) and np.mean(runs[1:-1] == hold) > 0.98
+    assert np.mean(np.diff(data[:, 1]) == 0) < 0.05  # the gyro is not held
+    updates = data[starts[1:-1], 4:7]
+    want = 400e-6 * G0 * math.sqrt(1000.0)
+    np.testing.assert_allclose(updates.std(axis=0), want, rtol=0.05)

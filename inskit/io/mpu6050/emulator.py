@@ -21,6 +21,10 @@ Choices where the documents are vague (the stricter reading is taken): INT_STATU
 only for sources enabled in INT_ENABLE; reading FIFO_COUNTH latches the pair for the following
 FIFO_COUNTL read; the sample clock restarts when SMPLRT_DIV or CONFIG is written.
 
+The default noise source follows the accelerometer's own output rate of 1 kHz (RM 4.2): above
+1 kHz (the DLPF off) each accelerometer value is held and repeated until its next update, as the
+register map says; the gyro and temperature are new every sample.
+
 Not modelled: the DLPF's filtering (samples are independent white noise + bias), self-test,
 the DMP, the auxiliary I2C master, TEMP_DIS. Bus transfer time only with ``bus_hz``.
 """
@@ -53,6 +57,10 @@ _READ_ONLY = {rm.INT_STATUS, rm.FIFO_COUNTH, rm.FIFO_COUNTL, rm.WHO_AM_I, *range
 # indexed by FS_SEL / AFS_SEL 0..3 (ranges in increasing order, PS 6.1 and 6.2)
 _GYRO_LSB_PER_DPS = tuple(MPU6050_GYRO_LSB_PER_DPS[k] for k in sorted(MPU6050_GYRO_LSB_PER_DPS))
 _ACCEL_LSB_PER_G = tuple(MPU6050_ACCEL_LSB_PER_G[k] for k in sorted(MPU6050_ACCEL_LSB_PER_G))
+
+
+#: the accelerometer's output rate [Hz] (RM 4.2): above it its samples repeat
+_ACCEL_OUTPUT_HZ = 1000.0
 
 
 class EmulatorViolation(AssertionError):
@@ -174,6 +182,7 @@ class EmulatedMpu6050:
         self.bus_hz = bus_hz
         self.keep_history = keep_history
         self._rng = np.random.default_rng(seed)
+        self._accel_held: tuple[float, np.ndarray] | None = None  # (update index, its value)
         self._z = np.empty((0, 7))
         self._z_pos = 0
         self._err_rng = random.Random(seed + 1)
@@ -263,13 +272,30 @@ class EmulatedMpu6050:
         g_lsb = gyro_lsb_per_dps * DEG_PER_RAD  # LSB per rad/s
         a_lsb = accel_lsb_per_g / STANDARD_GRAVITY_M_S2  # LSB per m/s^2
         root_fs = math.sqrt(sample_rate_hz)
+        # the accelerometer updates at 1 kHz at most (RM 4.2): its per-update noise is the density
+        # at its own rate, so that the long-tau density is the datasheet's whatever the sample rate
+        accel_hz = min(sample_rate_hz, _ACCEL_OUTPUT_HZ)
         mean = np.array([*np.multiply(s.accel_bias_m_s2, a_lsb),
                          (s.temp_c - MPU6050_TEMP_OFFSET_C) * MPU6050_TEMP_LSB_PER_C,
                          *np.multiply(s.gyro_bias_rad_s, g_lsb)])
-        sigma = np.array([*np.multiply(s.accel_noise_m_s2_sqrt_hz, a_lsb * root_fs),
+        sigma = np.array([*np.multiply(s.accel_noise_m_s2_sqrt_hz, a_lsb * math.sqrt(accel_hz)),
                           s.temp_noise_c * MPU6050_TEMP_LSB_PER_C,
                           *np.multiply(s.gyro_noise_rad_s_sqrt_hz, g_lsb * root_fs)])
-        return mean + sigma * self._normals(n)
+        out = mean + sigma * self._normals(n)
+        if sample_rate_hz > _ACCEL_OUTPUT_HZ:
+            out[:, :3] = self._held_accel(first_index, out[:, :3], sample_rate_hz)
+        return out
+
+    def _held_accel(self, first_index: int, fresh: np.ndarray, sample_rate_hz: float) -> np.ndarray:
+        """Accelerometer values held between its 1 kHz updates: sample i shows update
+        floor(i * 1 kHz / rate); an update begun in an earlier call keeps that call's value."""
+        update = np.floor((first_index + np.arange(len(fresh))) * _ACCEL_OUTPUT_HZ / sample_rate_hz)
+        starts = np.flatnonzero(np.r_[True, np.diff(update) != 0])
+        values = fresh[starts]
+        if self._accel_held is not None and self._accel_held[0] == update[0]:
+            values[0] = self._accel_held[1]
+        self._accel_held = (update[-1], values[-1].copy())
+        return values[np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(fresh)]))]
 
     def _normals(self, n: int) -> np.ndarray:
         # drawn in batches: a poll usually asks for a handful of samples, and per-call overhead
