@@ -21,7 +21,7 @@ LOG = (Path(__file__).resolve().parents[1] / "data" / "sunsided-sensor-fusion" /
 
 @pytest.fixture(scope="module")
 def char():
-    return inskit.characterize(inskit.load(LOG), static="auto", sensors=("gyro",))
+    return inskit.characterize(inskit.load(LOG), static="auto")
 
 
 def test_the_tone_of_the_z_gyro_is_named_and_left_out_of_the_model(char):
@@ -47,3 +47,25 @@ def test_white_density_agrees_with_the_minus_half_line_and_no_tone_becomes_quant
         assert ch.model.white_si_per_sqrt_hz == pytest.approx(ch.graphical.white.value, rel=0.15), name
         assert ch.model.quantization_si_s == 0.0, name
         assert ch.check.worst_ratio < 1.4, name
+
+
+def test_the_report_carries_the_disturbance_to_the_exporters(char, tmp_path):
+    # through the file, as `export-ekf-config` meets it: the model read back still says what it
+    # leaves out, and the export warns before writing
+    from inskit.export import export
+
+    path = inskit.write_report(char, tmp_path / "r.json")
+    imu = inskit.load_model(path)
+    assert "31.7 Hz" in imu["gyro_z"].unmodelled
+    result = export(imu, "kalibr")
+    assert any("gyro_z: periodic disturbance at 31.7 Hz" in w and "leaves it out" in w for w in result.warnings)
+
+
+def test_the_ten_minute_log_s_tone_no_longer_bends_its_fit():
+    # the other sunsided MPU6050 (10 min, x forward): the same 31.4 Hz tone on gyro_z; the five
+    # terms alone left a reduced chi2 of 220 on its first half
+    path = LOG.parents[1] / "unmoved-with-x-pointing-forward-10min" / "mpu6050.csv"
+    ch = inskit.characterize(inskit.load(path, end_s=330.0), static="auto", sensors=("gyro",)).channel("gyro_z")
+    assert [round(ln.frequency_hz) for ln in ch.fit.periodic] == [31]
+    assert ch.fit.reduced_chi2 < 3.0
+    assert ch.model.white_si_per_sqrt_hz == pytest.approx(ch.graphical.white.value, rel=0.15)
