@@ -263,8 +263,10 @@ def fit_terms(curve, kind: str, *, tau_from_s: Optional[float] = None, lowpass_p
     The model AVAR(tau) = 3Q^2/tau^2 + N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2 is linear in
     the squared coefficients, constrained non-negative (Lawson-Hanson NNLS on the whitened
     design). The covariance of the AVAR estimates is C = D R D: D the standard deviation of each
-    estimate, AVAR sqrt(2/edf) (chi-squared with the Greenhall edf of the point), evaluated on the
-    model rather than on the noisy measured values; R the correlation of overlapping estimates
+    estimate, AVAR sqrt(2/edf) (chi-squared with the Greenhall edf), evaluated on the model rather
+    than on the noisy measured values, the edf that of the noise types the model says make up each
+    tau (2/edf the share-weighted mean of its terms', :meth:`_Gls.use_model_edf`) rather than the
+    type identified at that tau; R the correlation of overlapping estimates
     from the spectrum of the current model (:func:`inskit.allan.covariance.estimate_correlation`).
     The model and C are iterated five times. The fit then minimises (v - A c)^T C^-1 (v - A c):
     a generalized least squares, so chi2 is a real goodness of fit (reduced chi2 about 1 for a
