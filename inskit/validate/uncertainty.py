@@ -18,13 +18,14 @@ The characterized curve's AVAR estimates v at the taus the model was fitted on (
 variances 2 AVAR^2 / edf from the model's AVAR and the Greenhall edf stored with the curve, and
 the correlation of overlapping estimates (:func:`inskit.allan.covariance.estimate_correlation`,
 Percival 1995) under the model's spectrum. The generalized least-squares covariance of c is
-(A^T C^-1 A)^-1, scaled by the Birge ratio chi^2 / dof of the model against the curve when that
-exceeds 1 (a model that strays from its curve beyond the curve's intervals knows its drift less
-well than the intervals say), and
+(A^T C^-1 A)^-1, and
 
     delta^2(h) = g(h)^T Cov(c) g(h) / V(h)^2.
 
-The form (which terms, the T_i) is taken as given: its own choice is not propagated.
+It is the spread the curve's own statistics leave in the prediction, not scaled by how far the
+model strays from that curve: a model off its own curve (a report edited, a term misjudged) is not
+excused by a wider acceptance, its held-out check fails. The form (which terms, the T_i) is taken
+as given: its own choice is not propagated.
 """
 
 from __future__ import annotations
@@ -80,7 +81,7 @@ def _spectrum(model, t0: float):
 
 
 def prediction_relative_variance(model, curve: dict, sample_rate_hz: float, samples: int,
-                                 horizons_s, calibration_s: float, front_end_tail_s: float = 0.0) -> np.ndarray:
+                                 horizons_s, calibration_s: float) -> np.ndarray:
     """delta^2(h): the relative variance of the predicted drift variance at each horizon (module
     docstring); zeros when the curve holds fewer usable points than the model has terms.
 
@@ -98,10 +99,6 @@ def prediction_relative_variance(model, curve: dict, sample_rate_hz: float, samp
         Horizons, increasing [s].
     calibration_s : float
         Start-up calibration [s].
-    front_end_tail_s : float
-        The fit's front-end tail c (AVAR - N^2 c / tau^2 just above the front end; the report's
-        ``fit.front_end_tail_s``), 0 for none: part of the curve the fit explained and the error
-        model, which has no front end, does not carry, so it is taken out of the residual.
     """
     h = np.asarray(horizons_s, dtype=float)
     comps = _components(model)
@@ -119,7 +116,7 @@ def prediction_relative_variance(model, curve: dict, sample_rate_hz: float, samp
         idx = idx[np.unique(np.round(np.linspace(0, idx.size - 1, _MAX_POINTS)).astype(int))]
     if idx.size <= len(comps):
         return np.zeros(len(h))
-    tau, v, edf = tau[idx], adev[idx] ** 2, edf[idx]
+    tau, edf = tau[idx], edf[idx]  # the variances come from the model, as in the fit
     coef = np.array([c for c, _ in comps])
     a = np.column_stack([m.avar(tau) / c for c, m in comps])  # (points, terms)
     g = np.column_stack([axis_variance(m, h, calibration_s=calibration_s) / c for c, m in comps])
@@ -135,11 +132,7 @@ def prediction_relative_variance(model, curve: dict, sample_rate_hz: float, samp
     except np.linalg.LinAlgError:  # a near-singular correlation: a small ridge keeps it positive
         chol = np.linalg.cholesky(cov + np.diag(1e-9 * np.diag(cov)))
     aw = np.linalg.solve(chol, a)
-    tail = model.white_si_per_sqrt_hz**2 * float(front_end_tail_s or 0.0) / tau**2
-    rw = np.linalg.solve(chol, v - mv + tail)
-    dof = len(tau) - len(comps)
-    birge = max(1.0, float(rw @ rw) / dof)
-    cov_c = np.linalg.pinv(aw.T @ aw) * birge
+    cov_c = np.linalg.pinv(aw.T @ aw)
     var_v = np.einsum("jk,kl,jl->j", g, cov_c, g)
     pred = g @ coef
     return np.clip(var_v, 0.0, None) / pred**2
@@ -158,8 +151,7 @@ def report_relative_variance(model, names, hor_s, cal_s: float) -> tuple[np.ndar
         src = rep["source"]
         out = np.column_stack([
             prediction_relative_variance(model[n], rep["channels"][n]["allan"], float(src["sample_rate_hz"]),
-                                         int(src["samples"]), hor_s, cal_s,
-                                         rep["channels"][n]["fit"].get("front_end_tail_s") or 0.0)
+                                         int(src["samples"]), hor_s, cal_s)
             for n in names])
     except (InskitError, KeyError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
         return zeros, f"none: the report's Allan curves could not be used ({exc}); the model is taken as exact"
