@@ -106,7 +106,7 @@ def _welch(x: np.ndarray, spans, nseg: int):
         if len(part) < nseg:
             continue
         k = 1 + (len(part) - nseg) // (nseg // 2)
-        _, p = welch(part, fs=1.0, window="hann", nperseg=nseg, noverlap=nseg // 2, detrend="linear")
+        _, p = welch(part, fs=1.0, window="hann", nperseg=nseg, noverlap=nseg // 2, detrend="constant")
         total = p * k if total is None else total + p * k
         count += k
     return (None, 0) if total is None else (total / count, count)
