@@ -32,6 +32,7 @@ import numpy as np
 
 from .._frozen import ValueEquality
 from ..docfile import json_number as _num
+from ..docfile import quantity
 
 __all__ = ["FAMILY_ALPHA", "MAX_LINES", "PeriodicLine", "find_periodic_lines", "line_avar"]
 
@@ -74,7 +75,7 @@ class PeriodicLine(ValueEquality):
     def to_dict(self, rate_unit: str) -> dict:
         return {"frequency_hz": _num(self.frequency_hz),
                 "amplitude": {"value": _num(self.amplitude_si), "unit": rate_unit},
-                "peak_to_floor": _num(self.peak_to_floor), "bin_hz": _num(self.bin_hz)}
+                "peak_to_floor": quantity(self.peak_to_floor, "1"), "bin_hz": _num(self.bin_hz)}
 
 
 def line_avar(m, frequency_hz: float, sample_period_s: float, bin_hz: float = 0.0) -> np.ndarray:

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..allan.covariance import estimate_correlation, rate_spectrum
+from ..docfile import quantity
 
 __all__ = ["DEPARTURE_ALPHA", "Departure", "departures", "model_spectrum"]
 
@@ -53,8 +54,9 @@ class Departure:
 
     def to_dict(self) -> dict:
         return {"tau_from_s": float(self.tau_from_s), "tau_to_s": float(self.tau_to_s),
-                "model_over_measured": float(self.ratio), "mahalanobis_distance": float(self.distance),
-                "significant": bool(self.significant), "alpha": DEPARTURE_ALPHA}
+                "model_over_measured": quantity(self.ratio, "1"),
+                "mahalanobis_distance": quantity(self.distance, "sigma"),
+                "significant": bool(self.significant), "significance": quantity(DEPARTURE_ALPHA, "1")}
 
 
 def model_spectrum(model, sample_period_s: float):

@@ -19,6 +19,7 @@ import numpy as np
 from .._frozen import ValueEquality
 from ..allan.periodic import PeriodicLine, line_avar
 from ..docfile import json_number as _num
+from ..docfile import quantity
 from .errormodel import ModelCheck, check_model
 
 __all__ = ["GOVERNING_SHARE", "Disturbance", "describe_disturbance", "lines_avar"]
@@ -64,7 +65,7 @@ class Disturbance(ValueEquality):
         return {"kind": "periodic", "in_model": False,
                 "lines": [ln.to_dict(rate_unit) for ln in self.lines],
                 "tau_from_s": _num(self.tau_from_s), "tau_to_s": _num(self.tau_to_s),
-                "model_over_measured": _num(self.model_over_measured),
+                "model_over_measured": quantity(self.model_over_measured, "1"),
                 "explained_with_model": bool(self.explained),
                 "step_variance": {"value": _num(self.step_variance_si), "unit": f"({rate_unit})^2"},
                 "found": self.found}
