@@ -146,3 +146,21 @@ def test_a_short_simulate_imports_none_of_the_heavy_libraries(tmp_path):
     heavy = {"matplotlib", "scipy.optimize", "scipy.signal", "scipy.stats", "pymavlink", "dask", "distributed",
              "numba"}
     assert not heavy & mods, sorted(heavy & mods)
+
+
+def test_chunks_without_a_scheduler_run_on_threads_and_give_the_serial_result(monkeypatch):
+    """simulate_drift with chunk_runs and no map runs its chunks on a thread per core: the
+    document is the one the chunks give one by one."""
+    from inskit.model.imu import ImuErrorModel
+    from inskit.sim import mcchunks, predict
+
+    gyro = {f"gyro_{a}": m for a, m in zip("xyz", _models())}
+    model = ImuErrorModel(channels=gyro, statistics={}, sample_rate_hz=100.0)
+    used = []
+    real = mcchunks.thread_map
+    monkeypatch.setattr(predict, "thread_map", lambda n: used.append(n) or real(n))
+    monkeypatch.setattr("inskit.sim._kernel.threads_available", lambda: 2)
+    kw = dict(duration_s=5.0, runs=90, seed=3, times=5, chunk_runs=40)
+    threaded = predict.simulate_drift(model, **kw)
+    assert used == [2]
+    assert predict.simulate_drift(model, map_chunks=serial_map, **kw).monte_carlo == threaded.monte_carlo
