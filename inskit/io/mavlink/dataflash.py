@@ -295,19 +295,7 @@ def _read_tables(log: LogTables, path, message, imu, fast):
         details["units"] = _LEGACY_UNITS.format(
             name=spec.name, tcol=tcol, tunit="ms" if tcol == "TimeMS" else "us",
             temp=f", {tc} [degC]" if tc and spec.kind == "IMU" else "")
-    kw = {}
-    for kind, prefix in (("gyro", "Gyr"), ("accel", "Acc")):
-        names = [prefix + ax for ax in "XYZ"]
-        if all(n in cols for n in names):
-            out = np.empty((t_s.size, 3))
-            for k, n in enumerate(names):
-                f = _factor(log, fmt, n, kind, warns)
-                if direct:
-                    cols.convert_into(n, out[:, k], f)  # no float64 copy of the column first
-                    continue
-                out[:, k] = sel(cols[n]) if f == 1.0 else sel(cols[n]) * f
-                del cols[n]
-            kw[kind] = out
+    kw = _sensor_columns(log, fmt, cols, t_s.size, sel, direct, warns)
     if not kw:
         raise FormatError(f"{path}: {spec.name} has no Gyr/Acc columns (columns: {', '.join(fmt.columns)})")
     tc = next((c for c in _TEMP_FIELDS if c in cols), None)
@@ -325,6 +313,25 @@ def _read_tables(log: LogTables, path, message, imu, fast):
     log.release_pages()
     return finish(path=path, fmt="dataflash", details=details, t_s=t_s, warnings=warns,
                   reorders=False, **kw)
+
+
+def _sensor_columns(log, fmt, cols, n: int, sel, direct: bool, warns: list) -> dict:
+    """The gyro and accel (n, 3) arrays in SI from the GyrX.. and AccX.. columns, each column
+    dropped once copied (``direct``: cast straight from the packed records)."""
+    kw = {}
+    for kind, prefix in (("gyro", "Gyr"), ("accel", "Acc")):
+        names = [prefix + ax for ax in "XYZ"]
+        if all(c in cols for c in names):
+            out = np.empty((n, 3))
+            for k, c in enumerate(names):
+                f = _factor(log, fmt, c, kind, warns)
+                if direct:
+                    cols.convert_into(c, out[:, k], f)  # no float64 copy of the column first
+                    continue
+                out[:, k] = sel(cols[c]) if f == 1.0 else sel(cols[c]) * f
+                del cols[c]
+            kw[kind] = out
+    return kw
 
 
 #: ArduPilot's low-pass parameters [Hz] (AP_InertialSensor: INS_GYRO_FILTER, INS_ACCEL_FILTER)
