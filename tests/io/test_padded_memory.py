@@ -30,7 +30,8 @@ from rosbagwrite import write_bag
 
 from inskit.io import load
 
-pytestmark = pytest.mark.timeout(120)
+pytestmark = [pytest.mark.timeout(120),
+              pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="reads VmHWM (Linux)")]
 
 ROOT = Path(__file__).resolve().parents[2]
 MIB = 1 << 20
