@@ -139,7 +139,7 @@ class FrontEnd(ValueEquality):
 
     def to_dict(self) -> dict:
         """The report's ``channels.<name>.front_end`` block; every number with its unit (a unit
-        that depends on the sensor kind as ``{"value", "unit"}``)."""
+        that depends on the sensor kind as ``{"value", "unit"}``, null when absent)."""
         q_unit = TERM_UNITS[self.sensor]["quantization"]
         return {
             "kind": self.kind,
@@ -154,13 +154,19 @@ class FrontEnd(ValueEquality):
             "setting_source": self.setting_source,
             "hold_samples": self.hold_samples,
             "hold_time_s": _num(self.hold_time_s),
-            "quantization": quantity(self.quantization, q_unit),
-            "quantization_step": quantity(self.quantization_step, q_unit),
-            "lsb": quantity(self.lsb, RATE_UNITS[self.sensor]),
+            "quantization": _quantity(self.quantization, q_unit),
+            "quantization_step": _quantity(self.quantization_step, q_unit),
+            "lsb": _quantity(self.lsb, RATE_UNITS[self.sensor]),
             "lsb_source": self.lsb_source,
-            "lsb_white_fraction": quantity(self.lsb_white_fraction, "1"),
+            "lsb_white_fraction": _quantity(self.lsb_white_fraction, "1"),
             "found": self.found,
         }
+
+
+def _quantity(value, unit: str):
+    """``{"value", "unit"}``, or null for a number this front end does not have (a promised
+    quantity is never ``{"value": null}`` without a reason)."""
+    return None if value is None else quantity(value, unit)
 
 
 def _agrees(fit, curve_pts, e, t0) -> bool:
@@ -253,19 +259,7 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
             cache[e] = (_agrees(f, pts, e, t0), f)
         return cache[e][0]
 
-    e = 0
-    if not ok(0):
-        lo, hi = 0, last
-        if ok(hi):
-            while hi - lo > 1:  # the first agreeing start, by bisection (agreement grows with tau)
-                mid = (lo + hi) // 2
-                if ok(mid):
-                    hi = mid
-                else:
-                    lo = mid
-            e = hi
-        else:  # agreement did not grow with tau: the first agreeing start, one by one
-            e = next((k for k in range(1, last) if ok(k)), 0)
+    e = _first_agreeing(ok, last)
     fit = cache[e][1]
     tail = fit.front_end_tail_s
     white = fit.terms.white.value
@@ -305,37 +299,60 @@ def find_front_end(curve, kind: str, *, cutoff_hz: Optional[float] = None,
     if cutoff_hz is not None:
         parts.append(f"low-pass setting {cutoff_hz:g} Hz ({setting_source or 'given'}) governs up to "
                      f"{tau[max(known_e - 1, 0)]:.3g} s (first-order ADEV 5 % short)")
-    t_eq, front, hold = None, "low_pass", None
-    if cutoff_hz is not None:
-        t_eq = 1.0 / (2 * math.pi * cutoff_hz)
     # the white density above the front end: that of the fit from the start the range keeps
     # (the known setting's may lie above the curve's own, and a search that found no agreeing
     # start leaves e = 0)
     if start != e:
         ok(start)  # the fit from there, cached
-    white_above = cache[start][1].terms.white.value
-    if white_above is not None and start > 0:
-        sl = slice(0, start + 2)
-        t_fit, cost_lp = _first_order_time_constant(tau[sl], y[sl], s[sl], white_above, t0)
-        t_eq = t_fit if t_eq is None else t_eq
-        hold, cost_hold = _hold_samples(tau[sl], y[sl], s[sl], white_above, t0)
-        # a hold names the front end when it follows the points (reduced chi2 at most 3, as a start
-        # of the fit must) and beats the first-order low-pass clearly
-        if hold is not None and cost_hold + _HOLD_MARGIN < cost_lp and cost_hold <= _MAX_REDUCED_CHI2 * (start + 2):
-            held = repeat_fraction is None or repeat_fraction >= _HOLD_REPEATS * (hold - 1) / hold
-            front = "sample_and_hold" if held else "low_pass"
-            parts.append(f"the points below match white noise held for {hold} samples ({hold * t0:.3g} s; "
-                         f"chi2 {cost_hold:.3g} against {cost_lp:.3g} for a first-order low-pass)"
-                         + ("" if repeat_fraction is None else
-                            f", {100 * repeat_fraction:.0f} % of successive samples repeat"
-                            + ("" if held else f" (a hold repeats {100 * (hold - 1) / hold:.0f} %): "
-                               f"a moving average of {hold} samples, the same shape")))
-        else:
-            hold = None
-            if cutoff_hz is None:
-                parts.append(f"equivalent first-order low-pass fitted to the points below: T = {t_eq:.3g} s")
+    front, hold, t_eq = _name_shape((tau, y, s), start, cache[start][1].terms.white.value, t0,
+                                    cutoff_hz, repeat_fraction, parts)
     return make(front, float(tau[0]), float(tau[max(start - 1, 0)]), float(tau[start]), "; ".join(parts),
                 white, tail=tail, t_eq=t_eq, hold=hold)
+
+
+def _first_agreeing(ok, last: int) -> int:
+    """The first candidate start whose fit agrees (``ok``), by bisection over 0..``last`` as
+    agreement grows with tau, else one by one; 0 when none does."""
+    if ok(0):
+        return 0
+    lo, hi = 0, last
+    if not ok(hi):  # agreement did not grow with tau: the first agreeing start, one by one
+        return next((k for k in range(1, last) if ok(k)), 0)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def _name_shape(pts, start: int, white_above, t0: float, cutoff_hz, repeat_fraction, parts: list):
+    """(kind, hold samples or None, T [s] or None) of the points below ``start``: a hold when
+    its shape follows them and beats the first-order low-pass clearly (theory.md §11.4), else a
+    low-pass (the setting's T, or the fitted one). Appends what it found to ``parts``."""
+    tau, y, s = pts
+    t_eq = None if cutoff_hz is None else 1.0 / (2 * math.pi * cutoff_hz)
+    if white_above is None or start == 0:
+        return "low_pass", None, t_eq
+    sl = slice(0, start + 2)
+    t_fit, cost_lp = _first_order_time_constant(tau[sl], y[sl], s[sl], white_above, t0)
+    t_eq = t_fit if t_eq is None else t_eq
+    hold, cost_hold = _hold_samples(tau[sl], y[sl], s[sl], white_above, t0)
+    # a hold names the front end when it follows the points (reduced chi2 at most 3, as a start
+    # of the fit must) and beats the first-order low-pass clearly
+    if hold is None or not (cost_hold + _HOLD_MARGIN < cost_lp and cost_hold <= _MAX_REDUCED_CHI2 * (start + 2)):
+        if cutoff_hz is None:
+            parts.append(f"equivalent first-order low-pass fitted to the points below: T = {t_eq:.3g} s")
+        return "low_pass", None, t_eq
+    held = repeat_fraction is None or repeat_fraction >= _HOLD_REPEATS * (hold - 1) / hold
+    parts.append(f"the points below match white noise held for {hold} samples ({hold * t0:.3g} s; "
+                 f"chi2 {cost_hold:.3g} against {cost_lp:.3g} for a first-order low-pass)"
+                 + ("" if repeat_fraction is None else
+                    f", {100 * repeat_fraction:.0f} % of successive samples repeat"
+                    + ("" if held else f" (a hold repeats {100 * (hold - 1) / hold:.0f} %): "
+                       f"a moving average of {hold} samples, the same shape")))
+    return ("sample_and_hold" if held else "low_pass"), hold, t_eq
 
 
 def _quantization_span(fit, tau) -> Optional[int]:

@@ -35,7 +35,7 @@ def test_block_states_the_known_setting_and_the_lsb_with_units(report):
     # one count at FS_SEL = 0 / AFS_SEL = 0: 1/131 deg/s and 1/16384 g (PS-MPU-6000A-00 §6.1, §6.2)
     assert g["lsb"]["unit"] == "rad/s" and g["lsb"]["value"] == pytest.approx(math.radians(1 / 131))
     assert a["lsb"]["unit"] == "m/s^2" and a["lsb"]["value"] == pytest.approx(9.80665 / 16384)
-    assert g["quantization"] == {"value": None, "unit": "rad"} and a["quantization_step"]["unit"] == "m/s"
+    assert g["quantization"] is None and a["quantization_step"] is None  # no quantization governs
     assert g["lsb_white_fraction"]["unit"] == "1" and 0 < g["lsb_white_fraction"]["value"] < 1e-2
     assert g["hold_samples"] is None and g["hold_time_s"] is None
 
