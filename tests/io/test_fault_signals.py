@@ -83,8 +83,9 @@ def _record_mpu(tmp_path, k):
 
 
 def _rows_on_disk(path):
+    # the recorder writes the chip's settings as key,value lines above the 8-column header
     with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+        rows = [r for r in csv.reader(f) if len(r) != 2]
     return np.array([[float(x) for x in r] for r in rows[1:]]).reshape(-1, 8)
 
 
