@@ -96,20 +96,42 @@ def _segment_length(longest: int) -> int:
     return int(min(n, _MAX_SEGMENT))
 
 
-def _welch(x: np.ndarray, spans, nseg: int):
-    """(one-sided PSD, number of Hann segments) averaged over the stretches long enough."""
-    from scipy.signal import welch
+def _segment_periodograms(part: np.ndarray, nseg: int, window: np.ndarray, block: int = 256) -> np.ndarray:
+    """Sum over the half-overlapping segments of ``part`` of |FFT(window * linearly detrended
+    segment)|^2, a block of segments at a time (one vectorised least-squares line per segment:
+    scipy's welch fits them one by one in Python, about a second per hour of 1 kHz samples)."""
+    from numpy.lib.stride_tricks import sliding_window_view
 
-    total, count = None, 0
+    frames = sliding_window_view(part, nseg)[::nseg // 2]
+    t = np.arange(nseg, dtype=float) - (nseg - 1) / 2.0  # centred: slope and mean decouple
+    tt = float(t @ t)
+    total = np.zeros(nseg // 2 + 1)
+    for a in range(0, len(frames), block):
+        seg = frames[a:a + block]
+        slope = (seg @ t) / tt
+        detrended = seg - seg.mean(axis=1, keepdims=True) - slope[:, None] * t
+        spec = np.fft.rfft(detrended * window, axis=1)
+        total += np.sum(spec.real**2 + spec.imag**2, axis=0)
+    return total
+
+
+def _welch(x: np.ndarray, spans, nseg: int):
+    """(one-sided PSD at fs = 1, number of Hann segments) averaged over the stretches long enough:
+    Welch's estimate with half-overlapping periodic Hann windows and a line removed from each
+    segment (Welch 1967), scaled as a density as scipy.signal.welch scales it."""
+    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nseg) / nseg)
+    total, count = np.zeros(nseg // 2 + 1), 0
     for a, b in spans:
         part = x[a:b]
         if len(part) < nseg:
             continue
-        k = 1 + (len(part) - nseg) // (nseg // 2)
-        _, p = welch(part, fs=1.0, window="hann", nperseg=nseg, noverlap=nseg // 2, detrend="linear")
-        total = p * k if total is None else total + p * k
-        count += k
-    return (None, 0) if total is None else (total / count, count)
+        total += _segment_periodograms(part, nseg, window)
+        count += 1 + (len(part) - nseg) // (nseg // 2)
+    if count == 0:
+        return None, 0
+    psd = total / (count * float(window @ window))
+    psd[1:-1] *= 2.0  # one-sided: the negative frequencies' power folded in (nseg is even)
+    return psd, count
 
 
 def _running_median(psd: np.ndarray, half: int) -> np.ndarray:

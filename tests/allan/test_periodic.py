@@ -74,3 +74,24 @@ def test_the_fit_reads_white_noise_beside_a_line_instead_of_bending_into_its_bum
     assert fit.terms.white.value == pytest.approx(N_TRUE, rel=0.05)
     assert fit.terms.quantization.value is None
     assert len(fit.periodic) == 1 and fit.periodic[0].amplitude_si == pytest.approx(5e-3, rel=0.15)
+
+
+def test_the_spectrum_is_scipys_welch_estimate():
+    # the peer: scipy.signal.welch with the same segments (periodic Hann, half overlap, a line
+    # removed per segment, density at fs = 1), averaged over two stretches by their segment
+    # counts; only float rounding may differ (1e-12 of the spectrum's peak)
+    from scipy.signal import welch
+
+    from inskit.allan.periodic import _welch
+
+    rng = np.random.default_rng(11)
+    n, nseg = 50_001, 1024
+    x = rng.normal(0.0, 1.0, n) + 2e-4 * np.arange(n) + np.sin(0.31 * np.arange(n))
+    spans = [(0, 20_000), (20_007, n)]
+    psd, count = _welch(x, spans, nseg)
+    parts = [welch(x[a:b], fs=1.0, window="hann", nperseg=nseg, noverlap=nseg // 2, detrend="linear")[1]
+             for a, b in spans]
+    counts = [1 + (b - a - nseg) // (nseg // 2) for a, b in spans]
+    peer = sum(p * k for p, k in zip(parts, counts)) / sum(counts)
+    assert count == sum(counts)
+    assert np.max(np.abs(psd - peer)) <= 1e-12 * peer.max()
