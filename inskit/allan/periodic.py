@@ -32,6 +32,7 @@ import numpy as np
 
 from .._frozen import ValueEquality
 from ..docfile import json_number as _num
+from ..docfile import quantity
 
 __all__ = ["FAMILY_ALPHA", "MAX_LINES", "PeriodicLine", "find_periodic_lines", "line_avar"]
 
@@ -74,7 +75,7 @@ class PeriodicLine(ValueEquality):
     def to_dict(self, rate_unit: str) -> dict:
         return {"frequency_hz": _num(self.frequency_hz),
                 "amplitude": {"value": _num(self.amplitude_si), "unit": rate_unit},
-                "peak_to_floor": _num(self.peak_to_floor), "bin_hz": _num(self.bin_hz)}
+                "peak_to_floor": quantity(self.peak_to_floor, "1"), "bin_hz": _num(self.bin_hz)}
 
 
 def line_avar(m, frequency_hz: float, sample_period_s: float, bin_hz: float = 0.0) -> np.ndarray:
@@ -97,28 +98,24 @@ def _segment_length(longest: int) -> int:
 
 
 def _segment_periodograms(part: np.ndarray, nseg: int, window: np.ndarray, block: int = 256) -> np.ndarray:
-    """Sum over the half-overlapping segments of ``part`` of |FFT(window * linearly detrended
-    segment)|^2, a block of segments at a time (one vectorised least-squares line per segment:
-    scipy's welch fits them one by one in Python, about a second per hour of 1 kHz samples)."""
+    """Sum over the half-overlapping segments of ``part`` of |FFT(window * (segment - its
+    mean))|^2, a block of segments at a time (scipy's welch detrends them one by one in Python:
+    about 3 s for an 8-h channel at 1 kHz)."""
     from numpy.lib.stride_tricks import sliding_window_view
 
     frames = sliding_window_view(part, nseg)[::nseg // 2]
-    t = np.arange(nseg, dtype=float) - (nseg - 1) / 2.0  # centred: slope and mean decouple
-    tt = float(t @ t)
     total = np.zeros(nseg // 2 + 1)
     for a in range(0, len(frames), block):
         seg = frames[a:a + block]
-        slope = (seg @ t) / tt
-        detrended = seg - seg.mean(axis=1, keepdims=True) - slope[:, None] * t
-        spec = np.fft.rfft(detrended * window, axis=1)
+        spec = np.fft.rfft((seg - seg.mean(axis=1, keepdims=True)) * window, axis=1)
         total += np.sum(spec.real**2 + spec.imag**2, axis=0)
     return total
 
 
 def _welch(x: np.ndarray, spans, nseg: int):
     """(one-sided PSD at fs = 1, number of Hann segments) averaged over the stretches long enough:
-    Welch's estimate with half-overlapping periodic Hann windows and a line removed from each
-    segment (Welch 1967), scaled as a density as scipy.signal.welch scales it."""
+    Welch's estimate (Welch 1967) with half-overlapping periodic Hann windows, each segment's
+    mean removed, scaled as a density as scipy.signal.welch scales it."""
     window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nseg) / nseg)
     total, count = np.zeros(nseg // 2 + 1), 0
     for a, b in spans:
