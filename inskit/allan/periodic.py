@@ -102,20 +102,38 @@ def _segment_length(longest: int) -> int:
     return int(min(n, _MAX_SEGMENT))
 
 
-def _welch(x: np.ndarray, spans, nseg: int):
-    """(one-sided PSD, number of Hann segments) averaged over the stretches long enough."""
-    from scipy.signal import welch
+def _segment_periodograms(part: np.ndarray, nseg: int, window: np.ndarray, block: int = 256) -> np.ndarray:
+    """Sum over the half-overlapping segments of ``part`` of |FFT(window * (segment - its
+    mean))|^2, a block of segments at a time (scipy's welch detrends them one by one in Python:
+    about 3 s for an 8-h channel at 1 kHz)."""
+    from numpy.lib.stride_tricks import sliding_window_view
 
-    total, count = None, 0
+    frames = sliding_window_view(part, nseg)[::nseg // 2]
+    total = np.zeros(nseg // 2 + 1)
+    for a in range(0, len(frames), block):
+        seg = frames[a:a + block]
+        spec = np.fft.rfft((seg - seg.mean(axis=1, keepdims=True)) * window, axis=1)
+        total += np.sum(spec.real**2 + spec.imag**2, axis=0)
+    return total
+
+
+def _welch(x: np.ndarray, spans, nseg: int):
+    """(one-sided PSD at fs = 1, number of Hann segments) averaged over the stretches long enough:
+    Welch's estimate (Welch 1967) with half-overlapping periodic Hann windows, each segment's
+    mean removed, scaled as a density as scipy.signal.welch scales it."""
+    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nseg) / nseg)
+    total, count = np.zeros(nseg // 2 + 1), 0
     for a, b in spans:
         part = x[a:b]
         if len(part) < nseg:
             continue
-        k = 1 + (len(part) - nseg) // (nseg // 2)
-        _, p = welch(part, fs=1.0, window="hann", nperseg=nseg, noverlap=nseg // 2, detrend="constant")
-        total = p * k if total is None else total + p * k
-        count += k
-    return (None, 0) if total is None else (total / count, count)
+        total += _segment_periodograms(part, nseg, window)
+        count += 1 + (len(part) - nseg) // (nseg // 2)
+    if count == 0:
+        return None, 0
+    psd = total / (count * float(window @ window))
+    psd[1:-1] *= 2.0  # one-sided: the negative frequencies' power folded in (nseg is even)
+    return psd, count
 
 
 def _running_median(psd: np.ndarray, half: int) -> np.ndarray:
