@@ -13,14 +13,12 @@ bump and makes the curve look like quantization noise (-1 slope) or a bias term;
 state for it.
 
 :func:`find_periodic_lines` finds them in the Welch spectrum of the samples (Hann window, 50 %
-overlap, the segments between gaps averaged; looked at twice, with segments of up to 2048 samples
-and four times shorter ones, which gather a tone that wanders over a few fine bins): a bin is part of a line when its power exceeds the
+overlap, the segments between gaps averaged): a bin is part of a line when its power exceeds the
 local floor (a running median, corrected for the median of the chi-squared distribution) by more
 than the 1e-3 family-wise point of chi-squared with the Welch estimate's equivalent degrees of
 freedom, 36 K^2 / (19 K - 1) for K Hann segments at 50 % overlap (Percival & Walden, *Spectral
 Analysis for Physical Applications*, 1993, eq. 292b; Welch, IEEE Trans. Audio Electroacoust.
-15(2), 1967), Bonferroni-corrected over the bins tested and the two looks, its degrees of
-freedom reduced for the floor's own error. The fit (:mod:`inskit.allan.fit`) then
+15(2), 1967), Bonferroni-corrected over the bins tested. The fit (:mod:`inskit.allan.fit`) then
 takes each line's AVAR as a column of its own (``docs/theory.md`` §11.6).
 """
 
@@ -50,9 +48,6 @@ _FIRST_BIN = 4
 _MAX_SEGMENT = 2048
 #: and at least this many segments averaged in the longest stretch
 _MIN_AVERAGES = 8
-#: the spectrum is also looked at with segments this many times shorter (a tone that wanders
-#: spreads over a few bins of the finest look; a coarser one gathers it, with more averages)
-_COARSER = (1, 4)
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,23 +143,45 @@ def _running_median(psd: np.ndarray, half: int) -> np.ndarray:
     return out
 
 
-def _lines_at(x, spans, nseg: int, fs: float, alpha: float, half: int) -> list:
-    """The lines of the Welch spectrum of ``nseg``-sample segments at family-wise ``alpha``, the
-    floor the running median over ``half`` bins each side."""
+def find_periodic_lines(samples, sample_rate_hz: float, *,
+                        segments: Optional[Sequence[tuple[int, int]]] = None) -> tuple[PeriodicLine, ...]:
+    """The spectral lines of one channel's samples (the module docstring says how).
+
+    Parameters
+    ----------
+    samples : array, shape (n,)
+        Rate samples in SI (rad/s or m/s^2) on the uniform clock.
+    sample_rate_hz : float
+    segments : sequence of (start, stop), optional
+        The gap-free stretches (``ImuLog.segments``); the whole record when None.
+
+    Returns
+    -------
+    tuple of PeriodicLine
+        At most :data:`MAX_LINES`, strongest in the Allan variance first (the largest
+        a^2/sin^2(pi f tau0), the envelope of its AVAR above the bump); empty when none passes the test or the record
+        is too short for a spectrum of 64 bins.
+    """
     from scipy.stats import chi2
 
+    x = np.asarray(samples, dtype=float)
+    spans = list(segments) if segments else [(0, len(x))]
+    spans = [(int(a), int(b)) for a, b in spans if np.all(np.isfinite(x[int(a):int(b)]))]
+    if not spans:
+        return ()
+    nseg = _segment_length(max(b - a for a, b in spans))
+    if nseg < 64:
+        return ()
     psd, k = _welch(x, spans, nseg)
     if psd is None or not np.all(np.isfinite(psd)) or not np.any(psd > 0):
-        return []
+        return ()
+    fs = float(sample_rate_hz)
     df = fs / nseg
     dof = 36.0 * k * k / (19.0 * k - 1.0) if k > 1 else 2.0
-    floor = _running_median(psd, half)
+    floor = _running_median(psd, _FLOOR_HALF_WIDTH)
     floor = floor / (chi2.median(dof) / dof)  # the median of chi2_dof/dof lies below its mean 1
-    # the floor is itself an estimate: a median of n bins has about pi/(2n) of one bin's variance,
-    # which the test's degrees of freedom give back
-    dof_test = dof / (1.0 + math.pi / (2.0 * (2 * half + 1)))
     tested = np.arange(_FIRST_BIN, len(psd) - 1)
-    limit = chi2.isf(alpha / len(tested), dof_test) / dof_test
+    limit = chi2.isf(FAMILY_ALPHA / len(tested), dof) / dof
     ratio = np.where(floor > 0, psd / np.maximum(floor, 1e-300), 0.0)
     hot = np.zeros(len(psd), bool)
     hot[tested] = ratio[tested] > limit
@@ -186,41 +203,6 @@ def _lines_at(x, spans, nseg: int, fs: float, alpha: float, half: int) -> list:
                                       amplitude_si=math.sqrt(2.0 * power),
                                       peak_to_floor=float(ratio[i:j + 1].max()), bin_hz=float(df)))
         i = j + 1
-    return lines
-
-
-def find_periodic_lines(samples, sample_rate_hz: float, *,
-                        segments: Optional[Sequence[tuple[int, int]]] = None) -> tuple[PeriodicLine, ...]:
-    """The spectral lines of one channel's samples (the module docstring says how).
-
-    Parameters
-    ----------
-    samples : array, shape (n,)
-        Rate samples in SI (rad/s or m/s^2) on the uniform clock.
-    sample_rate_hz : float
-    segments : sequence of (start, stop), optional
-        The gap-free stretches (``ImuLog.segments``); the whole record when None.
-
-    Returns
-    -------
-    tuple of PeriodicLine
-        At most :data:`MAX_LINES`, strongest in the Allan variance first (the largest
-        a^2/sin^2(pi f tau0), the envelope of its AVAR above the bump); empty when none passes the test or the record
-        is too short for a spectrum of 64 bins.
-    """
-    x = np.asarray(samples, dtype=float)
-    spans = list(segments) if segments else [(0, len(x))]
-    spans = [(int(a), int(b)) for a, b in spans if np.all(np.isfinite(x[int(a):int(b)]))]
-    if not spans:
-        return ()
-    finest = _segment_length(max(b - a for a, b in spans))
-    fs = float(sample_rate_hz)
-    lines: list[PeriodicLine] = []
-    looks = [(finest // f, f) for f in _COARSER if finest // f >= 64]
-    for nseg, _ in looks:  # finest first: a coarser look adds only what it alone resolves
-        for ln in _lines_at(x, spans, nseg, fs, FAMILY_ALPHA / len(looks), _FLOOR_HALF_WIDTH):
-            if all(abs(ln.frequency_hz - o.frequency_hz) > 1.5 * ln.bin_hz for o in lines):
-                lines.append(ln)
     # strongest in the Allan variance first: above its bump a line's AVAR has the envelope
     # a^2 (3/8) / (m^2 sin^2(pi f tau0)), so a slow tone weighs more than a fast one of equal a
     lines.sort(key=lambda ln: -(ln.amplitude_si / math.sin(math.pi * ln.frequency_hz / fs)) ** 2)
