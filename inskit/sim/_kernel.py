@@ -44,49 +44,54 @@ def threads_available() -> int:
 def _build():
     import numba as nb
 
+    @nb.njit(nogil=True, cache=True, inline="always")
+    def run(xs, ys, zs, q, prev, r, stride, coning, out):
+        # one run over its increments xs, ys, zs (n,) [rad]: the loop scan and fused share
+        n = xs.shape[0]
+        c = 1.0 / 12.0
+        q0, q1, q2, q3 = q[r, 0], q[r, 1], q[r, 2], q[r, 3]
+        px, py, pz = prev[r, 0], prev[r, 1], prev[r, 2]
+        j = 0
+        left = stride
+        for k in range(n):
+            x, y, z = xs[k], ys[k], zs[k]
+            if coning:
+                fx = x + c * (py * z - pz * y)
+                fy = y + c * (pz * x - px * z)
+                fz = z + c * (px * y - py * x)
+            else:
+                fx, fy, fz = x, y, z
+            px, py, pz = x, y, z
+            a2 = fx * fx + fy * fy + fz * fz
+            if a2 <= 0.04:
+                w = 1.0 + a2 * (-1.0 / 8 + a2 * (1.0 / 384 + a2 * (-1.0 / 46080 + a2 * (1.0 / 10321920))))
+                s = 0.5 + a2 * (-1.0 / 48 + a2 * (1.0 / 3840 + a2 * (-1.0 / 645120 + a2 * (1.0 / 185794560))))
+            else:
+                a = np.sqrt(a2)
+                w = np.cos(0.5 * a)
+                s = np.sin(0.5 * a) / a
+            bx, by, bz = s * fx, s * fy, s * fz
+            n0 = q0 * w - q1 * bx - q2 * by - q3 * bz
+            n1 = q0 * bx + q1 * w + q2 * bz - q3 * by
+            n2 = q0 * by - q1 * bz + q2 * w + q3 * bx
+            n3 = q0 * bz + q1 * by - q2 * bx + q3 * w
+            f = 1.5 - 0.5 * (n0 * n0 + n1 * n1 + n2 * n2 + n3 * n3)
+            q0, q1, q2, q3 = n0 * f, n1 * f, n2 * f, n3 * f
+            left -= 1
+            if left == 0:
+                out[r, j, 0] = q0
+                out[r, j, 1] = q1
+                out[r, j, 2] = q2
+                out[r, j, 3] = q3
+                j += 1
+                left = stride
+        q[r, 0], q[r, 1], q[r, 2], q[r, 3] = q0, q1, q2, q3
+        prev[r, 0], prev[r, 1], prev[r, 2] = px, py, pz
+
     @nb.njit(nogil=True, cache=True)
     def scan(dx, dy, dz, q, prev, r0, r1, stride, coning, out):
-        n = dx.shape[1]
-        c = 1.0 / 12.0
         for r in range(r0, r1):
-            q0, q1, q2, q3 = q[r, 0], q[r, 1], q[r, 2], q[r, 3]
-            px, py, pz = prev[r, 0], prev[r, 1], prev[r, 2]
-            j = 0
-            left = stride
-            for k in range(n):
-                x, y, z = dx[r, k], dy[r, k], dz[r, k]
-                if coning:
-                    fx = x + c * (py * z - pz * y)
-                    fy = y + c * (pz * x - px * z)
-                    fz = z + c * (px * y - py * x)
-                else:
-                    fx, fy, fz = x, y, z
-                px, py, pz = x, y, z
-                a2 = fx * fx + fy * fy + fz * fz
-                if a2 <= 0.04:
-                    w = 1.0 + a2 * (-1.0 / 8 + a2 * (1.0 / 384 + a2 * (-1.0 / 46080 + a2 * (1.0 / 10321920))))
-                    s = 0.5 + a2 * (-1.0 / 48 + a2 * (1.0 / 3840 + a2 * (-1.0 / 645120 + a2 * (1.0 / 185794560))))
-                else:
-                    a = np.sqrt(a2)
-                    w = np.cos(0.5 * a)
-                    s = np.sin(0.5 * a) / a
-                bx, by, bz = s * fx, s * fy, s * fz
-                n0 = q0 * w - q1 * bx - q2 * by - q3 * bz
-                n1 = q0 * bx + q1 * w + q2 * bz - q3 * by
-                n2 = q0 * by - q1 * bz + q2 * w + q3 * bx
-                n3 = q0 * bz + q1 * by - q2 * bx + q3 * w
-                f = 1.5 - 0.5 * (n0 * n0 + n1 * n1 + n2 * n2 + n3 * n3)
-                q0, q1, q2, q3 = n0 * f, n1 * f, n2 * f, n3 * f
-                left -= 1
-                if left == 0:
-                    out[r, j, 0] = q0
-                    out[r, j, 1] = q1
-                    out[r, j, 2] = q2
-                    out[r, j, 3] = q3
-                    j += 1
-                    left = stride
-            q[r, 0], q[r, 1], q[r, 2], q[r, 3] = q0, q1, q2, q3
-            prev[r, 0], prev[r, 1], prev[r, 2] = px, py, pz
+            run(dx[r], dy[r], dz[r], q, prev, r, stride, coning, out)
 
     @nb.njit(nogil=True, cache=True)
     def fused(z, scale, has_white, blocks, pairs, bias_step, full, has_full, tb, has_tb, true_inc, bh, has_cal,
@@ -96,7 +101,6 @@ def _build():
         # less the calibration), one IEEE operation per element in the same order: the same bits,
         # in simple loops over samples that the compiler vectorizes, into a buffer that stays in cache
         n = z.shape[2]
-        c = 1.0 / 12.0
         buf = np.empty((3, n))
         for r in range(r0, r1):
             for a in range(3):
@@ -128,44 +132,7 @@ def _build():
                     val = bh[a, r]
                     for k in range(n):
                         row[k] = row[k] - val
-            q0, q1, q2, q3 = q[r, 0], q[r, 1], q[r, 2], q[r, 3]
-            px, py, pz = prev[r, 0], prev[r, 1], prev[r, 2]
-            j = 0
-            left = stride
-            for k in range(n):
-                x, y, zz = buf[0, k], buf[1, k], buf[2, k]
-                if coning:
-                    fx = x + c * (py * zz - pz * y)
-                    fy = y + c * (pz * x - px * zz)
-                    fz = zz + c * (px * y - py * x)
-                else:
-                    fx, fy, fz = x, y, zz
-                px, py, pz = x, y, zz
-                a2 = fx * fx + fy * fy + fz * fz
-                if a2 <= 0.04:
-                    w = 1.0 + a2 * (-1.0 / 8 + a2 * (1.0 / 384 + a2 * (-1.0 / 46080 + a2 * (1.0 / 10321920))))
-                    s = 0.5 + a2 * (-1.0 / 48 + a2 * (1.0 / 3840 + a2 * (-1.0 / 645120 + a2 * (1.0 / 185794560))))
-                else:
-                    aa = np.sqrt(a2)
-                    w = np.cos(0.5 * aa)
-                    s = np.sin(0.5 * aa) / aa
-                bx, by, bz = s * fx, s * fy, s * fz
-                n0 = q0 * w - q1 * bx - q2 * by - q3 * bz
-                n1 = q0 * bx + q1 * w + q2 * bz - q3 * by
-                n2 = q0 * by - q1 * bz + q2 * w + q3 * bx
-                n3 = q0 * bz + q1 * by - q2 * bx + q3 * w
-                f = 1.5 - 0.5 * (n0 * n0 + n1 * n1 + n2 * n2 + n3 * n3)
-                q0, q1, q2, q3 = n0 * f, n1 * f, n2 * f, n3 * f
-                left -= 1
-                if left == 0:
-                    out[r, j, 0] = q0
-                    out[r, j, 1] = q1
-                    out[r, j, 2] = q2
-                    out[r, j, 3] = q3
-                    j += 1
-                    left = stride
-            q[r, 0], q[r, 1], q[r, 2], q[r, 3] = q0, q1, q2, q3
-            prev[r, 0], prev[r, 1], prev[r, 2] = px, py, pz
+            run(buf[0], buf[1], buf[2], q, prev, r, stride, coning, out)
 
     @nb.njit(nogil=True, cache=True)
     def normals(rng, out):
