@@ -12,12 +12,11 @@ import math
 import numpy as np
 
 from .graphical import main_region
+from .grid import MIN_CLUSTERS as _MIN_CLUSTERS
 from .terms import FitResult, NoiseTerms
 
 __all__ = ["guidance"]
 
-#: nine clusters keep the paper's eq. 7 error under 25 % (its eq. 8)
-_MIN_CLUSTERS = 9
 #: reason codes of an absent B that mean the minimum lies beyond the longest analysed tau
 _MINIMUM_BEYOND = ("no_minimum", "still_falling")
 

@@ -30,7 +30,7 @@ from ..progress import ProgressCallback, report
 from ._kernel import sum_sq_d2
 from .confidence import ONE_SIGMA
 from .edf import chi2_interval, check_alpha, edf_greenhall, identify_alpha
-from .grid import check_grid_options, choose_m
+from .grid import MIN_CLUSTERS, check_grid_options, choose_m
 
 __all__ = ["AllanCurve", "allan_deviation"]
 
@@ -325,7 +325,7 @@ def _edf(alpha_out: np.ndarray, m: np.ndarray, lengths: np.ndarray, overlapping:
 
 def allan_deviation(rate, sample_rate_hz: float, tau_s=None, *, overlapping: bool = True,
                     segments: Sequence[tuple[int, int]] | None = None, grid: str = "log",
-                    points_per_decade: int = 10, min_clusters: int = 9,
+                    points_per_decade: int = 10, min_clusters: int = MIN_CLUSTERS,
                     confidence: float = ONE_SIGMA, alpha=None,
                     progress: Optional[ProgressCallback] = None,
                     workers: Optional[int] = None) -> AllanCurve:

@@ -11,7 +11,11 @@ import numpy as np
 
 from ..errors import ConfigError, TooShortError
 
-__all__ = ["check_grid_options", "choose_m", "tau_grid"]
+#: the fewest clusters the longest tau may leave: nine keep the reference paper's eq. 7 error of
+#: an Allan deviation under 25 % (its eq. 8)
+MIN_CLUSTERS = 9
+
+__all__ = ["MIN_CLUSTERS", "check_grid_options", "choose_m", "tau_grid"]
 
 
 #: a denser log grid has more points than distinct cluster sizes well before this
@@ -52,7 +56,7 @@ def _m_grid(m_max: int, grid: str, points_per_decade: float) -> np.ndarray:
 
 
 def tau_grid(n_samples: int, sample_rate_hz: float, *, grid: str = "log",
-             points_per_decade: int = 10, min_clusters: int = 9) -> np.ndarray:
+             points_per_decade: int = 10, min_clusters: int = MIN_CLUSTERS) -> np.ndarray:
     """Averaging times for a log of ``n_samples`` rate samples.
 
     Parameters

@@ -42,7 +42,7 @@ from .confidence import ONE_SIGMA
 from .deviation import (_as_rate_array, _check_confidence, _check_finite, _check_segments,
                         _check_sums_finite, _check_workers)
 from .edf import check_alpha, chi2_interval, edf_greenhall, edf_total, identify_alpha, total_bias
-from .grid import check_grid_options, choose_m
+from .grid import MIN_CLUSTERS, check_grid_options, choose_m
 
 __all__ = ["DEVIATION_KINDS", "DEVIATION_NAMES", "DeviationCurve", "hadamard_deviation",
            "modified_deviation", "stability_deviation", "total_deviation"]
@@ -151,7 +151,7 @@ def _edf(kind: str, alpha: int, m: int, n_samples: int) -> float:
 
 def stability_deviation(rate, sample_rate_hz: float, tau_s=None, *, kind: str,
                         segments: Sequence[tuple[int, int]] | None = None, grid: str = "log",
-                        points_per_decade: int = 10, min_clusters: int = 9,
+                        points_per_decade: int = 10, min_clusters: int = MIN_CLUSTERS,
                         confidence: float = ONE_SIGMA, alpha=None,
                         progress: Optional[ProgressCallback] = None,
                         workers: Optional[int] = None) -> DeviationCurve:

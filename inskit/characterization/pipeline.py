@@ -18,6 +18,7 @@ from .._frozen import ValueEquality, freeze_mapping
 from ..allan.advice import guidance
 from ..allan.confidence import ONE_SIGMA
 from ..allan.deviation import AllanCurve, allan_deviation
+from ..allan.grid import MIN_CLUSTERS
 from ..allan.fit import fit_terms
 from ..allan.frontend import MIN_BIAS_SAMPLES, FrontEnd, find_front_end
 from ..allan.graphical import find_regions, graphical_terms
@@ -437,7 +438,7 @@ def characterize(
     tau_s: Sequence[float] | None = None,
     grid: str = "log",
     points_per_decade: int = 10,
-    min_clusters: int = 9,
+    min_clusters: int = MIN_CLUSTERS,
     confidence: float = ONE_SIGMA,
     allow_saturation: bool = False,
     progress: Optional[ProgressCallback] = None,

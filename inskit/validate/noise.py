@@ -26,6 +26,7 @@ import numpy as np
 from .._frozen import ValueEquality, freeze_array_fields
 from ..allan.deviation import allan_deviation
 from ..allan.fit import FOLLOW_RATIO
+from ..allan.grid import MIN_CLUSTERS as _MIN_CLUSTERS
 
 __all__ = ["NoiseComparison", "compare_noise"]
 
@@ -33,8 +34,6 @@ __all__ = ["NoiseComparison", "compare_noise"]
 CONFIDENCE = 0.99
 #: averaging times compared per decade
 _PER_DECADE = 4
-#: clusters the longest compared tau must leave (IEEE Std 952 guidance, the pipeline's default)
-_MIN_CLUSTERS = 9
 
 
 @dataclass(frozen=True, eq=False)
