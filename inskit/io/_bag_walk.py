@@ -26,7 +26,6 @@ says it; zeros-only stretches are counted as padding, not damage.
 from __future__ import annotations
 
 import bz2
-import mmap
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FormatError
+from ._pages import release_pages
 from ..progress import report
 
 __all__ = ["BagDamage", "RecoveredBag", "RecoveredTopic", "Walk", "recover_ros1", "ros_msgtype"]
@@ -145,13 +145,8 @@ class Walk:
         """Give the kernel back the mmap's pages inside ``[lo, hi)`` (clean pages of a file:
         read again if touched), so that walking or scanning a file costs memory bounded by a
         few windows, not the file's size (a no-op on a decompressed chunk or without madvise)."""
-        dontneed = getattr(mmap, "MADV_DONTNEED", None)
-        if buf is not self.mm or dontneed is None or not hasattr(buf, "madvise"):
-            return
-        lo += -lo % mmap.PAGESIZE
-        hi -= hi % mmap.PAGESIZE
-        if hi - lo >= mmap.PAGESIZE:
-            buf.madvise(dontneed, lo, hi - lo)
+        if buf is self.mm:
+            release_pages(buf, lo, hi)
 
     def message(self, conn: int, recv_ns: int, raw: bytes) -> None:
         self.msgs.setdefault(conn, []).append((recv_ns, raw))

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..progress import report
+from ._pages import release_pages
 
 __all__ = ["UlogSpans", "SpanReader", "scan_ulog"]
 
@@ -77,14 +78,8 @@ class UlogSpans:
 
 
 def _release(mm: mmap.mmap, upto: int) -> None:
-    """Drop the mapped pages before ``upto`` from the resident set (they are the file's, clean:
-    the kernel reads them again if ever touched)."""
-    upto -= upto % mmap.PAGESIZE
-    if upto > 0 and hasattr(mm, "madvise"):
-        try:
-            mm.madvise(mmap.MADV_DONTNEED, 0, upto)
-        except (OSError, ValueError, AttributeError):
-            pass
+    """Drop the mapped pages before ``upto`` from the resident set."""
+    release_pages(mm, 0, upto)
 
 
 def _resync(mm: mmap.mmap, start: int, n: int) -> int:

@@ -39,7 +39,6 @@ Differences from pymavlink, on damaged files only:
 from __future__ import annotations
 
 import bisect
-import mmap
 from collections.abc import MutableMapping
 from dataclasses import dataclass, field
 
@@ -48,6 +47,7 @@ import numpy as np
 from ..._frozen import ValueEquality, freeze_mapping
 from ...errors import FormatError
 from ...progress import report
+from .._pages import release_pages
 
 __all__ = ["Columns", "DataflashFormat", "DataflashIndex", "decode_records", "scan_dataflash",
            "zero_padding"]
@@ -283,24 +283,9 @@ def _sequential_chain(b: np.ndarray, cand: np.ndarray) -> np.ndarray:
 
 def _releaser(buf):
     """``release(a, z)``: drop the pages of ``buf[a:z]`` from the resident set when ``buf`` is a
-    file's mmap (clean pages: the kernel reads them again if touched), so that screening a file
-    of many GB holds a few chunks, not the file; a no-op for anything else."""
-    madvise = getattr(buf, "madvise", None)
-    dontneed = getattr(mmap, "MADV_DONTNEED", None)
-    if madvise is None or dontneed is None:
-        return lambda a, z: None
-    page = mmap.PAGESIZE
-
-    def release(a: int, z: int) -> None:
-        a = -(-a // page) * page  # whole pages inside [a, z) only
-        z -= z % page
-        if z > a:
-            try:
-                madvise(dontneed, a, z - a)
-            except (OSError, ValueError):
-                pass
-
-    return release
+    file's mmap (:func:`~inskit.io._pages.release_pages`), so that screening a file of many GB
+    holds a few chunks, not the file."""
+    return lambda a, z: release_pages(buf, a, z)
 
 
 def _header_positions(b: np.ndarray, chunk: int = 1 << 24, progress=None,

@@ -16,6 +16,7 @@ import numpy as np
 
 from ...errors import FormatError
 from ...progress import report
+from .._pages import release_pages
 from .dataflash_fast import DataflashFormat, decode_records, scan_dataflash, zero_padding
 
 __all__ = ["OFFSET", "LogTables", "load_fast", "load_pymavlink"]
@@ -53,9 +54,7 @@ class LogTables:
     def drop_file_pages(self) -> None:
         """Let the kernel drop the file's resident pages (the decoded records are copies). The
         mapping is read-only and file-backed, so a page touched again is read back from the file."""
-        dontneed = getattr(mmap, "MADV_DONTNEED", None)
-        if isinstance(self.pages, mmap.mmap) and dontneed is not None and not self.pages.closed:
-            self.pages.madvise(dontneed)
+        release_pages(self.pages)
 
     def release(self) -> None:
         """Close the decoder's file (idempotent); the tables decoded so far stay usable."""
